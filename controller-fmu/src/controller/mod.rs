@@ -1,0 +1,1 @@
+//! Controller logic, no FMI.
