@@ -1,1 +1,14 @@
-//! placeholder
+//! FMI 2.0 model descriptions generated from a model's own variable table, the
+//! documentation page written from the same table, and `.fmu` packaging.
+
+pub mod html;
+pub mod package;
+pub mod units;
+pub mod variable;
+pub mod xml;
+
+pub use units::Quantity;
+pub use variable::{
+    Causality, DefaultExperiment, Initial, ModelInfo, Value, ValueType, Variability, Variable, LOG_CATEGORIES,
+};
+pub use xml::{guid, model_description_xml};
