@@ -1,0 +1,130 @@
+//! Logging through the importer's callback. Messages always go out as `("%s", message)`
+//! so a `%` in a message can never be read as a format directive by the C side.
+
+use std::ffi::CString;
+
+use model_description::LOG_CATEGORIES;
+
+use crate::ffi::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+
+const PERCENT_S: &[u8] = b"%s\0";
+
+/// One bit per entry of [`LOG_CATEGORIES`].
+fn category_bit(name: &str) -> Option<u32> {
+    LOG_CATEGORIES.iter().position(|(n, _)| *n == name).map(|i| 1 << i)
+}
+
+pub struct Logger {
+    callback: fmi2CallbackLogger,
+    environment: fmi2ComponentEnvironment,
+    instance_name: CString,
+    debug_logging: bool,
+    enabled_categories: u32,
+}
+
+// The environment pointer belongs to the importer; we only hand it back to its own
+// callback, from whichever thread the importer calls us on.
+unsafe impl Send for Logger {}
+
+fn sanitize(text: &str) -> CString {
+    CString::new(text.replace('\0', "\\0")).expect("interior NULs were replaced")
+}
+
+impl Logger {
+    pub fn new(callback: fmi2CallbackLogger, environment: fmi2ComponentEnvironment, instance_name: &str, debug_logging: bool) -> Self {
+        Logger {
+            callback,
+            environment,
+            instance_name: sanitize(instance_name),
+            debug_logging,
+            enabled_categories: u32::MAX,
+        }
+    }
+
+    pub fn instance_name(&self) -> &str {
+        self.instance_name.to_str().unwrap_or("?")
+    }
+
+    /// `fmi2SetDebugLogging`: an empty category list means all categories (FMI 2.0
+    /// section 2.1.5). Unknown names are returned so the caller can report them.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<(), String> {
+        let mut mask = 0;
+        for c in categories {
+            mask |= category_bit(c).ok_or_else(|| {
+                let known: Vec<_> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+                format!("unknown log category \"{c}\" (declared: {})", known.join(", "))
+            })?;
+        }
+        self.debug_logging = on;
+        if categories.is_empty() {
+            self.enabled_categories = u32::MAX;
+        } else if on {
+            self.enabled_categories = mask;
+        } else {
+            self.enabled_categories &= !mask;
+        }
+        Ok(())
+    }
+
+    /// Errors and fatal errors always reach the importer: a master that left debug
+    /// logging off still needs to learn why a call failed. Everything else only when
+    /// debug logging is on and its category (or `logAll`) is enabled.
+    fn passes(&self, status: fmi2Status, category: &str) -> bool {
+        if status >= fmi2Status::fmi2Error {
+            return true;
+        }
+        let all = category_bit("logAll").unwrap_or(0);
+        self.debug_logging
+            && category_bit(category).is_some_and(|bit| self.enabled_categories & (bit | all) != 0)
+    }
+
+    pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
+        let Some(callback) = self.callback else { return };
+        if !self.passes(status, category) {
+            return;
+        }
+        let category = sanitize(category);
+        let message = sanitize(message);
+        // SAFETY: the importer gave us this callback for exactly this use; every string
+        // is NUL-terminated and lives until the call returns.
+        unsafe {
+            callback(
+                self.environment,
+                self.instance_name.as_ptr(),
+                status,
+                category.as_ptr(),
+                PERCENT_S.as_ptr().cast(),
+                message.as_ptr(),
+            );
+        }
+    }
+
+    pub fn error(&self, message: &str) {
+        self.log(fmi2Status::fmi2Error, "logStatusError", message);
+    }
+
+    pub fn warning(&self, message: &str) {
+        self.log(fmi2Status::fmi2Warning, "logStatusWarning", message);
+    }
+
+    pub fn event(&self, message: &str) {
+        self.log(fmi2Status::fmi2OK, "logEvents", message);
+    }
+}
+
+/// What a model may say while it runs; it never sees the FMI types.
+pub struct Log<'a> {
+    logger: &'a Logger,
+}
+
+impl<'a> Log<'a> {
+    pub(crate) fn new(logger: &'a Logger) -> Self {
+        Log { logger }
+    }
+    pub fn event(&self, message: &str) {
+        self.logger.event(message);
+    }
+    pub fn warning(&self, message: &str) {
+        self.logger.warning(message);
+    }
+}

@@ -1,0 +1,95 @@
+//! Current values of all variables, indexed by value reference. The model binding reads
+//! parameters and inputs and writes outputs here; the FMI layer does all checking of
+//! what the importer sends before a value lands here.
+
+use model_description::{ModelInfo, Value};
+use serde::{Deserialize, Serialize};
+
+/// Value references are the positions in the variable table (checked when the layer
+/// first sees a model), so a lookup is an index.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Values {
+    slots: Vec<Value>,
+}
+
+impl Values {
+    /// Start values; variables without one (calculated outputs) start at zero/false/"".
+    pub fn from_start(info: &ModelInfo) -> Self {
+        let slots = info
+            .variables
+            .iter()
+            .map(|v| {
+                v.start.clone().unwrap_or(match v.value_type {
+                    model_description::ValueType::Real => Value::Real(0.0),
+                    model_description::ValueType::Integer => Value::Integer(0),
+                    model_description::ValueType::Boolean => Value::Boolean(false),
+                    model_description::ValueType::String => Value::String(String::new()),
+                })
+            })
+            .collect();
+        Values { slots }
+    }
+
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+
+    pub fn get(&self, vr: u32) -> Option<&Value> {
+        self.slots.get(vr as usize)
+    }
+
+    pub(crate) fn put(&mut self, vr: u32, value: Value) {
+        if let Some(slot) = self.slots.get_mut(vr as usize) {
+            *slot = value;
+        }
+    }
+
+    pub fn real(&self, vr: u32) -> f64 {
+        match self.get(vr) {
+            Some(Value::Real(x)) => *x,
+            _ => f64::NAN,
+        }
+    }
+
+    pub fn integer(&self, vr: u32) -> i32 {
+        match self.get(vr) {
+            Some(Value::Integer(i)) => *i,
+            _ => 0,
+        }
+    }
+
+    pub fn boolean(&self, vr: u32) -> bool {
+        matches!(self.get(vr), Some(Value::Boolean(true)))
+    }
+
+    pub fn string(&self, vr: u32) -> &str {
+        match self.get(vr) {
+            Some(Value::String(s)) => s,
+            _ => "",
+        }
+    }
+
+    /// Writes keep the slot's type: a binding that writes the wrong type to a value
+    /// reference changes nothing (and its tests will show it).
+    pub fn set_real(&mut self, vr: u32, x: f64) {
+        if let Some(Value::Real(slot)) = self.slots.get_mut(vr as usize) {
+            *slot = x;
+        }
+    }
+
+    pub fn set_integer(&mut self, vr: u32, i: i32) {
+        if let Some(Value::Integer(slot)) = self.slots.get_mut(vr as usize) {
+            *slot = i;
+        }
+    }
+
+    pub fn set_boolean(&mut self, vr: u32, b: bool) {
+        if let Some(Value::Boolean(slot)) = self.slots.get_mut(vr as usize) {
+            *slot = b;
+        }
+    }
+}
