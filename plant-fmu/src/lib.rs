@@ -1,1 +1,8 @@
+//! PneumaticActuator: the thesis's non-linear pneumatic actuator model as an FMI 2.0
+//! Co-Simulation FMU. `model` is the plain physics; `fmi` binds it to the `fmu` export
+//! layer.
+
+pub mod fmi;
 pub mod model;
+
+pub use fmi::*;
