@@ -1,0 +1,590 @@
+//! The export layer driven through its C entry points with a small model: the state
+//! machine (every function in every state), argument checks, logging, panic guard,
+//! FMU state and independence of instances.
+
+use std::ffi::{CStr, CString};
+use std::os::raw::{c_char, c_int, c_void};
+use std::ptr;
+use std::sync::Mutex;
+
+use fmu::ffi::*;
+use fmu::model_description::{DefaultExperiment, ModelInfo, Quantity, Variable};
+use fmu::{FmuModel, Function, Log, State, Values};
+use serde::{Deserialize, Serialize};
+
+const GAIN: u32 = 0;
+const PANIC_AT: u32 = 1;
+const FAIL_AT: u32 = 2;
+const LABEL: u32 = 3;
+const COUNT: u32 = 4;
+const FLAG: u32 = 5;
+const U: u32 = 6;
+const Y: u32 = 7;
+const STEPS: u32 = 8;
+const POSITIVE: u32 = 9;
+const VERSION: u32 = 10;
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Toy {
+    gain: f64,
+    panic_at: f64,
+    fail_at: f64,
+    y: f64,
+    steps: i32,
+}
+
+impl FmuModel for Toy {
+    fn model_info() -> ModelInfo {
+        ModelInfo {
+            model_name: "Toy".into(),
+            model_identifier: "Toy".into(),
+            description: "integrator used to test the export layer".into(),
+            version: "1".into(),
+            author: "tests".into(),
+            variables: vec![
+                Variable::real(GAIN, "gain", "gain k").parameter().start_real(2.0).range(0.0, 10.0).quantity(Quantity::Ratio),
+                Variable::real(PANIC_AT, "panicAt", "panic when a step starts at or after this time (< 0: never)").parameter().start_real(-1.0),
+                Variable::real(FAIL_AT, "failAt", "fail when a step starts at or after this time (< 0: never)").parameter().start_real(-1.0),
+                Variable::string(LABEL, "label", "a string parameter").parameter().start(fmu::model_description::Value::String("toy".into())),
+                Variable::integer(COUNT, "count", "an integer parameter").parameter().start_integer(3).range(0.0, 10.0),
+                Variable::boolean(FLAG, "flag", "a boolean parameter").parameter().start_boolean(false),
+                Variable::real(U, "u", "input u").input().start_real(1.0),
+                Variable::real(Y, "y", "output y = integral of k u").output(),
+                Variable::integer(STEPS, "steps", "number of steps taken").output().discrete(),
+                Variable::boolean(POSITIVE, "positive", "y > 0").output().discrete(),
+                Variable::integer(VERSION, "toy.version", "a constant").constant().start_integer(1),
+            ],
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 },
+            documentation: vec![],
+        }
+    }
+
+    fn initialize(values: &Values, _start: f64, _log: &Log) -> Result<Self, String> {
+        if values.integer(COUNT) == 7 {
+            return Err("count = 7: allowed range [0, 10] without 7".into());
+        }
+        Ok(Toy { gain: values.real(GAIN), panic_at: values.real(PANIC_AT), fail_at: values.real(FAIL_AT), y: 0.0, steps: 0 })
+    }
+
+    fn write_outputs(&self, values: &mut Values) {
+        values.set_real(Y, self.y);
+        values.set_integer(STEPS, self.steps);
+        values.set_boolean(POSITIVE, self.y > 0.0);
+    }
+
+    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Log) -> Result<(), String> {
+        if self.panic_at >= 0.0 && t >= self.panic_at {
+            panic!("deliberate panic at t = {t}");
+        }
+        if self.fail_at >= 0.0 && t >= self.fail_at {
+            return Err(format!("deliberate failure at t = {t}"));
+        }
+        self.y += self.gain * values.real(U) * h;
+        self.steps += 1;
+        log.event("stepped");
+        Ok(())
+    }
+}
+
+fmu::export_fmu!(Toy);
+
+type Messages = Mutex<Vec<(fmi2Status, String, String)>>;
+
+// Rust cannot define a C-variadic function on stable; the layer always passes exactly
+// one variadic argument (the message for "%s"), which the x86_64 SysV ABI passes like a
+// sixth fixed pointer argument, so this signature receives it.
+unsafe extern "C" fn record(env: fmi2ComponentEnvironment, _name: fmi2String, status: fmi2Status, category: fmi2String, format: fmi2String, message: *const c_char) {
+    let log = &*(env as *const Messages);
+    assert_eq!(CStr::from_ptr(format).to_str().unwrap(), "%s", "the layer must log with a %s format");
+    let category = CStr::from_ptr(category).to_string_lossy().into_owned();
+    let message = CStr::from_ptr(message).to_string_lossy().into_owned();
+    log.lock().unwrap().push((status, category, message));
+}
+
+struct Host {
+    messages: Box<Messages>,
+    functions: Box<fmi2CallbackFunctions>,
+}
+
+impl Host {
+    fn new() -> Self {
+        let messages: Box<Messages> = Box::new(Mutex::new(Vec::new()));
+        let logger: fmi2CallbackLogger = Some(unsafe {
+            std::mem::transmute::<
+                unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, *const c_char),
+                unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
+            >(record)
+        });
+        let functions = Box::new(fmi2CallbackFunctions {
+            logger,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: &*messages as *const Messages as *mut c_void,
+        });
+        Host { messages, functions }
+    }
+
+    fn instantiate_with(&self, name: &str, fmu_type: c_int, guid: &str) -> fmi2Component {
+        let name = CString::new(name).unwrap();
+        let guid = CString::new(guid).unwrap();
+        unsafe { fmi2Instantiate(name.as_ptr(), fmu_type, guid.as_ptr(), ptr::null(), &*self.functions, fmi2False, fmi2True) }
+    }
+
+    fn instantiate(&self) -> fmi2Component {
+        let c = self.instantiate_with("toy", fmi2CoSimulation, &fmu_description().guid);
+        assert!(!c.is_null());
+        c
+    }
+
+    fn take(&self) -> Vec<(fmi2Status, String, String)> {
+        std::mem::take(&mut *self.messages.lock().unwrap())
+    }
+
+    fn logged(&self, needle: &str) -> bool {
+        self.take().iter().any(|(_, _, m)| m.contains(needle))
+    }
+}
+
+fn ok(s: fmi2Status) {
+    assert_eq!(s, fmi2Status::fmi2OK);
+}
+
+unsafe fn get_real(c: fmi2Component, vr: u32) -> (fmi2Status, f64) {
+    let mut v = 0.0;
+    let s = fmi2GetReal(c, &vr, 1, &mut v);
+    (s, v)
+}
+
+unsafe fn set_real(c: fmi2Component, vr: u32, v: f64) -> fmi2Status {
+    fmi2SetReal(c, &vr, 1, &v)
+}
+
+unsafe fn initialized(host: &Host) -> fmi2Component {
+    let c = host.instantiate();
+    ok(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+    ok(fmi2EnterInitializationMode(c));
+    ok(fmi2ExitInitializationMode(c));
+    c
+}
+
+/// Drives a fresh instance into `state`; `None` for states synchronous stepping never enters.
+unsafe fn instance_in(host: &Host, state: State) -> Option<fmi2Component> {
+    let c = host.instantiate();
+    match state {
+        State::Instantiated => {}
+        State::InitializationMode => {
+            ok(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+            ok(fmi2EnterInitializationMode(c));
+        }
+        State::StepComplete | State::Terminated | State::Error => {
+            ok(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+            ok(fmi2EnterInitializationMode(c));
+            if state == State::Error {
+                ok(set_real(c, FAIL_AT, 0.0));
+            }
+            ok(fmi2ExitInitializationMode(c));
+            if state == State::Terminated {
+                ok(fmi2Terminate(c));
+            }
+            if state == State::Error {
+                assert_eq!(fmi2DoStep(c, 0.0, 0.1, fmi2True), fmi2Status::fmi2Error);
+            }
+        }
+        _ => {
+            fmi2FreeInstance(c);
+            return None;
+        }
+    }
+    assert_eq!(fmu::api::state_of::<Toy>(c), Some(state));
+    host.take();
+    Some(c)
+}
+
+/// Calls `f` with well-formed arguments; returns the status (FreeInstance returns OK).
+unsafe fn call(c: fmi2Component, f: Function) -> fmi2Status {
+    let vr_real = [Y];
+    let mut real = [0.0];
+    let mut int = [0];
+    let mut boolean = [0];
+    let mut string: [fmi2String; 1] = [ptr::null()];
+    let mut state: fmi2FMUstate = ptr::null_mut();
+    let mut size = 0usize;
+    match f {
+        Function::SetDebugLogging => fmi2SetDebugLogging(c, fmi2True, 0, ptr::null()),
+        Function::FreeInstance => {
+            fmi2FreeInstance(c);
+            fmi2Status::fmi2OK
+        }
+        Function::SetupExperiment => fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
+        Function::EnterInitializationMode => fmi2EnterInitializationMode(c),
+        Function::ExitInitializationMode => fmi2ExitInitializationMode(c),
+        Function::Terminate => fmi2Terminate(c),
+        Function::Reset => fmi2Reset(c),
+        Function::GetReal => fmi2GetReal(c, vr_real.as_ptr(), 1, real.as_mut_ptr()),
+        Function::GetInteger => fmi2GetInteger(c, [STEPS].as_ptr(), 1, int.as_mut_ptr()),
+        Function::GetBoolean => fmi2GetBoolean(c, [POSITIVE].as_ptr(), 1, boolean.as_mut_ptr()),
+        Function::GetString => fmi2GetString(c, [LABEL].as_ptr(), 1, string.as_mut_ptr()),
+        Function::SetReal => fmi2SetReal(c, [U].as_ptr(), 1, [0.5].as_ptr()),
+        Function::SetInteger => fmi2SetInteger(c, [COUNT].as_ptr(), 0, [4].as_ptr()),
+        Function::SetBoolean => fmi2SetBoolean(c, [FLAG].as_ptr(), 0, [1].as_ptr()),
+        Function::SetString => fmi2SetString(c, [LABEL].as_ptr(), 0, [c"x".as_ptr()].as_ptr()),
+        Function::GetFMUstate => {
+            let s = fmi2GetFMUstate(c, &mut state);
+            if s == fmi2Status::fmi2OK {
+                ok(fmi2FreeFMUstate(c, &mut state));
+            }
+            s
+        }
+        Function::SetFMUstate => fmi2SetFMUstate(c, ptr::null_mut()),
+        Function::FreeFMUstate => fmi2FreeFMUstate(c, &mut state),
+        Function::SerializedFMUstateSize => fmi2SerializedFMUstateSize(c, ptr::null_mut(), &mut size),
+        Function::SerializeFMUstate => fmi2SerializeFMUstate(c, ptr::null_mut(), ptr::null_mut(), 0),
+        Function::DeSerializeFMUstate => fmi2DeSerializeFMUstate(c, ptr::null(), 0, &mut state),
+        Function::GetDirectionalDerivative => fmi2GetDirectionalDerivative(c, ptr::null(), 0, ptr::null(), 0, ptr::null(), ptr::null_mut()),
+        Function::SetRealInputDerivatives => fmi2SetRealInputDerivatives(c, ptr::null(), 0, ptr::null(), ptr::null()),
+        Function::GetRealOutputDerivatives => fmi2GetRealOutputDerivatives(c, ptr::null(), 0, ptr::null(), ptr::null_mut()),
+        Function::DoStep => fmi2DoStep(c, 0.0, 1e-3, fmi2True),
+        Function::CancelStep => fmi2CancelStep(c),
+        Function::GetStatus => fmi2GetStatus(c, fmi2DoStepStatus, int.as_mut_ptr()),
+        Function::GetRealStatus => fmi2GetRealStatus(c, fmi2LastSuccessfulTime, real.as_mut_ptr()),
+        Function::GetIntegerStatus => fmi2GetIntegerStatus(c, fmi2DoStepStatus, int.as_mut_ptr()),
+        Function::GetBooleanStatus => fmi2GetBooleanStatus(c, fmi2Terminated, boolean.as_mut_ptr()),
+        Function::GetStringStatus => fmi2GetStringStatus(c, fmi2PendingStatus, string.as_mut_ptr()),
+    }
+}
+
+/// The FMI 2.0 Co-Simulation state table (section 4.2.4), transcribed independently of
+/// the layer: columns Inst, Init, Cmpl, Prog, Fail, Canc, Term, Err, Fatal.
+fn standard_table(f: Function) -> [u8; 9] {
+    use Function::*;
+    match f {
+        SetDebugLogging => [1, 1, 1, 1, 1, 1, 1, 1, 0],
+        FreeInstance | Reset => [1, 1, 1, 0, 1, 1, 1, 1, 0],
+        SetupExperiment | EnterInitializationMode => [1, 0, 0, 0, 0, 0, 0, 0, 0],
+        ExitInitializationMode => [0, 1, 0, 0, 0, 0, 0, 0, 0],
+        Terminate => [0, 0, 1, 0, 1, 0, 0, 0, 0],
+        GetReal | GetInteger | GetBoolean | GetString | GetDirectionalDerivative => [0, 1, 1, 0, 1, 1, 1, 1, 0],
+        SetReal | SetInteger | SetBoolean | SetString | SetRealInputDerivatives => [1, 1, 1, 0, 0, 0, 0, 0, 0],
+        GetFMUstate | SetFMUstate | FreeFMUstate | SerializedFMUstateSize | SerializeFMUstate | DeSerializeFMUstate => {
+            [1, 1, 1, 0, 1, 1, 1, 1, 0]
+        }
+        GetRealOutputDerivatives => [0, 0, 1, 0, 1, 1, 1, 1, 0],
+        DoStep => [0, 0, 1, 0, 0, 0, 0, 0, 0],
+        CancelStep => [0, 0, 0, 1, 0, 0, 0, 0, 0],
+        GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => [0, 0, 1, 1, 1, 0, 1, 0, 0],
+    }
+}
+
+#[test]
+fn state_table_matches_the_standard() {
+    for f in Function::ALL {
+        let expected = standard_table(f);
+        for (i, state) in State::ALL.iter().enumerate() {
+            assert_eq!(f.allowed_in(*state), expected[i] == 1, "{} in {:?}", f.name(), state);
+        }
+    }
+}
+
+#[test]
+fn every_function_in_every_reachable_state() {
+    let host = Host::new();
+    let mut checked = 0;
+    for state in State::ALL {
+        for f in Function::ALL {
+            let Some(c) = (unsafe { instance_in(&host, state) }) else { continue };
+            let status = unsafe { call(c, f) };
+            let messages = host.take();
+            let illegal = messages.iter().any(|(_, _, m)| m.contains("illegal call sequence") && m.contains(f.name()));
+            if f.allowed_in(state) {
+                assert!(!illegal, "{} refused in {state:?}: {messages:?}", f.name());
+            } else {
+                assert_eq!(status, fmi2Status::fmi2Error, "{} in {state:?}", f.name());
+                assert!(illegal, "{} in {state:?} logged {messages:?}", f.name());
+                assert_eq!(unsafe { fmu::api::state_of::<Toy>(c) }, Some(state), "an illegal call must not change the state");
+            }
+            if f != Function::FreeInstance {
+                unsafe { fmi2FreeInstance(c) };
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 5 * Function::ALL.len(), "five states are reachable synchronously");
+}
+
+#[test]
+fn instantiate_refuses_bad_arguments_with_a_reason() {
+    let host = Host::new();
+    let guid = fmu_description().guid.clone();
+    assert!(host.instantiate_with("a", fmi2CoSimulation, "{00000000-0000-0000-0000-000000000000}").is_null());
+    assert!(host.logged("does not match this FMU's GUID"));
+    assert!(host.instantiate_with("a", fmi2ModelExchange, &guid).is_null());
+    assert!(host.logged("Co-Simulation FMU only"));
+    assert!(host.instantiate_with("a", 7, &guid).is_null());
+    assert!(host.logged("fmuType 7"));
+    assert!(host.instantiate_with("", fmi2CoSimulation, &guid).is_null());
+    assert!(host.logged("instance name"));
+    let g = CString::new(guid).unwrap();
+    let c = unsafe { fmi2Instantiate(ptr::null(), fmi2CoSimulation, g.as_ptr(), ptr::null(), &*host.functions, 0, 0) };
+    assert!(c.is_null());
+    assert!(host.logged("instance name"));
+    let c = unsafe { fmi2Instantiate(c"n".as_ptr(), fmi2CoSimulation, ptr::null(), ptr::null(), &*host.functions, 0, 0) };
+    assert!(c.is_null());
+    assert!(host.logged("GUID is NULL"));
+    let c = unsafe { fmi2Instantiate(c"n".as_ptr(), fmi2CoSimulation, g.as_ptr(), ptr::null(), ptr::null(), 0, 0) };
+    assert!(c.is_null());
+}
+
+#[test]
+fn platform_and_version() {
+    unsafe {
+        assert_eq!(CStr::from_ptr(fmi2GetTypesPlatform()).to_str().unwrap(), "default");
+        assert_eq!(CStr::from_ptr(fmi2GetVersion()).to_str().unwrap(), "2.0");
+    }
+}
+
+#[test]
+fn refused_values_name_the_variable_and_change_nothing() {
+    let host = Host::new();
+    unsafe {
+        let c = host.instantiate();
+        assert_eq!(set_real(c, 99, 1.0), fmi2Status::fmi2Error);
+        assert!(host.logged("unknown value reference 99"));
+        assert_eq!(fmi2SetInteger(c, &GAIN, 1, &1), fmi2Status::fmi2Error);
+        assert!(host.logged("gain of type Real, not Integer"));
+        assert_eq!(set_real(c, GAIN, f64::NAN), fmi2Status::fmi2Error);
+        assert!(host.logged("gain = NaN"));
+        assert_eq!(set_real(c, GAIN, f64::INFINITY), fmi2Status::fmi2Error);
+        assert!(host.logged("gain = inf"));
+        assert_eq!(set_real(c, GAIN, 11.0), fmi2Status::fmi2Error);
+        assert!(host.logged("gain = 11 is outside the allowed range [0, 10]"));
+        assert_eq!(fmi2SetInteger(c, &VERSION, 1, &2), fmi2Status::fmi2Error);
+        assert!(host.logged("toy.version"));
+        assert_eq!(set_real(c, Y, 1.0), fmi2Status::fmi2Error, "outputs cannot be set");
+        assert!(host.logged("y ("));
+        // a batch with one bad element changes none of them
+        assert_eq!(fmi2SetReal(c, [GAIN, U].as_ptr(), 2, [3.0, f64::NAN].as_ptr()), fmi2Status::fmi2Error);
+        ok(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        ok(fmi2EnterInitializationMode(c));
+        assert_eq!(get_real(c, GAIN), (fmi2Status::fmi2OK, 2.0));
+        // model-level validation at exit keeps the instance in initialization mode
+        ok(fmi2SetInteger(c, &COUNT, 1, &7));
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2Error);
+        assert!(host.logged("count = 7"));
+        assert_eq!(fmu::api::state_of::<Toy>(c), Some(State::InitializationMode));
+        ok(fmi2SetInteger(c, &COUNT, 1, &3));
+        ok(fmi2ExitInitializationMode(c));
+        assert_eq!(set_real(c, GAIN, 1.0), fmi2Status::fmi2Error, "fixed parameter after initialization");
+        assert!(host.logged("gain (Fixed Parameter) cannot be set in state StepComplete"));
+        ok(set_real(c, U, 0.5));
+        assert_eq!(set_real(c, U, f64::NAN), fmi2Status::fmi2Error);
+        assert!(host.logged("u = NaN"));
+        // null arrays are only fine when empty
+        ok(fmi2GetReal(c, ptr::null(), 0, ptr::null_mut()));
+        assert_eq!(fmi2GetReal(c, ptr::null(), 1, ptr::null_mut()), fmi2Status::fmi2Error);
+        assert!(host.logged("NULL"));
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn do_step_checks_its_arguments() {
+    let host = Host::new();
+    unsafe {
+        let c = initialized(&host);
+        for h in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+            assert_eq!(fmi2DoStep(c, 0.0, h, fmi2True), fmi2Status::fmi2Error);
+            assert!(host.logged("communicationStepSize"), "h = {h}");
+        }
+        assert_eq!(fmi2DoStep(c, 0.5, 1e-3, fmi2True), fmi2Status::fmi2Error);
+        assert!(host.logged("does not match the instance's time 0"));
+        // a master's round-off drift is tolerated
+        let mut t = 0.0;
+        for _ in 0..1000 {
+            ok(fmi2DoStep(c, t, 0.1, fmi2True));
+            t += 0.1;
+            t = f64::from_bits(t.to_bits() + 1);
+        }
+        let mut last = 0.0;
+        ok(fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut last));
+        assert!((last - 100.0).abs() < 1e-9);
+        let (_, y) = get_real(c, Y);
+        assert!((y - 2.0 * 100.0).abs() < 1e-9, "y = {y}");
+        fmi2FreeInstance(c);
+
+        // stopTime is enforced when defined
+        let c = host.instantiate();
+        ok(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, 1.0));
+        ok(fmi2EnterInitializationMode(c));
+        ok(fmi2ExitInitializationMode(c));
+        ok(fmi2DoStep(c, 0.0, 1.0, fmi2True));
+        assert_eq!(fmi2DoStep(c, 1.0, 0.1, fmi2True), fmi2Status::fmi2Error);
+        assert!(host.logged("stopTime"));
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn panic_becomes_an_error_and_reset_recovers() {
+    let host = Host::new();
+    unsafe {
+        let c = host.instantiate();
+        ok(set_real(c, PANIC_AT, 0.002));
+        ok(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        ok(fmi2EnterInitializationMode(c));
+        ok(fmi2ExitInitializationMode(c));
+        ok(fmi2DoStep(c, 0.0, 0.001, fmi2True));
+        ok(fmi2DoStep(c, 0.001, 0.001, fmi2True));
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let status = fmi2DoStep(c, 0.002, 0.001, fmi2True);
+        std::panic::set_hook(previous);
+        assert_eq!(status, fmi2Status::fmi2Error);
+        assert!(host.logged("fmi2DoStep: internal error (panic: deliberate panic at t = 0.002)"));
+        assert_eq!(fmu::api::state_of::<Toy>(c), Some(State::Error));
+        assert_eq!(fmi2DoStep(c, 0.002, 0.001, fmi2True), fmi2Status::fmi2Error);
+        assert!(host.logged("illegal call sequence"));
+        // values can still be read for debugging, then reset gives a clean instance
+        assert_eq!(get_real(c, Y).0, fmi2Status::fmi2OK);
+        ok(fmi2Reset(c));
+        assert_eq!(fmu::api::state_of::<Toy>(c), Some(State::Instantiated));
+        ok(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        ok(fmi2EnterInitializationMode(c));
+        ok(fmi2ExitInitializationMode(c));
+        for i in 0..5 {
+            ok(fmi2DoStep(c, i as f64 * 0.001, 0.001, fmi2True));
+        }
+        let (_, y) = get_real(c, Y);
+        assert!((y - 2.0 * 0.005).abs() < 1e-15, "after reset the start values apply again: y = {y}");
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn logging_follows_set_debug_logging() {
+    let host = Host::new();
+    unsafe {
+        let c = initialized(&host);
+        ok(fmi2DoStep(c, 0.0, 0.001, fmi2True));
+        assert!(host.logged("stepped"), "loggingOn=true at instantiation logs events");
+        ok(fmi2SetDebugLogging(c, fmi2False, 0, ptr::null()));
+        ok(fmi2DoStep(c, 0.001, 0.001, fmi2True));
+        assert!(!host.logged("stepped"));
+        ok(fmi2SetDebugLogging(c, fmi2True, 1, [c"logStatusWarning".as_ptr()].as_ptr()));
+        ok(fmi2DoStep(c, 0.002, 0.001, fmi2True));
+        assert!(!host.logged("stepped"), "only warnings enabled");
+        ok(fmi2SetDebugLogging(c, fmi2True, 1, [c"logEvents".as_ptr()].as_ptr()));
+        ok(fmi2DoStep(c, 0.003, 0.001, fmi2True));
+        let messages = host.take();
+        assert!(messages.iter().any(|(s, cat, m)| *s == fmi2Status::fmi2OK && cat == "logEvents" && m == "stepped"));
+        assert_eq!(fmi2SetDebugLogging(c, fmi2True, 1, [c"logNoSuchThing".as_ptr()].as_ptr()), fmi2Status::fmi2Error);
+        assert!(host.logged("unknown log category \"logNoSuchThing\""));
+        // errors always reach the logger, and a % in a message is not a format directive
+        ok(fmi2SetDebugLogging(c, fmi2False, 0, ptr::null()));
+        assert_eq!(fmi2SetReal(c, &U, 1, &f64::NAN), fmi2Status::fmi2Error);
+        assert!(host.logged("u = NaN"));
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn fmu_state_round_trips_and_refuses_foreign_buffers() {
+    let host = Host::new();
+    unsafe {
+        let c = initialized(&host);
+        for i in 0..10 {
+            ok(fmi2DoStep(c, i as f64 * 0.01, 0.01, fmi2True));
+        }
+        let mut state: fmi2FMUstate = ptr::null_mut();
+        ok(fmi2GetFMUstate(c, &mut state));
+        let mut size = 0;
+        ok(fmi2SerializedFMUstateSize(c, state, &mut size));
+        let mut buffer = vec![0 as fmi2Byte; size];
+        assert_eq!(fmi2SerializeFMUstate(c, state, buffer.as_mut_ptr(), size - 1), fmi2Status::fmi2Error);
+        assert!(host.logged("too small"));
+        ok(fmi2SerializeFMUstate(c, state, buffer.as_mut_ptr(), size));
+        for i in 10..20 {
+            ok(fmi2DoStep(c, i as f64 * 0.01, 0.01, fmi2True));
+        }
+        let (_, y_continued) = get_real(c, Y);
+        // restore in place and continue: bitwise the same
+        ok(fmi2SetFMUstate(c, state));
+        for i in 10..20 {
+            ok(fmi2DoStep(c, i as f64 * 0.01, 0.01, fmi2True));
+        }
+        assert_eq!(get_real(c, Y).1.to_bits(), y_continued.to_bits());
+        // deserialize into a second instance and continue there
+        let other = initialized(&host);
+        let mut restored: fmi2FMUstate = ptr::null_mut();
+        ok(fmi2DeSerializeFMUstate(other, buffer.as_ptr(), size, &mut restored));
+        ok(fmi2SetFMUstate(other, restored));
+        for i in 10..20 {
+            ok(fmi2DoStep(other, i as f64 * 0.01, 0.01, fmi2True));
+        }
+        assert_eq!(get_real(other, Y).1.to_bits(), y_continued.to_bits());
+        // a state of another instance is refused without being read
+        assert_eq!(fmi2SetFMUstate(c, restored), fmi2Status::fmi2Error);
+        assert!(host.logged("not created by this instance"));
+        // truncated and corrupted buffers are refused
+        let mut junk: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(fmi2DeSerializeFMUstate(c, buffer.as_ptr(), size / 2, &mut junk), fmi2Status::fmi2Error);
+        assert!(host.logged("truncated"));
+        let mut corrupted = buffer.clone();
+        corrupted[size - 10] ^= 1;
+        assert_eq!(fmi2DeSerializeFMUstate(c, corrupted.as_ptr(), size, &mut junk), fmi2Status::fmi2Error);
+        assert!(host.logged("checksum"));
+        assert!(junk.is_null());
+        ok(fmi2FreeFMUstate(c, &mut state));
+        assert!(state.is_null());
+        assert_eq!(fmi2SetFMUstate(c, restored), fmi2Status::fmi2Error);
+        ok(fmi2FreeFMUstate(other, &mut restored));
+        fmi2FreeInstance(other);
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn instances_are_independent() {
+    let host = Host::new();
+    unsafe {
+        let a = initialized(&host);
+        let b = host.instantiate();
+        ok(set_real(b, GAIN, 5.0));
+        ok(fmi2SetupExperiment(b, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        ok(fmi2EnterInitializationMode(b));
+        ok(fmi2ExitInitializationMode(b));
+        ok(set_real(a, U, 1.0));
+        ok(set_real(b, U, -1.0));
+        for i in 0..100 {
+            ok(fmi2DoStep(a, i as f64 * 0.01, 0.01, fmi2True));
+            ok(fmi2DoStep(b, i as f64 * 0.01, 0.01, fmi2True));
+        }
+        assert!((get_real(a, Y).1 - 2.0).abs() < 1e-12);
+        assert!((get_real(b, Y).1 + 5.0).abs() < 1e-12);
+        let mut positive = [0; 2];
+        ok(fmi2GetBoolean(a, &POSITIVE, 1, &mut positive[0]));
+        ok(fmi2GetBoolean(b, &POSITIVE, 1, &mut positive[1]));
+        assert_eq!(positive, [fmi2True, fmi2False]);
+        let mut label: fmi2String = ptr::null();
+        ok(fmi2GetString(a, &LABEL, 1, &mut label));
+        assert_eq!(CStr::from_ptr(label).to_str().unwrap(), "toy");
+        fmi2FreeInstance(a);
+        fmi2FreeInstance(b);
+    }
+}
+
+#[test]
+fn initial_outputs_are_available_in_initialization_mode() {
+    let host = Host::new();
+    unsafe {
+        let c = host.instantiate();
+        assert_eq!(get_real(c, Y).0, fmi2Status::fmi2Error, "no gets before initialization mode");
+        ok(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        ok(fmi2EnterInitializationMode(c));
+        assert_eq!(get_real(c, Y), (fmi2Status::fmi2OK, 0.0));
+        let mut steps = -1;
+        ok(fmi2GetInteger(c, &STEPS, 1, &mut steps));
+        assert_eq!(steps, 0);
+        fmi2FreeInstance(c);
+    }
+}
