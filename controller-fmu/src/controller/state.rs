@@ -1,0 +1,389 @@
+//! The sampled controller: clock, modes, latched target, integrator, in-position timer.
+
+use core::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use super::clock::SampleClock;
+use super::law;
+use super::params::{names, ControllerParams, FmtValue, ParamError, PositionSource};
+
+/// Most sample instants one `step` call may span. 1e7 is 10^4 s at 1 kHz, far beyond any
+/// communication step the plant accepts (<= 1 s); the limit keeps a call's run time
+/// bounded whatever the caller passes.
+pub const MAX_SAMPLES_PER_STEP: f64 = 1.0e7;
+
+/// Controller mode, reported as the integer output `mode`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Mode {
+    /// Before the first sample: both valves at supply.
+    Idle = 0,
+    /// Mode 1: time-optimal bang-bang toward the target (section 4.2, 4.3.1).
+    TimeOptimal = 1,
+    /// Mode 2: relay on the switching function of the chosen scheme (section 4.3.2).
+    Feedback = 2,
+    /// Mode 3 (only with `hold_on_arrival`): in position, both valves at supply until the
+    /// setpoint changes (the lock of section 4.2 j).
+    Holding = 3,
+}
+
+/// Inputs, held (zero-order) over a `step` call. SI: m, m/s, Pa (absolute or gauge: only
+/// p1 - p2 is used).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerInputs {
+    /// Desired position x_d, m.
+    pub target_x: f64,
+    /// Measured piston position x, m.
+    pub x: f64,
+    /// Measured piston velocity v, m/s.
+    pub v: f64,
+    /// Chamber 1 pressure, Pa.
+    pub p1: f64,
+    /// Chamber 2 pressure, Pa.
+    pub p2: f64,
+}
+
+/// What the last processed sample decided.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerOutputs {
+    /// Valve 1 connects chamber 1 to exhaust (false: to supply).
+    pub valve1_to_exhaust: bool,
+    /// Valve 2 connects chamber 2 to exhaust (false: to supply).
+    pub valve2_to_exhaust: bool,
+    /// c: +1 (chamber 1 supply, chamber 2 exhaust), -1 (reverse), 0 (both supply).
+    pub command: i32,
+    /// 0 idle, 1 time-optimal, 2 feedback, 3 holding (see [`Mode`]).
+    pub mode: i32,
+    /// Mode 2: the switching function e of the scheme. Modes 1 and 3: x_d - x.
+    /// Idle: 0.
+    pub error: f64,
+    /// Both in-position bands have held for the hold time.
+    pub in_position: bool,
+}
+
+impl ControllerOutputs {
+    /// Closed mode, idle: the outputs before the first sample.
+    pub const IDLE: ControllerOutputs = ControllerOutputs {
+        valve1_to_exhaust: false,
+        valve2_to_exhaust: false,
+        command: 0,
+        mode: Mode::Idle as i32,
+        error: 0.0,
+        in_position: false,
+    };
+}
+
+/// What one `step` call did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StepReport {
+    /// Sample instants processed in this call. More than one means the caller's step is
+    /// longer than the controller's sample period: every one of them saw the same (held)
+    /// inputs, and only the last one's command is visible.
+    pub samples: u32,
+}
+
+/// A refused `step` call; the controller state is unchanged.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InputError {
+    /// `target.x`, `piston.x`, `piston.v`, `chamber1.p`, `chamber2.p` (not finite),
+    /// `time` (not finite, or so large that the sample period is not resolvable), or
+    /// `stepSize` (negative / not finite, or spanning more than
+    /// [`MAX_SAMPLES_PER_STEP`] sample instants).
+    pub name: &'static str,
+    /// The refused value.
+    pub value: f64,
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = FmtValue(self.value);
+        match self.name {
+            names::TIME if self.value.is_finite() => write!(
+                f,
+                "{} = {v}: too large for the controller's sample period to be resolved",
+                self.name
+            ),
+            names::STEP_SIZE if self.value.is_finite() && self.value >= 0.0 => write!(
+                f,
+                "{} = {v}: spans more than {} controller sample instants",
+                self.name, MAX_SAMPLES_PER_STEP
+            ),
+            names::STEP_SIZE => write!(f, "{} = {v}: must be finite and >= 0", self.name),
+            _ => write!(
+                f,
+                "{} = {v}: must be finite; no valve command issued",
+                self.name
+            ),
+        }
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// The dual-mode on-off position controller of chapters 4 and 5. The whole state is in
+/// this value (clone it or serialize it to save an FMU state); everything is deterministic.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Controller {
+    params: ControllerParams,
+    clock: SampleClock,
+    mode: Mode,
+    /// At least one sample has been processed.
+    started: bool,
+    /// Latched x_d of the current move.
+    target: f64,
+    /// Sign of x_d - x at the start of the move (+1 / -1), used by mode 1.
+    direction: f64,
+    /// Position used at the last sample (measured, or integrated velocity).
+    x_est: f64,
+    /// Velocity and instant of the last sample (trapezoidal integration).
+    v_prev: f64,
+    t_prev: f64,
+    /// First sample of the current unbroken run inside both in-position bands.
+    in_position_since: Option<f64>,
+    outputs: ControllerOutputs,
+    samples_processed: u64,
+}
+
+impl Controller {
+    /// A controller whose first sample is at `start_time` (the FMU's start time). Before
+    /// it, outputs are [`ControllerOutputs::IDLE`]. A non-finite `start_time` is refused
+    /// with `name = "startTime"`.
+    pub fn new(params: ControllerParams, start_time: f64) -> Result<Controller, ParamError> {
+        params.validate()?;
+        if !start_time.is_finite() {
+            return Err(ParamError {
+                name: "startTime",
+                allowed: "range (-inf, inf)".to_string(),
+                value: start_time,
+            });
+        }
+        let period = params.mode2_period();
+        Ok(Controller {
+            params,
+            clock: SampleClock::new(start_time, period),
+            mode: Mode::Idle,
+            started: false,
+            target: 0.0,
+            direction: 1.0,
+            x_est: 0.0,
+            v_prev: 0.0,
+            t_prev: start_time,
+            in_position_since: None,
+            outputs: ControllerOutputs::IDLE,
+            samples_processed: 0,
+        })
+    }
+
+    /// Outputs of the last processed sample ([`ControllerOutputs::IDLE`] before any).
+    pub fn outputs(&self) -> ControllerOutputs {
+        self.outputs
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    /// Current mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// Position the controller used at its last sample (the measured one, or the
+    /// integrated-velocity estimate); `None` before the first sample.
+    pub fn position(&self) -> Option<f64> {
+        self.started.then_some(self.x_est)
+    }
+
+    /// Latched target of the current move; `None` before the first sample.
+    pub fn latched_target(&self) -> Option<f64> {
+        self.started.then_some(self.target)
+    }
+
+    /// The next sample instant not yet processed.
+    pub fn next_sample_time(&self) -> f64 {
+        self.clock.next_instant()
+    }
+
+    /// Current sample period (1 / `mode1.rate` in mode 1, else 1 / `mode2.rate`).
+    pub fn sample_period(&self) -> f64 {
+        self.clock.period()
+    }
+
+    /// Sample instants processed since construction.
+    pub fn samples_processed(&self) -> u64 {
+        self.samples_processed
+    }
+
+    /// Advance from communication point `t` to `t + h`.
+    ///
+    /// Processes, in order, every sample instant t_k not yet processed with
+    /// t_k < t + h (an instant within the clock tolerance of t + h belongs to the next
+    /// call), so normally t <= t_k < t + h. All of them use `inputs` (held over the call).
+    /// An instant at t therefore sees the inputs of time t, and its command is visible in
+    /// [`outputs`](Self::outputs) after this call, i.e. from t + h on. Instants that a
+    /// jump in the caller's time skipped by more than half a sample period are dropped.
+    ///
+    /// Refuses (state unchanged, no new command) any non-finite input, a non-finite `t`,
+    /// a negative or non-finite `h`, or a call spanning more than
+    /// [`MAX_SAMPLES_PER_STEP`] instants. `h == 0` processes nothing. No heap allocation.
+    pub fn step(
+        &mut self,
+        t: f64,
+        h: f64,
+        inputs: &ControllerInputs,
+    ) -> Result<StepReport, InputError> {
+        if !t.is_finite() {
+            return Err(InputError {
+                name: names::TIME,
+                value: t,
+            });
+        }
+        if !(h.is_finite() && h >= 0.0) {
+            return Err(InputError {
+                name: names::STEP_SIZE,
+                value: h,
+            });
+        }
+        let checks = [
+            (names::TARGET_X, inputs.target_x),
+            (names::PISTON_X, inputs.x),
+            (names::PISTON_V, inputs.v),
+            (names::CHAMBER1_P, inputs.p1),
+            (names::CHAMBER2_P, inputs.p2),
+        ];
+        for (name, value) in checks {
+            if !value.is_finite() {
+                return Err(InputError { name, value });
+            }
+        }
+        let end = t + h;
+        let min_period = self.params.mode1_period().min(self.params.mode2_period());
+        if !end.is_finite() || end.abs().max(t.abs()) * 1e-10 > min_period {
+            return Err(InputError {
+                name: names::TIME,
+                value: t,
+            });
+        }
+        let mut clock = self.clock.clone();
+        clock.drop_missed(t);
+        let fastest = self.params.mode1_rate.max(self.params.mode2_rate);
+        if (end - clock.next_instant()) * fastest > MAX_SAMPLES_PER_STEP {
+            return Err(InputError {
+                name: names::STEP_SIZE,
+                value: h,
+            });
+        }
+        self.clock = clock;
+
+        let mut samples: u32 = 0;
+        while self.clock.due_before(end) {
+            let tk = self.clock.next_instant();
+            self.sample(tk, inputs);
+            samples = samples.saturating_add(1);
+            if self.clock.next_instant() <= tk {
+                break; // no float progress; cannot happen within the limits checked above
+            }
+        }
+        Ok(StepReport { samples })
+    }
+
+    /// One sample instant `tk`.
+    fn sample(&mut self, tk: f64, u: &ControllerInputs) {
+        let p = &self.params;
+        self.samples_processed = self.samples_processed.saturating_add(1);
+
+        // Position: measured, or the integrated tachometer of section 3.4.3 / 5.2. The
+        // start is latched from the position input at the first sample; afterwards the
+        // trapezoidal rule over the actual interval t_k - t_{k-1} (which changes with the
+        // mode, as the thesis programme accounted for in section 5.2).
+        let x = match p.position_source {
+            PositionSource::Measured => u.x,
+            PositionSource::IntegratedVelocity if self.started => {
+                self.x_est + (0.5 * self.v_prev + 0.5 * u.v) * (tk - self.t_prev)
+            }
+            PositionSource::IntegratedVelocity => u.x,
+        };
+        self.x_est = x;
+        self.v_prev = u.v;
+        self.t_prev = tk;
+
+        let prev_mode = self.mode;
+        let tol = self.clock.tolerance(tk);
+
+        // A move starts at the first sample and on every setpoint change beyond the
+        // tolerance, against the latched target.
+        let new_move = !self.started || (u.target_x - self.target).abs() > p.target_tolerance;
+        self.started = true;
+        if new_move {
+            self.target = u.target_x;
+            self.in_position_since = None;
+            let d = self.target - x;
+            if d.abs() <= p.x_tolerance {
+                // Already inside the position band: no time-optimal phase, straight to
+                // the regulating mode 2.
+                self.mode = Mode::Feedback;
+            } else {
+                self.mode = Mode::TimeOptimal;
+                self.direction = if d > 0.0 { 1.0 } else { -1.0 };
+            }
+        }
+        let x_d = self.target;
+        let remaining = x_d - x;
+
+        let mut command = 0;
+        let mut error = remaining;
+        if self.mode == Mode::TimeOptimal {
+            if law::reached_target(remaining, self.direction)
+                || law::on_switching_curve(p.k_sw, remaining, u.v, self.direction)
+            {
+                self.mode = Mode::Feedback; // decided by mode 2 at this same sample
+            } else {
+                command = self.direction as i32;
+            }
+        }
+        if self.mode == Mode::Feedback {
+            let e = law::switching_function(p.scheme, p.tau_c, p.k_p, x_d, x, u.v, u.p1, u.p2);
+            command = law::relay(e);
+            error = e;
+        }
+
+        // In-position monitor (section 4.2 j): both bands, continuously, for hold_time.
+        let inside = remaining.abs() <= p.x_tolerance && u.v.abs() <= p.v_tolerance;
+        let in_position = if inside {
+            let since = *self.in_position_since.get_or_insert(tk);
+            tk - since >= p.hold_time - tol
+        } else {
+            self.in_position_since = None;
+            false
+        };
+
+        if p.hold_on_arrival && in_position && self.mode != Mode::Holding {
+            self.mode = Mode::Holding;
+        }
+        if self.mode == Mode::Holding {
+            command = 0;
+            error = remaining;
+        }
+
+        if new_move || self.mode != prev_mode {
+            let period = match self.mode {
+                Mode::TimeOptimal => p.mode1_period(),
+                _ => p.mode2_period(),
+            };
+            self.clock.reanchor(tk, period);
+        } else {
+            self.clock.advance();
+        }
+
+        let (valve1_to_exhaust, valve2_to_exhaust) = law::valves(command);
+        self.outputs = ControllerOutputs {
+            valve1_to_exhaust,
+            valve2_to_exhaust,
+            command,
+            mode: self.mode as i32,
+            error,
+            in_position,
+        };
+    }
+}
