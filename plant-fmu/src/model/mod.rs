@@ -1,1 +1,422 @@
-//! Plant physics, no FMI.
+//! Plant physics of the on-off valve pneumatic actuator (thesis chapter 3), no FMI.
+//!
+//! * [`params`]: parameters, defaults (Table 4.2) and validation.
+//! * [`valve`]: Sanville orifice flow (eqs 10-11) with a laminar band, and the command delay line.
+//! * [`chamber`]: polytropic chamber pressure dynamics (eqs 1-7).
+//! * [`supply`]: falling supply pressure (section 3.5.1).
+//! * [`friction`]: sliding friction (eqs 13, 16, C_FV switch of 3.6.1), stick state, brake (5.7).
+//! * [`load`]: driving force and end stops.
+//! * [`sensor`]: quantisation of Table 3.1.
+//! * [`integrator`]: adaptive Dormand-Prince with breakpoints and state events.
+//!
+//! The continuous state is x, v, p1, p2 and the integrated valve mass of each chamber;
+//! the discrete state is the motion mode (stuck, or sliding in a direction), the
+//! valve delay lines, the C_FV reversal latch, the external force and the proposed
+//! step size. Everything is plain data, so `Clone` and serde give exact snapshots
+//! and a restored plant continues bit-identically.
+
+pub mod chamber;
+pub mod friction;
+pub mod integrator;
+pub mod load;
+pub mod params;
+pub mod sensor;
+pub mod supply;
+pub mod valve;
+
+pub use integrator::IntegrationError;
+pub use params::{ParamError, PlantParams};
+
+use friction::{FrictionCoefficients, FrictionState};
+use integrator::{HybridSystem, SolverSettings, SolverState};
+use serde::{Deserialize, Serialize};
+use valve::{OrificeGas, ValvePair};
+
+/// Index of each continuous state.
+const X: usize = 0;
+const V: usize = 1;
+const P1: usize = 2;
+const P2: usize = 3;
+const M1: usize = 4;
+const M2: usize = 5;
+const N_STATES: usize = 6;
+
+/// Motion mode of piston and load.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Motion {
+    /// At rest, held by static friction or by an end stop.
+    Stuck,
+    /// Sliding in direction `dir` (+1 toward x = L, -1 toward the bump stop).
+    Sliding { dir: i8 },
+}
+
+/// Everything except the continuous state and time: what the right-hand side needs.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Core {
+    params: PlantParams,
+    start_time: f64,
+    motion: Motion,
+    valves: ValvePair,
+    friction: FrictionState,
+    external_force: f64,
+}
+
+/// Derived quantities at one state.
+#[derive(Clone, Copy, Debug)]
+struct Eval {
+    supply_p: f64,
+    mdot: [f64; 2],
+    a: f64,
+    friction: f64,
+    deriv: [f64; N_STATES],
+}
+
+impl Core {
+    fn coefficients(&self) -> FrictionCoefficients {
+        let p = &self.params;
+        FrictionCoefficients {
+            coulomb: p.coulomb_friction,
+            viscous: p.viscous_friction,
+            viscous_reversed: p.viscous_friction_reversed,
+            acceleration: p.acceleration_friction,
+            pressure: p.pressure_friction,
+            static_friction: p.static_friction,
+            brake_coulomb: p.brake_coulomb,
+            brake_static: p.brake_static,
+            brake_viscous: p.brake_viscous,
+        }
+    }
+
+    fn gas(&self) -> OrificeGas {
+        let p = &self.params;
+        OrificeGas {
+            b: p.critical_pressure_ratio,
+            laminar_band: p.laminar_band,
+            gas_constant: p.gas_constant,
+            temperature: p.temperature,
+        }
+    }
+
+    fn supply_pressure(&self, t: f64) -> f64 {
+        let p = &self.params;
+        supply::supply_pressure(p.supply_pressure, p.supply_pressure_rate, p.exhaust_pressure, t - self.start_time)
+    }
+
+    fn drive(&self, y: &[f64; N_STATES]) -> f64 {
+        load::drive_force(self.params.piston_area, y[P1].max(0.0), y[P2].max(0.0), self.external_force)
+    }
+
+    fn evaluate(&self, t: f64, y: &[f64; N_STATES]) -> Eval {
+        let p = &self.params;
+        let gas = self.gas();
+        let supply_p = self.supply_pressure(t);
+        let (p1, p2) = (y[P1].max(0.0), y[P2].max(0.0));
+        let valves = self.valves.effective();
+        let flow = |to_exhaust: bool, p_ch: f64| {
+            if to_exhaust {
+                valve::mass_flow_into_chamber(p.exhaust_pressure, p_ch, p.exhaust_orifice_area, &gas)
+            } else {
+                valve::mass_flow_into_chamber(supply_p, p_ch, p.supply_orifice_area, &gas)
+            }
+        };
+        let mdot = [flow(valves[0], p1), flow(valves[1], p2)];
+
+        let drive = self.drive(y);
+        let (v, a, friction) = match self.motion {
+            Motion::Stuck => {
+                // Static friction balances the drive, except the part an end stop takes.
+                let x = y[X];
+                let into_stop = (x <= 0.0 && drive < 0.0) || (x >= p.stroke && drive > 0.0);
+                (0.0, 0.0, if into_stop { 0.0 } else { drive })
+            }
+            Motion::Sliding { dir } => {
+                let (a, fr) = self.coefficients().sliding(&self.friction, p.mass, drive, dir, y[V], p1 - p2);
+                (y[V], a, fr)
+            }
+        };
+
+        let vol = chamber::volumes(y[X], p.piston_area, p.stroke, p.dead_volume1, p.dead_volume2);
+        let dvol = chamber::volume_rates(v, p.piston_area);
+        let rate = |i: usize, pr: f64| {
+            chamber::pressure_rate(p.polytropic_exponent, p.gas_constant, p.temperature, vol[i], pr, mdot[i], dvol[i])
+        };
+        let deriv = [v, a, rate(0, p1), rate(1, p2), mdot[0], mdot[1]];
+        Eval { supply_p, mdot, a, friction, deriv }
+    }
+
+    /// Decide the mode of a piston at rest (v = 0) at state `y`: slide if the drive
+    /// beats the break-away force in a direction not blocked by a stop, else stuck.
+    fn resolve_at_rest(&mut self, y: &mut [f64; N_STATES]) {
+        let p = &self.params;
+        y[V] = 0.0;
+        let drive = self.drive(y);
+        let breakaway = self.coefficients().breakaway(y[P1].max(0.0) - y[P2].max(0.0));
+        for dir in [1i8, -1] {
+            if load::direction_allowed(y[X], p.stroke, dir) && f64::from(dir) * drive > breakaway {
+                self.motion = Motion::Sliding { dir };
+                self.friction.start_motion(dir);
+                return;
+            }
+        }
+        self.motion = Motion::Stuck;
+    }
+
+    fn settings(&self) -> SolverSettings {
+        SolverSettings { tolerance: self.params.tolerance, max_step: self.params.max_step }
+    }
+}
+
+impl HybridSystem<N_STATES> for Core {
+    fn rhs(&self, t: f64, y: &[f64; N_STATES]) -> [f64; N_STATES] {
+        self.evaluate(t, y).deriv
+    }
+
+    fn guard(&self, _t: f64, y: &[f64; N_STATES]) -> f64 {
+        let p = &self.params;
+        match self.motion {
+            Motion::Stuck => {
+                // Margin to break-away in the most loaded allowed direction.
+                let drive = self.drive(y);
+                let breakaway = self.coefficients().breakaway(y[P1].max(0.0) - y[P2].max(0.0));
+                let mut worst = f64::INFINITY;
+                for dir in [1i8, -1] {
+                    if load::direction_allowed(y[X], p.stroke, dir) {
+                        worst = worst.min(breakaway - f64::from(dir) * drive);
+                    }
+                }
+                worst
+            }
+            Motion::Sliding { dir } => {
+                // Velocity must keep its direction and the stop ahead must not be passed.
+                let s = f64::from(dir);
+                (s * y[V]).min(load::gap_ahead(y[X], p.stroke, dir))
+            }
+        }
+    }
+
+    fn on_event(&mut self, _t: f64, y: &mut [f64; N_STATES]) {
+        if let Motion::Sliding { dir } = self.motion {
+            if load::gap_ahead(y[X], self.params.stroke, dir) <= 0.0 {
+                // Inelastic impact: no penetration, velocity lost.
+                y[X] = load::stop_ahead(self.params.stroke, dir);
+            }
+        }
+        // A reversal located right next to a stop may leave x a rounding error beyond it.
+        y[X] = y[X].clamp(0.0, self.params.stroke);
+        self.resolve_at_rest(y);
+    }
+
+    fn next_breakpoint(&self, t: f64) -> f64 {
+        let p = &self.params;
+        let mut next = self.valves.next_change_time().unwrap_or(f64::INFINITY);
+        if let Some(dt) = supply::clamp_elapsed_time(p.supply_pressure, p.supply_pressure_rate, p.exhaust_pressure) {
+            let tc = self.start_time + dt;
+            if tc > t {
+                next = next.min(tc);
+            }
+        }
+        next
+    }
+
+    fn apply_due(&mut self, t: f64) {
+        self.valves.apply_due(t);
+    }
+
+    fn error_scale(&self) -> [f64; N_STATES] {
+        let p = &self.params;
+        let p_ref = p.supply_pressure.max(p.p1_initial).max(p.p2_initial).max(p.exhaust_pressure);
+        let v_total = p.dead_volume1 + p.dead_volume2 + p.piston_area * p.stroke;
+        let m_ref = chamber::gas_mass(p_ref, v_total, p.gas_constant, p.temperature);
+        [p.stroke, 1.0, p_ref, p_ref, m_ref, m_ref]
+    }
+
+    fn project(&self, y: &mut [f64; N_STATES]) {
+        y[P1] = y[P1].max(0.0);
+        y[P2] = y[P2].max(0.0);
+    }
+}
+
+/// The pneumatic actuator plant: parameters plus full state.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Plant {
+    core: Core,
+    time: f64,
+    state: [f64; N_STATES],
+    solver: SolverState,
+}
+
+/// Outputs at the plant's current time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantOutputs {
+    /// Piston position, m (0 at the bump stop).
+    pub x: f64,
+    /// Piston velocity, m/s.
+    pub v: f64,
+    /// Piston acceleration, m/s^2.
+    pub a: f64,
+    /// Chamber 1 pressure, Pa abs.
+    pub p1: f64,
+    /// Chamber 2 pressure, Pa abs.
+    pub p2: f64,
+    /// p1 - p2, Pa.
+    pub dp: f64,
+    /// Total friction force incl. brake, N, signed so that m a = A dp + F_ext - friction
+    /// (positive while moving toward +x; at rest the static friction that holds the piston,
+    /// zero for the part an end stop carries).
+    pub friction: f64,
+    /// Net mass flow into chamber 1, kg/s.
+    pub mdot1: f64,
+    /// Net mass flow into chamber 2, kg/s.
+    pub mdot2: f64,
+    /// Supply pressure, Pa abs.
+    pub supply_p: f64,
+    /// Piston held at rest (static friction or end stop).
+    pub stuck: bool,
+    /// Quantised position reading (Table 3.1), m.
+    pub sensor_x: f64,
+    /// Quantised velocity reading, m/s.
+    pub sensor_v: f64,
+    /// Quantised chamber 1 pressure reading, Pa abs.
+    pub sensor_p1: f64,
+    /// Quantised chamber 2 pressure reading, Pa abs.
+    pub sensor_p2: f64,
+}
+
+impl Plant {
+    /// Validate `params` and build the plant at rest at `start_time`: both valves at supply
+    /// (closed mode), velocity 0, stuck unless the initial forces beat static friction.
+    pub fn new(params: PlantParams, start_time: f64) -> Result<Plant, ParamError> {
+        params.validate()?;
+        if !start_time.is_finite() {
+            return Err(ParamError { name: "startTime", allowed: "finite".into(), value: start_time });
+        }
+        let state = [params.x0, 0.0, params.p1_initial, params.p2_initial, 0.0, 0.0];
+        let mut core = Core {
+            params,
+            start_time,
+            motion: Motion::Stuck,
+            valves: ValvePair::new(),
+            friction: FrictionState::default(),
+            external_force: 0.0,
+        };
+        let mut state = state;
+        core.resolve_at_rest(&mut state);
+        Ok(Plant { core, time: start_time, state, solver: SolverState::default() })
+    }
+
+    /// Parameters the plant was built with.
+    pub fn params(&self) -> &PlantParams {
+        &self.core.params
+    }
+
+    /// Current time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Current motion mode.
+    pub fn motion(&self) -> Motion {
+        self.core.motion
+    }
+
+    /// Has the motion reversed at least once (C_FV switched to its reversed value)?
+    pub fn friction_reversed(&self) -> bool {
+        self.core.friction.reversed
+    }
+
+    /// Valve positions in effect now (true = chamber to exhaust).
+    pub fn valve_positions(&self) -> [bool; 2] {
+        self.core.valves.effective()
+    }
+
+    /// Delay lines of both valves (pending changes), for inspection.
+    pub fn valves(&self) -> &ValvePair {
+        &self.core.valves
+    }
+
+    /// New valve commands at the plant's current time (true = chamber to exhaust, false =
+    /// chamber to supply); delays applied internally; a call with unchanged commands is a no-op.
+    pub fn command_valves(&mut self, valve1_to_exhaust: bool, valve2_to_exhaust: bool) {
+        let p = &self.core.params;
+        let (first, switch) = (p.first_actuation_delay, p.switching_delay);
+        self.core.valves.command(self.time, [valve1_to_exhaust, valve2_to_exhaust], first, switch);
+    }
+
+    /// External force on the load, N, positive toward +x. Non-finite values are ignored
+    /// (the previous force stays). A piston at rest is re-checked for break-away at once.
+    pub fn set_external_force(&mut self, force: f64) {
+        if !force.is_finite() || force == self.core.external_force {
+            return;
+        }
+        self.core.external_force = force;
+        if self.core.motion == Motion::Stuck {
+            self.core.resolve_at_rest(&mut self.state);
+        }
+    }
+
+    /// External force in effect, N.
+    pub fn external_force(&self) -> f64 {
+        self.core.external_force
+    }
+
+    /// Integrate from `self.time()` to `t_end` (t_end >= time; equal is a no-op). On error
+    /// the plant is left unchanged.
+    pub fn advance_to(&mut self, t_end: f64) -> Result<(), IntegrationError> {
+        self.advance_with_stats(t_end).map(|_| ())
+    }
+
+    /// As [`Plant::advance_to`], returning the integrator's work counters.
+    pub fn advance_with_stats(&mut self, t_end: f64) -> Result<integrator::Stats, IntegrationError> {
+        if t_end == self.time {
+            return Ok(integrator::Stats::default());
+        }
+        let mut core = self.core.clone();
+        let (mut t, mut y, mut memory) = (self.time, self.state, self.solver);
+        let settings = core.settings();
+        let stats = integrator::advance(&mut core, &mut t, &mut y, &mut memory, &settings, t_end)?;
+        self.core = core;
+        self.time = t;
+        self.state = y;
+        self.solver = memory;
+        Ok(stats)
+    }
+
+    /// Outputs consistent with the state at `self.time()`.
+    pub fn outputs(&self) -> PlantOutputs {
+        let y = &self.state;
+        let e = self.core.evaluate(self.time, y);
+        let [sx, sv, sp1, sp2] = sensor::readings(y[X], y[V], y[P1], y[P2]);
+        PlantOutputs {
+            x: y[X],
+            v: y[V],
+            a: e.a,
+            p1: y[P1],
+            p2: y[P2],
+            dp: y[P1] - y[P2],
+            friction: e.friction,
+            mdot1: e.mdot[0],
+            mdot2: e.mdot[1],
+            supply_p: e.supply_p,
+            stuck: self.core.motion == Motion::Stuck,
+            sensor_x: sx,
+            sensor_v: sv,
+            sensor_p1: sp1,
+            sensor_p2: sp2,
+        }
+    }
+
+    /// Gas mass in each chamber, p V / (R T), kg.
+    pub fn chamber_gas_masses(&self) -> [f64; 2] {
+        let p = &self.core.params;
+        let vol = chamber::volumes(self.state[X], p.piston_area, p.stroke, p.dead_volume1, p.dead_volume2);
+        [
+            chamber::gas_mass(self.state[P1], vol[0], p.gas_constant, p.temperature),
+            chamber::gas_mass(self.state[P2], vol[1], p.gas_constant, p.temperature),
+        ]
+    }
+
+    /// Cumulative integral of each valve's net mass flow into its chamber since start, kg.
+    pub fn integrated_valve_mass(&self) -> [f64; 2] {
+        [self.state[M1], self.state[M2]]
+    }
+}

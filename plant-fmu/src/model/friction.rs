@@ -1,0 +1,163 @@
+//! Friction of actuator, load and optional brake.
+//!
+//! While sliding in direction s = sign(v) (eq 12, 13 and 16 of sections 3.3.3 and
+//! 3.6.1, plus the brake of section 5.7):
+//!
+//! F_f = s (F_C + F_C,brake + C_FP |p1 - p2|) + (C_FV + C_V,brake) v + s C_FA |a|
+//!
+//! (the viscous part is written as C v, equal to s C |v| while sliding, so the
+//! force stays smooth when a trial integration stage looks just past v = 0; the
+//! event logic never lets the accepted motion continue past a zero of v).
+//!
+//! The acceleration term would make m a = F_drive - F_f an algebraic loop. It is
+//! solved in closed form: with G = F_drive - s F_0 - C v,
+//! m a + s C_FA |a| = G. For C_FA < m the left side is strictly increasing in a,
+//! so a has the sign of G and a = G / (m + s C_FA sign(G)) (case a >= 0 and case
+//! a < 0 of the equation; no iteration).
+//!
+//! C_FV switches from its first-stroke value to its "reversed" value at the first
+//! reversal of the motion (section 3.6.1: 75 N s/m for the first stroke "followed
+//! by a change ... to 375 N s/m for all subsequent motion", SIM12, Table 4.2). The
+//! flag is latched: it never clears during a run, as in the thesis, where the high
+//! value models the seal/load behaviour during the rapid switching of point to
+//! point positioning. A new plant instance starts with the first-stroke value.
+//!
+//! At rest (Karnopp-type stick state) the piston stays stuck while the driving
+//! force is at most the break-away force
+//! F_break = max(F_static, F_C) + max(F_static,brake, F_C,brake) + C_FP |p1 - p2|:
+//! each static value is at least its own Coulomb value so that the kinetic friction
+//! at v = 0 can never exceed the break-away force (which would chatter), and the
+//! pressure-dependent seal friction applies at rest as in motion.
+
+use serde::{Deserialize, Serialize};
+
+/// Friction coefficients, copied from the plant parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrictionCoefficients {
+    pub coulomb: f64,
+    pub viscous: f64,
+    pub viscous_reversed: f64,
+    pub acceleration: f64,
+    pub pressure: f64,
+    pub static_friction: f64,
+    pub brake_coulomb: f64,
+    pub brake_static: f64,
+    pub brake_viscous: f64,
+}
+
+/// Discrete friction state: has the motion reversed yet, and the last direction.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct FrictionState {
+    /// Latched after the first reversal of motion (C_FV -> C_FV_reversed).
+    pub reversed: bool,
+    /// Direction of the last motion, 0 before any motion.
+    pub last_direction: i8,
+}
+
+impl FrictionState {
+    /// Record the start of sliding in direction `dir` (+1 / -1).
+    pub fn start_motion(&mut self, dir: i8) {
+        if self.last_direction != 0 && dir != self.last_direction {
+            self.reversed = true;
+        }
+        self.last_direction = dir;
+    }
+}
+
+impl FrictionCoefficients {
+    /// Viscous coefficient in effect (actuator + brake), N s/m.
+    pub fn viscous_total(&self, state: &FrictionState) -> f64 {
+        let c = if state.reversed { self.viscous_reversed } else { self.viscous };
+        c + self.brake_viscous
+    }
+
+    /// Velocity-independent sliding friction magnitude, N.
+    pub fn kinetic_base(&self, dp: f64) -> f64 {
+        self.coulomb + self.brake_coulomb + self.pressure * dp.abs()
+    }
+
+    /// Break-away force magnitude at rest, N.
+    pub fn breakaway(&self, dp: f64) -> f64 {
+        self.static_friction.max(self.coulomb)
+            + self.brake_static.max(self.brake_coulomb)
+            + self.pressure * dp.abs()
+    }
+
+    /// Acceleration and signed friction force while sliding in `dir` (+1 / -1) with
+    /// velocity `v`, driving force `drive` (N, +x) and pressure difference `dp`.
+    /// Returns `(a, friction)` with `mass * a = drive - friction`.
+    pub fn sliding(&self, state: &FrictionState, mass: f64, drive: f64, dir: i8, v: f64, dp: f64) -> (f64, f64) {
+        let s = f64::from(dir);
+        let f0 = s * self.kinetic_base(dp) + self.viscous_total(state) * v;
+        let g = drive - f0;
+        let a = if g == 0.0 { 0.0 } else { g / (mass + s * self.acceleration * g.signum()) };
+        (a, f0 + s * self.acceleration * a.abs())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn coeffs(c_fa: f64) -> FrictionCoefficients {
+        FrictionCoefficients {
+            coulomb: 22.0,
+            viscous: 75.0,
+            viscous_reversed: 375.0,
+            acceleration: c_fa,
+            pressure: 30e-5,
+            static_friction: 22.0,
+            brake_coulomb: 250.0,
+            brake_static: 300.0,
+            brake_viscous: 10.0,
+        }
+    }
+
+    #[test]
+    fn closed_form_satisfies_implicit_equation() {
+        let st = FrictionState::default();
+        for &c_fa in &[0.0, 10.0, 36.0] {
+            let c = coeffs(c_fa);
+            for &dir in &[1i8, -1] {
+                for &drive in &[-2000.0, -300.0, 0.0, 150.0, 900.0, 3000.0] {
+                    for &v in &[0.0, 0.05 * f64::from(dir), 0.6 * f64::from(dir)] {
+                        let dp = 1.2e5;
+                        let (a, fr) = c.sliding(&st, 37.0, drive, dir, v, dp);
+                        // m a = drive - F_f with F_f = s(F0 + C_FV|v| + C_FA|a| + C_FP|dp|).
+                        let s = f64::from(dir);
+                        let ff = s * (22.0 + 250.0 + (75.0 + 10.0) * v.abs() + c_fa * a.abs() + 30e-5 * dp);
+                        assert!((fr - ff).abs() < 1e-9, "{fr} {ff}");
+                        assert!((37.0 * a - (drive - ff)).abs() < 1e-9);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn reversal_latches() {
+        let mut s = FrictionState::default();
+        let c = coeffs(0.0);
+        s.start_motion(1);
+        assert!(!s.reversed);
+        s.start_motion(1);
+        assert!(!s.reversed);
+        assert_eq!(c.viscous_total(&s), 85.0);
+        s.start_motion(-1);
+        assert!(s.reversed);
+        s.start_motion(1);
+        assert!(s.reversed);
+        assert_eq!(c.viscous_total(&s), 385.0);
+    }
+
+    #[test]
+    fn breakaway_never_below_kinetic() {
+        let mut c = coeffs(0.0);
+        c.static_friction = 0.0;
+        c.brake_static = 0.0;
+        for dp in [0.0, 1e5, -3e5] {
+            assert!(c.breakaway(dp) >= c.kinetic_base(dp));
+        }
+        assert_eq!(coeffs(0.0).breakaway(0.0), 322.0);
+    }
+}

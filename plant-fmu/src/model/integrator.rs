@@ -1,0 +1,390 @@
+//! Adaptive integration of a hybrid (piecewise smooth) system.
+//!
+//! Choice: Dormand-Prince 5(4) with local extrapolation and a standard I-controller
+//! on the step size. Reasons: the plant is not stiff with physical parameters (the
+//! fastest chamber mode, a few kHz with the default laminar band, sets steps of
+//! ~0.3-1 ms), the right-hand side is cheap, and an explicit embedded pair gives
+//! tolerance-controlled accuracy that is independent of how the caller splits the
+//! interval (the proposed step size is carried over between calls and a step
+//! clipped to a call boundary does not shrink it). A fixed sub-step would either
+//! be wasteful or make results depend on the communication step.
+//!
+//! Hybrid handling, all without heap allocation:
+//! * Breakpoints known in advance (valve switch instants from the delay line, the
+//!   kink of the supply clamp, the end of the call) are hit exactly: a step is
+//!   clipped to land on them and discrete changes are applied there.
+//! * State events (velocity reversal / stop, end-stop impact, break-away) are
+//!   described by one guard function of the current mode that is >= 0 while the
+//!   mode is valid. When an accepted step ends with the guard < 0, the crossing is
+//!   bracketed by bisection on the step length, re-integrating from the step start
+//!   with a single Dormand-Prince step (accurate, because it is shorter than an
+//!   accepted step), down to [`EVENT_TIME_TOLERANCE`]. The state just after the
+//!   crossing is handed to the system's event handler.
+//! * Each call has a bounded number of iterations and a minimum step size; any
+//!   non-finite state or an exhausted budget is reported as an error, never a panic.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Width of the final bracket around a state event, s.
+pub const EVENT_TIME_TOLERANCE: f64 = 1e-11;
+/// Step-size proposal used for the first step ever.
+pub const INITIAL_STEP: f64 = 1e-5;
+/// Loop iterations (steps, rejections, events) allowed per call, in addition to
+/// [`ITERATIONS_PER_MAX_STEP`] per `max_step` of the interval.
+pub const BASE_ITERATION_BUDGET: u64 = 1_000_000;
+/// Extra budget per `max_step` of the interval.
+pub const ITERATIONS_PER_MAX_STEP: u64 = 200;
+
+/// Integration failure (non-finite state, step-size collapse, exhausted budget, bad time).
+#[derive(Clone, Debug, PartialEq)]
+pub struct IntegrationError {
+    /// What went wrong.
+    pub message: String,
+    /// Time at which it went wrong, s.
+    pub time: f64,
+}
+
+impl fmt::Display for IntegrationError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "integration failed at t = {} s: {}", self.time, self.message)
+    }
+}
+
+impl std::error::Error for IntegrationError {}
+
+/// A piecewise smooth system with discrete modes.
+pub trait HybridSystem<const N: usize> {
+    /// dy/dt in the current mode.
+    fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N];
+    /// >= 0 while the current mode is valid; negative once a state event has happened.
+    fn guard(&self, t: f64, y: &[f64; N]) -> f64;
+    /// Handle a state event at (t, y) (just past the crossing). Must leave the system in
+    /// a mode whose guard at (t, y) is >= 0.
+    fn on_event(&mut self, t: f64, y: &mut [f64; N]);
+    /// Next scheduled discontinuity strictly after `t`, or infinity.
+    fn next_breakpoint(&self, t: f64) -> f64;
+    /// Apply discrete changes scheduled at or before `t`.
+    fn apply_due(&mut self, t: f64);
+    /// Typical magnitudes for the absolute part of the error control.
+    fn error_scale(&self) -> [f64; N];
+    /// Keep the state in its physical domain (e.g. pressures >= 0).
+    fn project(&self, y: &mut [f64; N]);
+}
+
+/// Tolerance and step limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolverSettings {
+    pub tolerance: f64,
+    pub max_step: f64,
+}
+
+/// Integrator memory carried between calls (part of the plant state, so a restored
+/// plant continues bit-identically).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolverState {
+    /// Proposed size of the next step, s.
+    pub step: f64,
+}
+
+impl Default for SolverState {
+    fn default() -> Self {
+        SolverState { step: INITIAL_STEP }
+    }
+}
+
+/// Work done by one call.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    pub accepted: u64,
+    pub rejected: u64,
+    pub events: u64,
+}
+
+// Dormand-Prince 5(4) tableau.
+const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+];
+/// 5th-order minus 4th-order weights.
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+
+/// One Dormand-Prince step of size `h`: (5th-order solution, error estimate).
+pub fn dp_step<S: HybridSystem<N>, const N: usize>(sys: &S, t: f64, y: &[f64; N], h: f64) -> ([f64; N], [f64; N]) {
+    let mut k = [[0.0; N]; 7];
+    k[0] = sys.rhs(t, y);
+    let stage_state = |k: &[[f64; N]; 7], s: usize| {
+        let mut ys = *y;
+        for (j, kj) in k.iter().enumerate().take(s) {
+            let a = A[s][j];
+            if a != 0.0 {
+                for i in 0..N {
+                    ys[i] += h * a * kj[i];
+                }
+            }
+        }
+        ys
+    };
+    for s in 1..6 {
+        let ys = stage_state(&k, s);
+        k[s] = sys.rhs(t + C[s] * h, &ys);
+    }
+    // Row 7 of A holds the 5th-order weights; stage 7 is evaluated there (FSAL point).
+    let y5 = stage_state(&k, 6);
+    k[6] = sys.rhs(t + h, &y5);
+    let mut err = [0.0; N];
+    for (i, e_i) in err.iter_mut().enumerate() {
+        let mut e = 0.0;
+        for (st, ks) in k.iter().enumerate() {
+            e += E[st] * ks[i];
+        }
+        *e_i = h * e;
+    }
+    (y5, err)
+}
+
+fn error_norm<const N: usize>(y0: &[f64; N], y1: &[f64; N], err: &[f64; N], scale: &[f64; N], tol: f64) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..N {
+        let sc = tol * (scale[i] + y0[i].abs().max(y1[i].abs()));
+        let r = err[i] / sc;
+        sum += r * r;
+    }
+    (sum / N as f64).sqrt()
+}
+
+fn all_finite<const N: usize>(y: &[f64; N]) -> bool {
+    y.iter().all(|v| v.is_finite())
+}
+
+/// Advance `sys` with state (`t`, `y`) to exactly `t_end`. On error, `t`/`y` hold the
+/// last good state (callers that need atomicity work on a copy).
+pub fn advance<S: HybridSystem<N>, const N: usize>(
+    sys: &mut S,
+    t: &mut f64,
+    y: &mut [f64; N],
+    memory: &mut SolverState,
+    settings: &SolverSettings,
+    t_end: f64,
+) -> Result<Stats, IntegrationError> {
+    let fail = |message: String, time: f64| Err(IntegrationError { message, time });
+    if !t_end.is_finite() {
+        return fail(format!("end time {} is not finite", t_end), *t);
+    }
+    if t_end < *t {
+        return fail(format!("end time {} is before the current time", t_end), *t);
+    }
+    if !all_finite(y) {
+        return fail("state is not finite".into(), *t);
+    }
+    let mut stats = Stats::default();
+    let spans = ((t_end - *t) / settings.max_step).ceil().min(1e12) as u64;
+    let budget = BASE_ITERATION_BUDGET.saturating_add(spans.saturating_mul(ITERATIONS_PER_MAX_STEP));
+    let mut iterations: u64 = 0;
+    let mut h_prop = if memory.step.is_finite() && memory.step > 0.0 { memory.step } else { INITIAL_STEP };
+    let scale = sys.error_scale();
+
+    loop {
+        sys.apply_due(*t);
+        if sys.guard(*t, y) < 0.0 {
+            // An event is already due at the start (e.g. a force changed discontinuously).
+            stats.events += 1;
+            sys.on_event(*t, y);
+            sys.project(y);
+        }
+        if *t >= t_end {
+            break;
+        }
+        iterations += 1;
+        if iterations > budget {
+            memory.step = h_prop;
+            return fail(format!("iteration budget of {} exhausted", budget), *t);
+        }
+
+        let t_bp = sys.next_breakpoint(*t).min(t_end);
+        let h_max = h_prop.min(settings.max_step);
+        let (h, clipped) = if *t + h_max >= t_bp { (t_bp - *t, true) } else { (h_max, false) };
+        let (y_new, err) = dp_step(sys, *t, y, h);
+        let norm = if all_finite(&y_new) && all_finite(&err) {
+            error_norm(y, &y_new, &err, &scale, settings.tolerance)
+        } else {
+            f64::INFINITY
+        };
+
+        if norm <= 1.0 {
+            stats.accepted += 1;
+            let t_new = if clipped { t_bp } else { *t + h };
+            let grow = if norm == 0.0 { 5.0 } else { (0.9 * norm.powf(-0.2)).clamp(0.2, 5.0) };
+            let h_next = (h * grow).min(settings.max_step);
+            // A step shortened to land on a breakpoint says little about the step size the
+            // solution allows; keep the previous proposal unless the error asks for less.
+            h_prop = if !clipped {
+                h_next
+            } else if grow < 1.0 {
+                h_next.min(h_prop)
+            } else {
+                h_prop
+            };
+
+            let mut y_new = y_new;
+            sys.project(&mut y_new);
+            if sys.guard(t_new, &y_new) < 0.0 {
+                let (te, ye) = locate_event(sys, *t, y, h, t_new, y_new);
+                *t = te;
+                *y = ye;
+                sys.project(y);
+                stats.events += 1;
+                sys.on_event(*t, y);
+                sys.project(y);
+            } else {
+                *t = t_new;
+                *y = y_new;
+            }
+            if !all_finite(y) {
+                memory.step = h_prop;
+                return fail("state became non-finite".into(), *t);
+            }
+        } else {
+            stats.rejected += 1;
+            let shrink = if norm.is_finite() { (0.9 * norm.powf(-0.2)).clamp(0.1, 0.9) } else { 0.25 };
+            h_prop = h * shrink;
+            let h_min = 1e-14 * t.abs().max(1.0);
+            if h_prop < h_min {
+                memory.step = INITIAL_STEP;
+                return fail(format!("step size collapsed below {} s (error norm {})", h_min, norm), *t);
+            }
+        }
+    }
+    memory.step = h_prop;
+    Ok(stats)
+}
+
+/// Bisect the step length for the guard crossing; returns the state just past it.
+fn locate_event<S: HybridSystem<N>, const N: usize>(
+    sys: &S,
+    t0: f64,
+    y0: &[f64; N],
+    h: f64,
+    t_end: f64,
+    y_end: [f64; N],
+) -> (f64, [f64; N]) {
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    let (mut t_hi, mut y_hi) = (t_end, y_end);
+    let mut iter = 0;
+    while (hi - lo) * h > EVENT_TIME_TOLERANCE && iter < 200 {
+        iter += 1;
+        let mid = 0.5 * (lo + hi);
+        let (mut ym, _) = dp_step(sys, t0, y0, mid * h);
+        sys.project(&mut ym);
+        let tm = t0 + mid * h;
+        if !all_finite(&ym) || sys.guard(tm, &ym) < 0.0 {
+            hi = mid;
+            t_hi = tm;
+            y_hi = ym;
+        } else {
+            lo = mid;
+        }
+    }
+    (t_hi, y_hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bouncing-free falling ball that stops on the floor: y = [height, velocity].
+    struct Fall {
+        landed: bool,
+        switch_at: f64,
+        gravity: f64,
+    }
+
+    impl HybridSystem<2> for Fall {
+        fn rhs(&self, _t: f64, y: &[f64; 2]) -> [f64; 2] {
+            if self.landed {
+                [0.0, 0.0]
+            } else {
+                [y[1], -self.gravity]
+            }
+        }
+        fn guard(&self, _t: f64, y: &[f64; 2]) -> f64 {
+            if self.landed {
+                0.0
+            } else {
+                y[0]
+            }
+        }
+        fn on_event(&mut self, _t: f64, y: &mut [f64; 2]) {
+            self.landed = true;
+            *y = [0.0, 0.0];
+        }
+        fn next_breakpoint(&self, t: f64) -> f64 {
+            if t < self.switch_at {
+                self.switch_at
+            } else {
+                f64::INFINITY
+            }
+        }
+        fn apply_due(&mut self, t: f64) {
+            if t >= self.switch_at {
+                self.gravity = 20.0;
+            }
+        }
+        fn error_scale(&self) -> [f64; 2] {
+            [1.0, 1.0]
+        }
+        fn project(&self, _y: &mut [f64; 2]) {}
+    }
+
+    #[test]
+    fn lands_at_the_exact_time() {
+        // Free fall with g = 10 for 0.1 s, then g = 20 from 1 m height.
+        let mut s = Fall { landed: false, switch_at: 0.1, gravity: 10.0 };
+        let (mut t, mut y, mut m) = (0.0, [1.0, 0.0], SolverState::default());
+        let set = SolverSettings { tolerance: 1e-9, max_step: 1e-2 };
+        let mut landed_at = None;
+        for i in 1..=100 {
+            advance(&mut s, &mut t, &mut y, &mut m, &set, i as f64 * 0.01).unwrap();
+            if s.landed && landed_at.is_none() {
+                landed_at = Some(t);
+            }
+        }
+        assert_eq!(t, 1.0);
+        assert_eq!(y, [0.0, 0.0]);
+        // Analytic landing time: h(0.1) = 1 - 0.05 = 0.95, v = -1; 0.95 - t - 10 t^2 = 0.
+        let tl = 0.1 + (-1.0 + (1.0f64 + 40.0 * 0.95).sqrt()) / 20.0;
+        // Re-run in one call and check the event time via a run stopped just after.
+        let mut s2 = Fall { landed: false, switch_at: 0.1, gravity: 10.0 };
+        let (mut t2, mut y2, mut m2) = (0.0, [1.0, 0.0], SolverState::default());
+        advance(&mut s2, &mut t2, &mut y2, &mut m2, &set, tl - 1e-6).unwrap();
+        assert!(!s2.landed);
+        assert!((y2[0] - 1e-6 * (-y2[1])).abs() < 1e-9);
+        advance(&mut s2, &mut t2, &mut y2, &mut m2, &set, tl + 1e-6).unwrap();
+        assert!(s2.landed);
+    }
+
+    #[test]
+    fn refuses_bad_end_times() {
+        let mut s = Fall { landed: false, switch_at: 0.1, gravity: 10.0 };
+        let (mut t, mut y, mut m) = (0.5, [1.0, 0.0], SolverState::default());
+        let set = SolverSettings { tolerance: 1e-6, max_step: 1e-2 };
+        assert!(advance(&mut s, &mut t, &mut y, &mut m, &set, 0.4).is_err());
+        assert!(advance(&mut s, &mut t, &mut y, &mut m, &set, f64::NAN).is_err());
+        assert!(advance(&mut s, &mut t, &mut y, &mut m, &set, 0.5).is_ok());
+        assert_eq!(t, 0.5);
+    }
+}

@@ -1,0 +1,368 @@
+//! The two 3/2 on-off valves: orifice flow and command delay line.
+//!
+//! Each chamber has one valve that connects it either to the supply (effective
+//! area A_O1) or to the exhaust (effective area A_O2) (section 3.2, closed mode;
+//! DESIGN.md section 3).
+//!
+//! # Flow
+//! Sanville's formula (eqs 10-11): for upstream pressure p_u, downstream p_d,
+//! r = p_d / p_u, mdot = f(r) K A p_u / sqrt(T) with
+//! f = 1 for r <= b (choked) and f = sqrt(1 - ((r - b)/(1 - b))^2) above b.
+//! The flow runs from the higher to the lower pressure whatever the valve
+//! position, so a chamber above supply pressure blows back into the supply.
+//! The ellipse has an infinite slope at r = 1; as ISO 6358 does, the last
+//! `laminar_band` of the ratio (r in [1 - band, 1]) is replaced by the straight
+//! line from f(1 - band) to 0, which is continuous at the band edge, monotone,
+//! and makes mdot linear in the pressure difference near equalisation.
+//!
+//! # Delay line
+//! A command is the wish "chamber i to exhaust (true) / to supply (false)". Its
+//! effect is delayed: by the first-actuation delay if, when it is given, both
+//! valves are at supply and nothing is pending (closed mode: at initialisation or
+//! after a hold, section 3.5.1 / Table 4.2), otherwise by the switching delay
+//! (section 4.3.1). The effective time of a change is
+//! max(command time + delay, last scheduled change of that valve), so a valve
+//! never applies its changes out of order. Pending changes live in a fixed array
+//! (no allocation ever). When a valve's buffer is full, the newest command
+//! replaces the most recent pending entry; since commands are booleans that
+//! entry toggled the valve the other way, so replacing it amounts to cancelling
+//! it (the net commanded state is then the newest command, as required).
+
+use serde::{Deserialize, Serialize};
+
+/// Ratio of specific heats of air used in the orifice flow constant K of eq 10.
+/// Orifice flow is a fast, nearly isentropic expansion, so it uses gamma = 1.4 even
+/// though the chambers use the polytropic n of section 3.5.1.
+pub const GAMMA_AIR: f64 = 1.4;
+
+/// Pending changes each valve can hold.
+pub const DELAY_CAPACITY: usize = 32;
+
+/// Sanville flow constant K_gamma of eq 10, sqrt(kg K / J).
+pub fn flow_constant(gas_constant: f64) -> f64 {
+    let g = GAMMA_AIR;
+    (g / gas_constant * (2.0 / (g + 1.0)).powf((g + 1.0) / (g - 1.0))).sqrt()
+}
+
+/// Normalised flow function f(r) in [0, 1] for pressure ratio r = p_down / p_up.
+pub fn flow_function(r: f64, b: f64, laminar_band: f64) -> f64 {
+    let r = r.clamp(0.0, 1.0);
+    let sanville = |r: f64| {
+        let s = (r - b) / (1.0 - b);
+        (1.0 - s * s).max(0.0).sqrt()
+    };
+    let r_lam = 1.0 - laminar_band;
+    if r <= b {
+        1.0
+    } else if r < r_lam {
+        sanville(r)
+    } else {
+        sanville(r_lam) * (1.0 - r) / laminar_band
+    }
+}
+
+/// Geometric and gas data for the orifice flow.
+#[derive(Clone, Copy, Debug)]
+pub struct OrificeGas {
+    pub b: f64,
+    pub laminar_band: f64,
+    pub gas_constant: f64,
+    pub temperature: f64,
+}
+
+/// Mass flow (kg/s) through an orifice of effective `area` from the port at
+/// `p_port` into the chamber at `p_chamber`; negative when the chamber discharges.
+pub fn mass_flow_into_chamber(p_port: f64, p_chamber: f64, area: f64, gas: &OrificeGas) -> f64 {
+    let p_port = p_port.max(0.0);
+    let p_chamber = p_chamber.max(0.0);
+    let (up, down, sign) = if p_port >= p_chamber {
+        (p_port, p_chamber, 1.0)
+    } else {
+        (p_chamber, p_port, -1.0)
+    };
+    if up <= 0.0 || area <= 0.0 {
+        return 0.0;
+    }
+    let f = flow_function(down / up, gas.b, gas.laminar_band);
+    sign * f * flow_constant(gas.gas_constant) * area * up / gas.temperature.sqrt()
+}
+
+/// One scheduled change of a valve.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PendingChange {
+    /// Absolute time at which the change takes effect, s.
+    pub time: f64,
+    /// New position: true = chamber to exhaust.
+    pub to_exhaust: bool,
+}
+
+/// Delay line of one valve: effective position plus a ring buffer of pending changes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DelayLine {
+    effective: bool,
+    pending: [PendingChange; DELAY_CAPACITY],
+    head: usize,
+    len: usize,
+}
+
+impl DelayLine {
+    /// A valve at rest in the given position.
+    pub fn new(to_exhaust: bool) -> Self {
+        DelayLine { effective: to_exhaust, pending: [PendingChange::default(); DELAY_CAPACITY], head: 0, len: 0 }
+    }
+
+    /// Position now in effect (true = exhaust).
+    pub fn effective(&self) -> bool {
+        self.effective
+    }
+
+    /// Number of pending changes.
+    pub fn pending_len(&self) -> usize {
+        self.len
+    }
+
+    /// Pending change number `i` (0 = next to take effect).
+    pub fn pending(&self, i: usize) -> Option<PendingChange> {
+        (i < self.len).then(|| self.pending[(self.head + i) % DELAY_CAPACITY])
+    }
+
+    fn last(&self) -> Option<PendingChange> {
+        self.len.checked_sub(1).and_then(|i| self.pending(i))
+    }
+
+    /// Latest commanded position: the last pending change, or the effective position.
+    pub fn commanded(&self) -> bool {
+        self.last().map_or(self.effective, |c| c.to_exhaust)
+    }
+
+    /// Time of the next pending change, if any.
+    pub fn next_time(&self) -> Option<f64> {
+        self.pending(0).map(|c| c.time)
+    }
+
+    /// Schedule a change to `to_exhaust` requested at `now` with `delay`. A request equal
+    /// to the latest commanded position is ignored.
+    pub fn command(&mut self, now: f64, to_exhaust: bool, delay: f64) {
+        if to_exhaust == self.commanded() {
+            return;
+        }
+        if self.len == DELAY_CAPACITY {
+            // Full: the newest command replaces the most recent entry, which (booleans
+            // alternate) cancels it; the commanded position becomes `to_exhaust` again.
+            self.len -= 1;
+            return;
+        }
+        let earliest = self.last().map_or(f64::NEG_INFINITY, |c| c.time);
+        let time = (now + delay).max(earliest);
+        let idx = (self.head + self.len) % DELAY_CAPACITY;
+        self.pending[idx] = PendingChange { time, to_exhaust };
+        self.len += 1;
+    }
+
+    /// Apply every pending change due at or before `now`.
+    pub fn apply_due(&mut self, now: f64) {
+        while let Some(c) = self.pending(0) {
+            if c.time > now {
+                break;
+            }
+            self.effective = c.to_exhaust;
+            self.head = (self.head + 1) % DELAY_CAPACITY;
+            self.len -= 1;
+        }
+    }
+}
+
+/// Both valves with the delay rule of the module docs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ValvePair {
+    lines: [DelayLine; 2],
+}
+
+impl Default for ValvePair {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ValvePair {
+    /// Both valves at supply (closed mode, section 3.2).
+    pub fn new() -> Self {
+        ValvePair { lines: [DelayLine::new(false), DelayLine::new(false)] }
+    }
+
+    /// Delay line of valve `i` (0 or 1).
+    pub fn line(&self, i: usize) -> &DelayLine {
+        &self.lines[i]
+    }
+
+    /// Positions now in effect, true = exhaust.
+    pub fn effective(&self) -> [bool; 2] {
+        [self.lines[0].effective(), self.lines[1].effective()]
+    }
+
+    /// Closed mode at rest: both at supply and no change on its way.
+    pub fn at_rest(&self) -> bool {
+        self.lines.iter().all(|l| !l.effective() && l.pending_len() == 0)
+    }
+
+    /// New commands at `now`. Unchanged commands are no-ops.
+    pub fn command(&mut self, now: f64, to_exhaust: [bool; 2], first_delay: f64, switch_delay: f64) {
+        let delay = if self.at_rest() { first_delay } else { switch_delay };
+        for (line, &cmd) in self.lines.iter_mut().zip(to_exhaust.iter()) {
+            line.command(now, cmd, delay);
+        }
+        self.apply_due(now);
+    }
+
+    /// Apply all changes due at or before `now`.
+    pub fn apply_due(&mut self, now: f64) {
+        for l in &mut self.lines {
+            l.apply_due(now);
+        }
+    }
+
+    /// Earliest pending change time, if any.
+    pub fn next_change_time(&self) -> Option<f64> {
+        match (self.lines[0].next_time(), self.lines[1].next_time()) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GAS: OrificeGas = OrificeGas { b: 0.3, laminar_band: 1e-3, gas_constant: 287.0, temperature: 293.0 };
+
+    #[test]
+    fn flow_function_shape() {
+        let (b, d) = (0.3, 1e-3);
+        assert_eq!(flow_function(0.0, b, d), 1.0);
+        assert_eq!(flow_function(b, b, d), 1.0);
+        assert_eq!(flow_function(1.0, b, d), 0.0);
+        // Continuous at the band edge.
+        let edge = 1.0 - d;
+        let below = flow_function(edge - 1e-12, b, d);
+        let above = flow_function(edge + 1e-12, b, d);
+        assert!((below - above).abs() < 1e-6, "{below} {above}");
+        // Monotone non-increasing on a fine grid that straddles the band.
+        let mut prev = 2.0;
+        for i in 0..=200_000 {
+            let r = i as f64 / 200_000.0;
+            let f = flow_function(r, b, d);
+            assert!(f <= prev + 1e-15, "r = {r}");
+            prev = f;
+        }
+    }
+
+    #[test]
+    fn flow_zero_at_equal_pressures_and_reverses() {
+        let a = 3.1e-6;
+        assert_eq!(mass_flow_into_chamber(5e5, 5e5, a, &GAS), 0.0);
+        let into = mass_flow_into_chamber(6e5, 4e5, a, &GAS);
+        let out = mass_flow_into_chamber(4e5, 6e5, a, &GAS);
+        assert!(into > 0.0 && out < 0.0);
+        // Same pressures swapped: same magnitude.
+        assert!((into + out).abs() < 1e-15);
+    }
+
+    #[test]
+    fn flow_continuous_and_monotone_across_band_edge() {
+        let a = 4.6e-6;
+        let pu = 6e5;
+        let edge = pu * (1.0 - GAS.laminar_band);
+        let m_lo = mass_flow_into_chamber(pu, edge - 1e-6, a, &GAS);
+        let m_hi = mass_flow_into_chamber(pu, edge + 1e-6, a, &GAS);
+        // No jump: the change over the 2e-6 Pa straddling the edge is of the order of the
+        // local slope times 2e-6 Pa (the band's mean slope is m_edge / (pu - edge)).
+        let band_slope = m_lo / (pu - edge);
+        assert!(m_lo > m_hi && (m_lo - m_hi) < 4.0 * band_slope * 2e-6, "{m_lo} {m_hi}");
+        let mut prev = f64::INFINITY;
+        for i in 0..=10_000 {
+            // Chamber pressure from 0.99 pu up to pu: flow into the chamber decreases.
+            let pc = pu * (0.99 + 0.01 * i as f64 / 10_000.0);
+            let m = mass_flow_into_chamber(pu, pc, a, &GAS);
+            assert!(m <= prev && m >= 0.0);
+            prev = m;
+        }
+        // Finite slope at equalisation: mdot / dp bounded and equal on both sides.
+        let s1 = mass_flow_into_chamber(pu + 1.0, pu, a, &GAS);
+        let s2 = mass_flow_into_chamber(pu + 2.0, pu, a, &GAS);
+        assert!((s2 / s1 - 2.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn choked_flow_independent_of_downstream_pressure() {
+        let a = 4.6e-6;
+        let pc = 6e5;
+        let m1 = mass_flow_into_chamber(1e5, pc, a, &GAS); // ratio 0.167 < b
+        let m2 = mass_flow_into_chamber(1.7e5, pc, a, &GAS); // ratio 0.283 < b
+        let m3 = mass_flow_into_chamber(0.0, pc, a, &GAS);
+        assert_eq!(m1, m2);
+        assert_eq!(m1, m3);
+        // ... and lower once the ratio exceeds b.
+        assert!(mass_flow_into_chamber(2.5e5, pc, a, &GAS).abs() < m1.abs());
+        // Choked magnitude is K A p / sqrt(T).
+        let expected = flow_constant(287.0) * a * pc / 293f64.sqrt();
+        assert!((m1.abs() - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn delay_first_then_switching() {
+        let mut v = ValvePair::new();
+        v.command(1.0, [false, true], 0.030, 0.010);
+        assert_eq!(v.line(1).next_time(), Some(1.030));
+        v.apply_due(1.0299);
+        assert_eq!(v.effective(), [false, false]);
+        v.apply_due(1.030);
+        assert_eq!(v.effective(), [false, true]);
+        // Later change of either valve: switching delay.
+        v.command(1.5, [true, false], 0.030, 0.010);
+        assert_eq!(v.line(0).next_time(), Some(1.510));
+        assert_eq!(v.line(1).next_time(), Some(1.510));
+        v.apply_due(1.51);
+        assert_eq!(v.effective(), [true, false]);
+        // Hold (both to supply) then a new move: first delay again.
+        v.command(2.0, [false, false], 0.030, 0.010);
+        v.apply_due(2.01);
+        assert!(v.at_rest());
+        v.command(3.0, [true, false], 0.030, 0.010);
+        assert_eq!(v.line(0).next_time(), Some(3.030));
+    }
+
+    #[test]
+    fn delay_order_preserved_and_no_op() {
+        let mut v = ValvePair::new();
+        v.command(0.0, [false, true], 0.030, 0.010);
+        // Unchanged command: nothing new.
+        v.command(0.001, [false, true], 0.030, 0.010);
+        assert_eq!(v.line(1).pending_len(), 1);
+        // Not at rest any more (pending): switching delay, but not before the earlier change.
+        v.command(0.005, [false, false], 0.030, 0.010);
+        let l = v.line(1);
+        assert_eq!(l.pending(0).unwrap().time, 0.030);
+        assert_eq!(l.pending(1).unwrap().time, 0.030); // max(0.015, 0.030)
+        v.command(0.025, [false, true], 0.030, 0.010);
+        assert_eq!(v.line(1).pending(2).unwrap().time, 0.035);
+        let times: Vec<f64> = (0..3).map(|i| v.line(1).pending(i).unwrap().time).collect();
+        assert!(times.windows(2).all(|w| w[0] <= w[1]));
+        v.apply_due(0.030);
+        assert_eq!(v.effective(), [false, false]);
+        v.apply_due(0.035);
+        assert_eq!(v.effective(), [false, true]);
+    }
+
+    #[test]
+    fn delay_buffer_full_keeps_latest_command() {
+        let mut l = DelayLine::new(false);
+        for i in 0..(3 * DELAY_CAPACITY) {
+            l.command(i as f64 * 1e-5, i % 2 == 0, 0.01);
+            assert_eq!(l.commanded(), i % 2 == 0);
+            assert!(l.pending_len() <= DELAY_CAPACITY);
+        }
+        l.apply_due(1.0);
+        assert_eq!(l.effective(), l.commanded());
+    }
+}

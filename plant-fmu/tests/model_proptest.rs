@@ -1,0 +1,67 @@
+//! Random command sequences and advance intervals never produce NaN/inf or panic.
+
+use plant_fmu::model::{Plant, PlantParams};
+use proptest::prelude::*;
+
+#[derive(Clone, Debug)]
+enum Op {
+    Command(bool, bool),
+    Force(f64),
+    Advance(f64),
+}
+
+fn op() -> impl Strategy<Value = Op> {
+    prop_oneof![
+        (any::<bool>(), any::<bool>()).prop_map(|(a, b)| Op::Command(a, b)),
+        (-2000.0..2000.0f64).prop_map(Op::Force),
+        prop_oneof![1e-5..1e-4f64, 1e-4..1e-2f64, 1e-2..1.0f64].prop_map(Op::Advance),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_use_stays_finite(
+        ops in prop::collection::vec(op(), 1..60),
+        x0 in 0.0..0.3f64,
+        brake in 0.0..400.0f64,
+        c_fa in 0.0..30.0f64,
+        n in 1.0..1.67f64,
+        first in 0.0..0.05f64,
+        switch in 0.0..0.02f64,
+    ) {
+        let params = PlantParams {
+            x0,
+            brake_static: brake,
+            brake_coulomb: 0.8 * brake,
+            acceleration_friction: c_fa,
+            polytropic_exponent: n,
+            first_actuation_delay: first,
+            switching_delay: switch,
+            ..PlantParams::default()
+        };
+        let mut plant = Plant::new(params.clone(), 1.5).unwrap();
+        for op in ops {
+            match op {
+                Op::Command(a, b) => plant.command_valves(a, b),
+                Op::Force(f) => plant.set_external_force(f),
+                Op::Advance(dt) => {
+                    let t_end = plant.time() + dt;
+                    plant.advance_to(t_end).unwrap();
+                    prop_assert_eq!(plant.time(), t_end);
+                }
+            }
+            let o = plant.outputs();
+            for v in [o.x, o.v, o.a, o.p1, o.p2, o.dp, o.friction, o.mdot1, o.mdot2, o.supply_p,
+                      o.sensor_x, o.sensor_v, o.sensor_p1, o.sensor_p2] {
+                prop_assert!(v.is_finite());
+            }
+            prop_assert!(o.x >= 0.0 && o.x <= params.stroke);
+            prop_assert!(o.p1 >= 0.0 && o.p2 >= 0.0);
+            for m in plant.chamber_gas_masses().into_iter().chain(plant.integrated_valve_mass()) {
+                prop_assert!(m.is_finite());
+            }
+        }
+    }
+}
