@@ -3,6 +3,7 @@
 
 pub mod html;
 pub mod package;
+pub mod range;
 pub mod units;
 pub mod variable;
 pub mod xml;

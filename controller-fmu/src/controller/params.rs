@@ -3,8 +3,8 @@
 //! Every refusal is a [`ParamError`] whose `name` is the FMU variable name of the
 //! offending parameter (see [`names`]), so the binding can pass it straight to the log.
 
-use core::fmt;
-
+pub use model_description::range::ParamError;
+use model_description::range::{check, Bound};
 use serde::{Deserialize, Serialize};
 
 /// FMU variable names, used as [`ParamError::name`] and [`InputError::name`](super::InputError).
@@ -220,77 +220,13 @@ impl ControllerParams {
 }
 
 fn non_negative(name: &'static str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError {
-            name,
-            allowed: "range [0, inf)".to_string(),
-            value,
-        })
-    }
+    check(name, value, Bound::Closed(0.0), Bound::Unbounded)
 }
 
 fn positive(name: &'static str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError {
-            name,
-            allowed: "range (0, inf)".to_string(),
-            value,
-        })
-    }
+    check(name, value, Bound::Open(0.0), Bound::Unbounded)
 }
 
 fn rate(name: &'static str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value > 0.0 && value <= MAX_RATE {
-        Ok(())
-    } else {
-        Err(ParamError {
-            name,
-            allowed: "range (0, 1e6] Hz".to_string(),
-            value,
-        })
-    }
-}
-
-/// A refused parameter. `Display`: `"tau_c = -1: allowed range [0, inf)"`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ParamError {
-    /// FMU variable name (one of the parameter names in [`names`]).
-    pub name: &'static str,
-    /// What would have been accepted, e.g. `"range [0, inf)"` or `"values {1, 2, 3}"`.
-    pub allowed: String,
-    /// The refused value (integers and booleans as f64).
-    pub value: f64,
-}
-
-impl fmt::Display for ParamError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} = {}: allowed {}",
-            self.name,
-            FmtValue(self.value),
-            self.allowed
-        )
-    }
-}
-
-impl std::error::Error for ParamError {}
-
-/// Prints `-1` as `-1`, `0.032` as `0.032`, `9.2e-8` as `9.2e-8`, NaN as `NaN`.
-pub(crate) struct FmtValue(pub f64);
-
-impl fmt::Display for FmtValue {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let v = self.0;
-        let a = v.abs();
-        if !v.is_finite() || v == 0.0 || (1e-4..1e15).contains(&a) {
-            write!(f, "{v}")
-        } else {
-            write!(f, "{v:?}")
-        }
-    }
+    check(name, value, Bound::Open(0.0), Bound::Closed(MAX_RATE))
 }

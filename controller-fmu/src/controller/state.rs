@@ -6,7 +6,9 @@ use serde::{Deserialize, Serialize};
 
 use super::clock::SampleClock;
 use super::law;
-use super::params::{names, ControllerParams, FmtValue, ParamError, PositionSource};
+use model_description::range::FmtValue;
+
+use super::params::{names, ControllerParams, ParamError, PositionSource};
 
 /// Most sample instants one `step` call may span. 1e7 is 10^4 s at 1 kHz, far beyond any
 /// communication step the plant accepts (<= 1 s); the limit keeps a call's run time

@@ -43,8 +43,9 @@
 //! | `solver.tolerance`      | `tolerance`                  | 1           |
 //! | `solver.maxStep`        | `max_step`                   | s           |
 
+pub use model_description::range::ParamError;
+use model_description::range::{check, Bound};
 use serde::{Deserialize, Serialize};
-use std::fmt;
 
 /// 1 bar in Pa.
 pub const BAR: f64 = 1.0e5;
@@ -218,67 +219,6 @@ impl Default for PlantParams {
     }
 }
 
-/// A parameter value outside its allowed range.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ParamError {
-    /// Public parameter name, e.g. `load.m`.
-    pub name: &'static str,
-    /// Human readable allowed range, e.g. `(0, inf)`.
-    pub allowed: String,
-    /// The refused value.
-    pub value: f64,
-}
-
-impl fmt::Display for ParamError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} = {}: allowed range {}", self.name, self.value, self.allowed)
-    }
-}
-
-impl std::error::Error for ParamError {}
-
-/// Lower/upper bound kinds for a range check.
-#[derive(Clone, Copy)]
-enum Lo {
-    Open(f64),
-    Closed(f64),
-}
-#[derive(Clone, Copy)]
-enum Hi {
-    Open(f64),
-    Closed(f64),
-    Inf,
-}
-
-fn fmt_num(v: f64) -> String {
-    format!("{}", v)
-}
-
-fn check(name: &'static str, value: f64, lo: Lo, hi: Hi) -> Result<(), ParamError> {
-    let lo_ok = match lo {
-        Lo::Open(l) => value > l,
-        Lo::Closed(l) => value >= l,
-    };
-    let hi_ok = match hi {
-        Hi::Open(h) => value < h,
-        Hi::Closed(h) => value <= h,
-        Hi::Inf => true,
-    };
-    if value.is_finite() && lo_ok && hi_ok {
-        return Ok(());
-    }
-    let lo_s = match lo {
-        Lo::Open(l) => format!("({}", fmt_num(l)),
-        Lo::Closed(l) => format!("[{}", fmt_num(l)),
-    };
-    let hi_s = match hi {
-        Hi::Open(h) => format!("{})", fmt_num(h)),
-        Hi::Closed(h) => format!("{}]", fmt_num(h)),
-        Hi::Inf => "inf)".to_string(),
-    };
-    Err(ParamError { name, allowed: format!("{}, {}", lo_s, hi_s), value })
-}
-
 impl PlantParams {
     /// The defaults with the open-loop SIM5 column of Table 3.2 (the final single-switch
     /// correlation run): x0 = 0, 6.4 bar, F_C 22 N, C_FV 34 N s/m (no reversal switch),
@@ -302,45 +242,44 @@ impl PlantParams {
     /// Refuse values outside their physical/numerical domain. The first offending
     /// parameter (in the order of [`PARAMETER_NAMES`]) is reported.
     pub fn validate(&self) -> Result<(), ParamError> {
-        use Hi::Inf;
-        check("load.m", self.mass, Lo::Open(0.0), Inf)?;
-        check("piston.A", self.piston_area, Lo::Open(0.0), Inf)?;
-        check("cylinder.L", self.stroke, Lo::Open(0.0), Inf)?;
-        check("valve.A_supply", self.supply_orifice_area, Lo::Closed(0.0), Inf)?;
-        check("valve.A_exhaust", self.exhaust_orifice_area, Lo::Closed(0.0), Inf)?;
-        check("valve.b", self.critical_pressure_ratio, Lo::Closed(0.0), Hi::Open(1.0))?;
+                check("load.m", self.mass, Bound::Open(0.0), Bound::Unbounded)?;
+        check("piston.A", self.piston_area, Bound::Open(0.0), Bound::Unbounded)?;
+        check("cylinder.L", self.stroke, Bound::Open(0.0), Bound::Unbounded)?;
+        check("valve.A_supply", self.supply_orifice_area, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("valve.A_exhaust", self.exhaust_orifice_area, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("valve.b", self.critical_pressure_ratio, Bound::Closed(0.0), Bound::Open(1.0))?;
         // The linear band must lie above b (r in [1 - band, 1] with 1 - band > b).
         check(
             "valve.laminarBand",
             self.laminar_band,
-            Lo::Open(0.0),
-            Hi::Open(1.0 - self.critical_pressure_ratio),
+            Bound::Open(0.0),
+            Bound::Open(1.0 - self.critical_pressure_ratio),
         )?;
-        check("valve.firstDelay", self.first_actuation_delay, Lo::Closed(0.0), Inf)?;
-        check("valve.switchDelay", self.switching_delay, Lo::Closed(0.0), Inf)?;
-        check("friction.F_C", self.coulomb_friction, Lo::Closed(0.0), Inf)?;
-        check("friction.C_FV", self.viscous_friction, Lo::Closed(0.0), Inf)?;
-        check("friction.C_FV_reversed", self.viscous_friction_reversed, Lo::Closed(0.0), Inf)?;
+        check("valve.firstDelay", self.first_actuation_delay, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("valve.switchDelay", self.switching_delay, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("friction.F_C", self.coulomb_friction, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("friction.C_FV", self.viscous_friction, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("friction.C_FV_reversed", self.viscous_friction_reversed, Bound::Closed(0.0), Bound::Unbounded)?;
         // C_FA < m keeps m a + C_FA |a| sign(v) = G strictly monotone in a (unique solution).
-        check("friction.C_FA", self.acceleration_friction, Lo::Closed(0.0), Hi::Open(self.mass))?;
-        check("friction.C_FP", self.pressure_friction, Lo::Closed(0.0), Inf)?;
-        check("friction.F_static", self.static_friction, Lo::Closed(0.0), Inf)?;
-        check("brake.F_C", self.brake_coulomb, Lo::Closed(0.0), Inf)?;
-        check("brake.F_static", self.brake_static, Lo::Closed(0.0), Inf)?;
-        check("brake.C_V", self.brake_viscous, Lo::Closed(0.0), Inf)?;
-        check("gas.n", self.polytropic_exponent, Lo::Closed(1.0), Hi::Closed(1.67))?;
-        check("gas.T", self.temperature, Lo::Open(0.0), Inf)?;
-        check("gas.R", self.gas_constant, Lo::Open(0.0), Inf)?;
-        check("supply.p0", self.supply_pressure, Lo::Closed(0.0), Inf)?;
-        check("supply.k", self.supply_pressure_rate, Lo::Closed(0.0), Inf)?;
-        check("exhaust.p", self.exhaust_pressure, Lo::Open(0.0), Inf)?;
-        check("chamber1.p0", self.p1_initial, Lo::Closed(0.0), Inf)?;
-        check("chamber2.p0", self.p2_initial, Lo::Closed(0.0), Inf)?;
-        check("chamber1.V_dead", self.dead_volume1, Lo::Open(0.0), Inf)?;
-        check("chamber2.V_dead", self.dead_volume2, Lo::Open(0.0), Inf)?;
-        check("piston.x0", self.x0, Lo::Closed(0.0), Hi::Closed(self.stroke))?;
-        check("solver.tolerance", self.tolerance, Lo::Open(0.0), Hi::Closed(1.0e-2))?;
-        check("solver.maxStep", self.max_step, Lo::Open(0.0), Hi::Closed(1.0))?;
+        check("friction.C_FA", self.acceleration_friction, Bound::Closed(0.0), Bound::Open(self.mass))?;
+        check("friction.C_FP", self.pressure_friction, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("friction.F_static", self.static_friction, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("brake.F_C", self.brake_coulomb, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("brake.F_static", self.brake_static, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("brake.C_V", self.brake_viscous, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("gas.n", self.polytropic_exponent, Bound::Closed(1.0), Bound::Closed(1.67))?;
+        check("gas.T", self.temperature, Bound::Open(0.0), Bound::Unbounded)?;
+        check("gas.R", self.gas_constant, Bound::Open(0.0), Bound::Unbounded)?;
+        check("supply.p0", self.supply_pressure, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("supply.k", self.supply_pressure_rate, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("exhaust.p", self.exhaust_pressure, Bound::Open(0.0), Bound::Unbounded)?;
+        check("chamber1.p0", self.p1_initial, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("chamber2.p0", self.p2_initial, Bound::Closed(0.0), Bound::Unbounded)?;
+        check("chamber1.V_dead", self.dead_volume1, Bound::Open(0.0), Bound::Unbounded)?;
+        check("chamber2.V_dead", self.dead_volume2, Bound::Open(0.0), Bound::Unbounded)?;
+        check("piston.x0", self.x0, Bound::Closed(0.0), Bound::Closed(self.stroke))?;
+        check("solver.tolerance", self.tolerance, Bound::Open(0.0), Bound::Closed(1.0e-2))?;
+        check("solver.maxStep", self.max_step, Bound::Open(0.0), Bound::Closed(1.0))?;
         Ok(())
     }
 
