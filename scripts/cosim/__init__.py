@@ -1,0 +1,16 @@
+"""Co-simulation master, scenarios, metrics and reports for the thesis reproduction.
+
+The two FMUs (PneumaticActuator, DualModeController) are built from the Rust crates of
+this repository into ``dist/``; this package only drives them:
+
+* :mod:`cosim.scenarios`      - the thesis experiments/simulations as TOML data
+* :mod:`cosim.fmu_model`      - model-description lookup (names -> value references, types)
+* :mod:`cosim.master_fmpy`    - closed-loop master on fmpy's FMU2Slave (Jacobi coupling)
+* :mod:`cosim.master_libcosim`- the same closed loop on libcosimpy's fixed-step algorithm
+* :mod:`cosim.openloop`       - the plant alone with an open-loop valve schedule
+* :mod:`cosim.metrics`        - settle time, overshoot, final error, limit-cycle classification
+* :mod:`cosim.plot`, :mod:`cosim.report` - PNGs and docs/reproduction.md
+"""
+
+__all__ = ["__version__"]
+__version__ = "0.1.0"

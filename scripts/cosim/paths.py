@@ -1,0 +1,70 @@
+"""Repository paths and the FMU build step."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+DIST = REPO / "dist"
+OUT = REPO / "out"
+DOCS = REPO / "docs"
+SCENARIOS = REPO / "scenarios"
+BUILD_SCRIPT = REPO / "scripts" / "build-fmus.sh"
+
+PLANT_FMU_NAME = "PneumaticActuator.fmu"
+CONTROLLER_FMU_NAME = "DualModeController.fmu"
+
+# Rust sources whose modification makes the packed FMUs stale.
+RUST_SOURCE_DIRS = ("fmu", "modelDescription", "plant-fmu", "controller-fmu")
+
+
+def plant_fmu() -> Path:
+    """Path of the plant FMU (environment variable COSIM_PLANT_FMU overrides)."""
+    return Path(os.environ.get("COSIM_PLANT_FMU", DIST / PLANT_FMU_NAME))
+
+
+def controller_fmu() -> Path:
+    """Path of the controller FMU (environment variable COSIM_CONTROLLER_FMU overrides)."""
+    return Path(os.environ.get("COSIM_CONTROLLER_FMU", DIST / CONTROLLER_FMU_NAME))
+
+
+def _newest_source_mtime() -> float:
+    newest = 0.0
+    candidates = [REPO / "Cargo.toml", REPO / "Cargo.lock"]
+    for d in RUST_SOURCE_DIRS:
+        root = REPO / d
+        if root.is_dir():
+            candidates.extend(p for p in root.rglob("*") if p.is_file())
+    for p in candidates:
+        try:
+            newest = max(newest, p.stat().st_mtime)
+        except OSError:
+            pass
+    return newest
+
+
+def fmus_stale() -> bool:
+    """True if a packed FMU is missing or older than the newest Rust source file."""
+    fmus = [plant_fmu(), controller_fmu()]
+    if not all(p.is_file() for p in fmus):
+        return True
+    if "COSIM_PLANT_FMU" in os.environ or "COSIM_CONTROLLER_FMU" in os.environ:
+        return False  # explicitly supplied FMUs are never rebuilt
+    oldest_fmu = min(p.stat().st_mtime for p in fmus)
+    return _newest_source_mtime() > oldest_fmu
+
+
+def ensure_fmus(force: bool = False) -> None:
+    """Build the FMUs with scripts/build-fmus.sh if they are missing or stale."""
+    if not force and not fmus_stale():
+        return
+    if not BUILD_SCRIPT.is_file():
+        missing = [str(p) for p in (plant_fmu(), controller_fmu()) if not p.is_file()]
+        if missing:
+            raise FileNotFoundError(
+                f"FMUs missing ({', '.join(missing)}) and {BUILD_SCRIPT} does not exist yet"
+            )
+        return
+    subprocess.run(["bash", str(BUILD_SCRIPT)], cwd=REPO, check=True)

@@ -1,0 +1,93 @@
+"""Simulation result container and CSV output."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+CONTROLLER_PREFIX = "controller."
+
+
+@dataclass
+class Result:
+    """Time series at the communication points.
+
+    Columns: ``time`` (s); every plant output under its FMU name (``piston.x`` ...); the
+    plant's inputs as applied over the step that starts at that row (``valve1.toExhaust`` ...);
+    every controller output prefixed ``controller.``; and ``target.x``.
+    """
+
+    scenario: str
+    columns: dict[str, np.ndarray]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.columns["time"]
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.columns["piston.x"]
+
+    def has(self, name: str) -> bool:
+        return name in self.columns
+
+    def get(self, name: str, default: Any = None) -> np.ndarray | None:
+        return self.columns.get(name, default)
+
+    def write_csv(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        names = list(self.columns)
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(names)
+            cols = [self.columns[n] for n in names]
+            for i in range(len(self.t)):
+                row = []
+                for c in cols:
+                    v = c[i]
+                    if isinstance(v, (bool, np.bool_)):
+                        row.append(int(v))
+                    elif isinstance(v, (float, np.floating)):
+                        row.append(repr(float(v)))
+                    else:
+                        row.append(v)
+                w.writerow(row)
+        return path
+
+    @classmethod
+    def read_csv(cls, path: str | Path, scenario: str = "") -> "Result":
+        with open(path) as f:
+            r = csv.reader(f)
+            names = next(r)
+            rows = list(r)
+        data = np.array(rows, dtype=float) if rows else np.zeros((0, len(names)))
+        return cls(scenario, {n: data[:, i] for i, n in enumerate(names)})
+
+
+class Recorder:
+    """Accumulates rows of named values, then builds a :class:`Result`."""
+
+    def __init__(self, names: list[str]):
+        self.names = names
+        self.rows: list[list[Any]] = []
+
+    def add(self, values: list[Any]) -> None:
+        self.rows.append(values)
+
+    def result(self, scenario: str, meta: dict[str, Any]) -> Result:
+        cols: dict[str, np.ndarray] = {}
+        for j, n in enumerate(self.names):
+            col = [row[j] for row in self.rows]
+            if col and all(isinstance(v, (bool, np.bool_)) for v in col):
+                cols[n] = np.array(col, dtype=bool)
+            elif col and all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in col):
+                cols[n] = np.array(col, dtype=np.int64)
+            else:
+                cols[n] = np.array(col, dtype=float)
+        return Result(scenario, cols, meta)

@@ -1,0 +1,53 @@
+"""Run a scenario with the chosen master; a small in-process cache for tests and reports."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from . import metrics as M
+from .results import Result
+from .scenarios import Scenario, get
+
+MASTERS = ("fmpy", "libcosim")
+
+_cache: dict[str, tuple[Result, M.Metrics]] = {}
+
+
+def _key(scn: Scenario, master: str, step: float | None, overrides: dict | None, **kw) -> str:
+    return json.dumps([scn.id, master, step, sorted((overrides or {}).items()), sorted(kw.items()),
+                       scn.plant, scn.controller, scn.start, scn.target, scn.duration], default=str)
+
+
+def run(scn: Scenario | str, master: str = "fmpy", step: float | None = None,
+        overrides: dict[str, Any] | None = None, cache: bool = False,
+        plant_path=None, controller_path=None, **kw) -> tuple[Result, M.Metrics]:
+    if isinstance(scn, str):
+        scn = get(scn)
+    if master not in MASTERS:
+        raise ValueError(f"master must be one of {MASTERS}")
+    key = _key(scn, master, step, overrides, plant=str(plant_path), ctrl=str(controller_path), **kw)
+    if cache and key in _cache:
+        return _cache[key]
+    if scn.kind == "open_loop":
+        from .openloop import run_open_loop
+
+        res = run_open_loop(scn, plant_path=plant_path, step=step, overrides=overrides,
+                            **{k: v for k, v in kw.items() if k in ("feedback",)})
+        m = M.compute(res, target=None, start=scn.start)
+    else:
+        if master == "fmpy":
+            from .master_fmpy import run_closed_loop
+        else:
+            from .master_libcosim import run_closed_loop  # type: ignore[no-redef]
+        res = run_closed_loop(scn, plant_path=plant_path, controller_path=controller_path,
+                              step=step, overrides=overrides, **kw)
+        target = res.meta.get("controller_params", {}).get("target.x", scn.target)
+        start = res.meta.get("plant_params", {}).get("piston.x0", scn.start)
+        exp = scn.expect
+        m = M.compute(res, target=target, start=start,
+                      spell_window=float(exp.get("stationary_spell_window_mm", 20.0)) * 1e-3,
+                      spell_min=float(exp.get("stationary_spell_min_s", 0.02)))
+    if cache:
+        _cache[key] = (res, m)
+    return res, m
