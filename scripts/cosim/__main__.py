@@ -46,6 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-plot", action="store_true", help="skip the PNGs")
     ap.add_argument("--report", action="store_true",
                     help="run everything and regenerate docs/reproduction.md and docs/reproduction/*.png")
+    ap.add_argument("--sensitivity", action="store_true",
+                    help="halve and double each undetermined plant default on EXP12; writes docs/sensitivity.md")
     ap.add_argument("--no-build", action="store_true", help="do not (re)build the FMUs")
     args = ap.parse_args(argv)
 
@@ -57,6 +59,13 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_build:
         paths.ensure_fmus()
     overrides = parse_params(args.param)
+
+    if args.sensitivity:
+        from .sensitivity import write as write_sensitivity
+
+        print(f"wrote {write_sensitivity(master=args.master)}")
+        if not (args.cases or args.all or args.report):
+            return 0
 
     if args.report:
         from .report import write_report
