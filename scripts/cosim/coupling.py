@@ -45,6 +45,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from pathlib import Path
+
+from . import paths
 from .fmu_model import FmuInfo
 from .scenarios import Scenario
 
@@ -166,3 +169,50 @@ def build_setup(scn: Scenario, plant: FmuInfo, controller: FmuInfo | None,
     plant_inputs = [v.name for v in plant.inputs()]
     return SystemSetup(plant_params, controller_params, connections, plant_record,
                        controller_record, plant_inputs)
+
+
+DEFAULT_STEP = 1e-3
+
+
+def step_ns(step: float) -> int:
+    """Communication step in integer nanoseconds (libcosim's time base)."""
+    ns = int(round(step * 1e9))
+    if ns <= 0:
+        raise ValueError(f"communication step {step} s is not positive")
+    return ns
+
+
+def comm_time(k: int, h_ns: int) -> float:
+    """Time of communication point k, computed as libcosim does (ns -> s as a double)."""
+    return (k * h_ns) / 1e9
+
+
+@dataclass
+class ClosedLoop:
+    """Everything a master needs before it loads the FMUs: models, wiring, step count."""
+
+    plant_path: Path
+    controller_path: Path
+    plant: FmuInfo
+    controller: FmuInfo
+    setup: SystemSetup
+    step: float
+    h_ns: int
+    n_steps: int
+
+
+def prepare_closed_loop(scn: Scenario, plant_path=None, controller_path=None, step: float | None = None,
+                        feedback: str = "sensor", overrides: dict[str, Any] | None = None) -> ClosedLoop:
+    """Reads both model descriptions, applies overrides, wires the loop and fixes the step."""
+    plant_path = Path(plant_path or paths.plant_fmu()).resolve()
+    controller_path = Path(controller_path or paths.controller_fmu()).resolve()
+    plant_info = FmuInfo.load(plant_path)
+    ctrl_info = FmuInfo.load(controller_path)
+    if overrides:
+        po, co = split_overrides(overrides, plant_info, ctrl_info)
+        scn = scn.with_overrides(po, co)
+    setup = build_setup(scn, plant_info, ctrl_info, feedback)
+    h = step if step is not None else (scn.step or DEFAULT_STEP)
+    h_ns = step_ns(h)
+    return ClosedLoop(plant_path, controller_path, plant_info, ctrl_info, setup, h, h_ns,
+                      int(round(scn.duration * 1e9 / h_ns)))

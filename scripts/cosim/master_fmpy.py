@@ -22,29 +22,12 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
-from . import paths
-from .coupling import COUPLINGS, SystemSetup, build_setup, split_overrides
+from .coupling import COUPLINGS, SystemSetup, comm_time, prepare_closed_loop
 from .fmu_model import FmuInfo, TypedAccess
 from .results import CONTROLLER_PREFIX, Recorder, Result
 from .scenarios import Scenario
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
-DEFAULT_STEP = 1e-3
-
-
-def step_ns(step: float) -> int:
-    """Communication step in integer nanoseconds (libcosim's time base)."""
-    ns = int(round(step * 1e9))
-    if ns <= 0:
-        raise ValueError(f"communication step {step} s is not positive")
-    return ns
-
-
-def comm_time(k: int, h_ns: int) -> float:
-    """Time of communication point k, computed as libcosim does (ns -> s as a double)."""
-    return (k * h_ns) / 1e9
-
-
 # fmpy's native logger proxy (which formats the variadic message in C) keeps ONE global
 # Python logger: the last callbacks struct passed to addLoggerProxy receives the messages of
 # every instance. So all callbacks structs share one dispatcher, and each struct gets its own
@@ -149,15 +132,9 @@ def run_closed_loop(
     """Run one closed-loop scenario (plant + controller) and return the time series."""
     if coupling not in COUPLINGS:
         raise ValueError(f"coupling must be one of {COUPLINGS}")
-    plant_info = FmuInfo.load(plant_path or paths.plant_fmu())
-    ctrl_info = FmuInfo.load(controller_path or paths.controller_fmu())
-    if overrides:
-        po, co = split_overrides(overrides, plant_info, ctrl_info)
-        scn = scn.with_overrides(po, co)
-    setup = build_setup(scn, plant_info, ctrl_info, feedback)
-    h = step if step is not None else (scn.step or DEFAULT_STEP)
-    h_ns = step_ns(h)
-    n_steps = int(round(scn.duration * 1e9 / h_ns))
+    loop = prepare_closed_loop(scn, plant_path, controller_path, step, feedback, overrides)
+    plant_info, ctrl_info, setup = loop.plant, loop.controller, loop.setup
+    h, h_ns, n_steps = loop.step, loop.h_ns, loop.n_steps
 
     plant = ctrl = None
     wall0 = _time.perf_counter()

@@ -16,10 +16,8 @@ import time as _time
 from pathlib import Path
 from typing import Any
 
-from . import paths
-from .coupling import build_setup, split_overrides
+from .coupling import comm_time, prepare_closed_loop
 from .fmu_model import FmuInfo
-from .master_fmpy import DEFAULT_STEP, comm_time, step_ns
 from .results import CONTROLLER_PREFIX, Recorder, Result
 from .scenarios import Scenario
 
@@ -88,17 +86,10 @@ def run_closed_loop(
         raise ValueError("libcosim's fixed-step algorithm only runs the Jacobi coupling")
     CosimExecution, CosimLocalSlave, CosimObserver, _VT, CosimLogLevel, log_output_level = _lib()
     log_output_level(CosimLogLevel.WARNING)
-    plant_path = Path(plant_path or paths.plant_fmu()).resolve()
-    controller_path = Path(controller_path or paths.controller_fmu()).resolve()
-    plant_info = FmuInfo.load(plant_path)
-    ctrl_info = FmuInfo.load(controller_path)
-    if overrides:
-        po, co = split_overrides(overrides, plant_info, ctrl_info)
-        scn = scn.with_overrides(po, co)
-    setup = build_setup(scn, plant_info, ctrl_info, feedback)
-    h = step if step is not None else (scn.step or DEFAULT_STEP)
-    h_ns = step_ns(h)
-    n_steps = int(round(scn.duration * 1e9 / h_ns))
+    loop = prepare_closed_loop(scn, plant_path, controller_path, step, feedback, overrides)
+    plant_path, controller_path = loop.plant_path, loop.controller_path
+    plant_info, ctrl_info, setup = loop.plant, loop.controller, loop.setup
+    h, h_ns, n_steps = loop.step, loop.h_ns, loop.n_steps
 
     wall0 = _time.perf_counter()
     execution = CosimExecution.from_step_size(step_size=h_ns)

@@ -23,7 +23,8 @@ from typing import Any
 from . import paths
 from .coupling import check_names, split_overrides
 from .fmu_model import FmuInfo
-from .master_fmpy import DEFAULT_STEP, Slave, comm_time, step_ns
+from .coupling import DEFAULT_STEP, comm_time, step_ns
+from .master_fmpy import Slave
 from .results import Recorder, Result
 from .scenarios import Scenario
 
