@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim import checks, metrics, scenarios
+from cosim import checks, metrics
 from cosim.fmu_model import FmuInfo
 from cosim.results import Result
 
