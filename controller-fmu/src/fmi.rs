@@ -2,7 +2,7 @@
 //! variables and [`crate::controller`]. FMI itself is handled by the `fmu` crate.
 
 use fmu::model_description::{DefaultExperiment, ModelInfo, Quantity, Variable};
-use fmu::{FmuModel, Log, Values};
+use fmu::{FmuModel, Log, StepError, Values};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, ControllerInputs, ControllerParams, PositionSource, Scheme};
@@ -145,7 +145,7 @@ impl FmuModel for DualModeController {
         values.set_boolean(vr::IN_POSITION, out.in_position);
     }
 
-    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Log) -> Result<(), String> {
+    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Log) -> Result<(), StepError> {
         let inputs = ControllerInputs {
             target_x: values.real(vr::TARGET_X),
             x: values.real(vr::PISTON_X),
@@ -154,20 +154,23 @@ impl FmuModel for DualModeController {
             p2: values.real(vr::CHAMBER2_P),
         };
         let before = self.controller.outputs();
-        let report = self.controller.step(t, h, &inputs).map_err(|e| e.to_string())?;
+        // Every refusal of Controller::step leaves the controller unchanged (a step spanning
+        // too many samples, a time too large to resolve the sample period): the instance
+        // stays usable.
+        let report = self.controller.step(t, h, &inputs).map_err(|e| StepError::Refused(e.to_string()))?;
         if report.samples > 1 && !self.reported_held_inputs {
             self.reported_held_inputs = true;
-            log.warning(&format!(
+            log.warning_args(format_args!(
                 "communication step {h} s spans {} controller samples; they all use the inputs of t = {t} (zero-order hold). Use a step no longer than the sample period for the thesis's behaviour.",
                 report.samples
             ));
         }
         let after = self.controller.outputs();
         if after.mode != before.mode {
-            log.event(&format!("t = {t}: mode {} -> {} (error {:.6} m)", before.mode, after.mode, after.error));
+            log.event_args(format_args!("t = {t}: mode {} -> {} (error {:.6} m)", before.mode, after.mode, after.error));
         }
         if after.in_position != before.in_position {
-            log.event(&format!("t = {t}: inPosition = {}", after.in_position));
+            log.event_args(format_args!("t = {t}: inPosition = {}", after.in_position));
         }
         Ok(())
     }

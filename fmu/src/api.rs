@@ -17,7 +17,7 @@ use std::os::raw::{c_char, c_int};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
-use model_description::{ModelInfo, Value, ValueType, Variable};
+use model_description::{Causality, ModelInfo, Value, ValueType, Variable};
 
 use crate::ffi::*;
 use crate::logger::{Log, Logger};
@@ -149,8 +149,17 @@ unsafe fn with_instance<M: FmuModel>(
     }
 }
 
+/// Addresses of the live instances of every FMU in this process. A component pointer is
+/// looked up here before it is dereferenced, so a NULL, freed (double fmi2FreeInstance,
+/// call after free) or foreign pointer is refused without reading memory that is not
+/// ours. The lock is held only for the lookup, never while a call runs.
+fn live_instances() -> std::sync::MutexGuard<'static, std::collections::HashSet<usize>> {
+    static LIVE: std::sync::OnceLock<std::sync::Mutex<std::collections::HashSet<usize>>> = std::sync::OnceLock::new();
+    LIVE.get_or_init(Default::default).lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 unsafe fn instance_from<'a, M: FmuModel>(component: fmi2Component) -> Option<&'a mut Instance<M>> {
-    if component.is_null() {
+    if component.is_null() || !live_instances().contains(&(component as usize)) {
         return None;
     }
     let instance = &mut *(component as *mut Instance<M>);
@@ -277,11 +286,19 @@ impl<M: FmuModel> Instance<M> {
         Ok(())
     }
 
+    /// Checks the value references; in initialization mode computes the outputs first if
+    /// any requested variable is one (parameters and inputs are read back as set, even
+    /// while they do not fit together yet).
     fn get_values(&mut self, vrs: &[fmi2ValueReference], expected: ValueType) -> Result<(), Failure> {
+        let mut needs_outputs = false;
         for &vr in vrs {
-            self.variable(vr, expected)?;
+            let variable = self.variable(vr, expected)?;
+            needs_outputs |= matches!(variable.causality, Causality::Output | Causality::CalculatedParameter | Causality::Local);
         }
-        self.refresh_outputs()
+        if needs_outputs {
+            self.refresh_outputs()?;
+        }
+        Ok(())
     }
 
     fn snapshot(&self) -> Snapshot<M> {
@@ -384,7 +401,9 @@ pub unsafe fn instantiate<M: FmuModel>(
             stored_states: Vec::new(),
             returned_strings: Vec::new(),
         });
-        Box::into_raw(instance) as fmi2Component
+        let component = Box::into_raw(instance) as fmi2Component;
+        live_instances().insert(component as usize);
+        component
     }));
     outcome.unwrap_or(ptr::null_mut())
 }
@@ -396,6 +415,7 @@ pub unsafe fn free_instance<M: FmuModel>(component: fmi2Component) {
     if status != fmi2Status::fmi2OK {
         return;
     }
+    live_instances().remove(&(component as usize));
     let _ = catch_unwind(AssertUnwindSafe(|| {
         let mut instance = Box::from_raw(component as *mut Instance<M>);
         for state in instance.stored_states.drain(..) {
@@ -726,6 +746,9 @@ pub unsafe fn do_step<M: FmuModel>(component: fmi2Component, t: fmi2Real, h: fmi
                 time_tolerance(inst.time)
             ));
         }
+        // t may differ from the instance's time by the tolerance; the time follows the
+        // master's clock (t + h), so it does not drift from it over millions of steps. A
+        // model must therefore accept a t slightly before its own time.
         let end = t + h;
         if let Some(stop) = inst.stop_time {
             if end > stop + time_tolerance(stop) {
@@ -736,7 +759,10 @@ pub unsafe fn do_step<M: FmuModel>(component: fmi2Component, t: fmi2Real, h: fmi
             return Err(Failure::Failed("no model is initialized".into()));
         };
         let log = Log::new(&inst.logger);
-        model.do_step(&inst.values, t, h, &log).map_err(Failure::Failed)?;
+        model.do_step(&inst.values, t, h, &log).map_err(|e| match e {
+            crate::StepError::Refused(message) => Failure::Refused(message),
+            crate::StepError::Failed(message) => Failure::Failed(message),
+        })?;
         model.write_outputs(&mut inst.values);
         inst.time = end;
         Ok(fmi2Status::fmi2OK)

@@ -11,6 +11,8 @@ pub mod ffi;
 pub mod logger;
 pub mod snapshot;
 pub mod state_machine;
+#[cfg(feature = "testing")]
+pub mod testing;
 pub mod values;
 
 pub use api::Description;
@@ -37,8 +39,26 @@ pub trait FmuModel: Sized + Clone + Serialize + DeserializeOwned + 'static {
     /// Writes every output slot from the current state.
     fn write_outputs(&self, values: &mut Values);
 
-    /// Advances from `t` to `t + h` with the inputs currently in `values`.
-    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Log) -> Result<(), String>;
+    /// Advances from `t` to `t + h` with the inputs currently in `values`. A
+    /// [`StepError::Refused`] must leave the model unchanged (the instance stays usable);
+    /// a [`StepError::Failed`] puts the instance into the Error state.
+    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Log) -> Result<(), StepError>;
+}
+
+/// Why a model did not take a step.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepError {
+    /// The step was refused before anything changed (a step size or time the model cannot
+    /// take, an input it cannot use): fmi2Error, the instance stays in its state.
+    Refused(String),
+    /// The model failed while stepping: fmi2Error and the Error state.
+    Failed(String),
+}
+
+impl From<String> for StepError {
+    fn from(message: String) -> Self {
+        StepError::Failed(message)
+    }
 }
 
 /// Exports the complete FMI 2.0 Co-Simulation API for a model type.
@@ -49,6 +69,15 @@ macro_rules! export_fmu {
         pub fn fmu_description() -> &'static $crate::Description {
             static DESCRIPTION: ::std::sync::OnceLock<$crate::Description> = ::std::sync::OnceLock::new();
             DESCRIPTION.get_or_init(|| $crate::Description::new(<$model as $crate::FmuModel>::model_info()))
+        }
+
+        /// The state-machine state of one of this FMU's instances (None for NULL, freed or
+        /// foreign pointers); for tests of the export layer.
+        ///
+        /// # Safety
+        /// `component` must be NULL or a pointer returned by this FMU's fmi2Instantiate.
+        pub unsafe fn fmu_state_of(component: $crate::ffi::fmi2Component) -> Option<$crate::State> {
+            $crate::api::state_of::<$model>(component)
         }
 
         #[allow(non_snake_case)]

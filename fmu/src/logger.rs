@@ -79,10 +79,21 @@ impl Logger {
     }
 
     pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
-        let Some(callback) = self.callback else { return };
-        if !self.passes(status, category) {
-            return;
+        if self.callback.is_some() && self.passes(status, category) {
+            self.send(status, category, message);
         }
+    }
+
+    /// As [`Logger::log`], formatting the message only if it goes out: a model that logs
+    /// from `fmi2DoStep` then costs nothing (and allocates nothing) while logging is off.
+    pub fn log_args(&self, status: fmi2Status, category: &str, message: std::fmt::Arguments<'_>) {
+        if self.callback.is_some() && self.passes(status, category) {
+            self.send(status, category, &message.to_string());
+        }
+    }
+
+    fn send(&self, status: fmi2Status, category: &str, message: &str) {
+        let Some(callback) = self.callback else { return };
         let category = sanitize(category);
         let message = sanitize(message);
         // SAFETY: the importer gave us this callback for exactly this use; every string
@@ -126,5 +137,15 @@ impl<'a> Log<'a> {
     }
     pub fn warning(&self, message: &str) {
         self.logger.warning(message);
+    }
+    /// As [`Log::event`], but the message is formatted only if it reaches the importer
+    /// (debug logging on, `logEvents` enabled): `log.event_args(format_args!(...))`
+    /// allocates nothing while logging is off, so it is fit for `do_step`.
+    pub fn event_args(&self, message: std::fmt::Arguments<'_>) {
+        self.logger.log_args(fmi2Status::fmi2OK, "logEvents", message);
+    }
+    /// As [`Log::warning`], formatted only if it reaches the importer.
+    pub fn warning_args(&self, message: std::fmt::Arguments<'_>) {
+        self.logger.log_args(fmi2Status::fmi2Warning, "logStatusWarning", message);
     }
 }

@@ -3,12 +3,12 @@
 //! FMU state and independence of instances.
 
 use std::ffi::{CStr, CString};
-use std::os::raw::{c_char, c_int, c_void};
+use std::os::raw::c_int;
 use std::ptr;
-use std::sync::Mutex;
 
 use fmu::ffi::*;
 use fmu::model_description::{DefaultExperiment, ModelInfo, Quantity, Variable};
+use fmu::testing::{standard_table, Harness, LogRecord};
 use fmu::{FmuModel, Function, Log, State, Values};
 use serde::{Deserialize, Serialize};
 
@@ -72,12 +72,12 @@ impl FmuModel for Toy {
         values.set_boolean(POSITIVE, self.y > 0.0);
     }
 
-    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Log) -> Result<(), String> {
+    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Log) -> Result<(), fmu::StepError> {
         if self.panic_at >= 0.0 && t >= self.panic_at {
             panic!("deliberate panic at t = {t}");
         }
         if self.fail_at >= 0.0 && t >= self.fail_at {
-            return Err(format!("deliberate failure at t = {t}"));
+            return Err(format!("deliberate failure at t = {t}").into());
         }
         self.y += self.gain * values.real(U) * h;
         self.steps += 1;
@@ -88,47 +88,16 @@ impl FmuModel for Toy {
 
 fmu::export_fmu!(Toy);
 
-type Messages = Mutex<Vec<(fmi2Status, String, String)>>;
-
-// Rust cannot define a C-variadic function on stable; the layer always passes exactly
-// one variadic argument (the message for "%s"), which the x86_64 SysV ABI passes like a
-// sixth fixed pointer argument, so this signature receives it.
-unsafe extern "C" fn record(env: fmi2ComponentEnvironment, _name: fmi2String, status: fmi2Status, category: fmi2String, format: fmi2String, message: *const c_char) {
-    let log = &*(env as *const Messages);
-    assert_eq!(CStr::from_ptr(format).to_str().unwrap(), "%s", "the layer must log with a %s format");
-    let category = CStr::from_ptr(category).to_string_lossy().into_owned();
-    let message = CStr::from_ptr(message).to_string_lossy().into_owned();
-    log.lock().unwrap().push((status, category, message));
-}
-
-struct Host {
-    messages: Box<Messages>,
-    functions: Box<fmi2CallbackFunctions>,
-}
+/// The shared harness of `fmu::testing`, with the helpers these tests were written with.
+struct Host(Harness);
 
 impl Host {
     fn new() -> Self {
-        let messages: Box<Messages> = Box::new(Mutex::new(Vec::new()));
-        let logger: fmi2CallbackLogger = Some(unsafe {
-            std::mem::transmute::<
-                unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, *const c_char),
-                unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
-            >(record)
-        });
-        let functions = Box::new(fmi2CallbackFunctions {
-            logger,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*messages as *const Messages as *mut c_void,
-        });
-        Host { messages, functions }
+        Host(Harness::new(fmu::testing_exports!()))
     }
 
     fn instantiate_with(&self, name: &str, fmu_type: c_int, guid: &str) -> fmi2Component {
-        let name = CString::new(name).unwrap();
-        let guid = CString::new(guid).unwrap();
-        unsafe { fmi2Instantiate(name.as_ptr(), fmu_type, guid.as_ptr(), ptr::null(), &*self.functions, fmi2False, fmi2True) }
+        unsafe { self.0.instantiate_raw(name, fmu_type, guid, true) }
     }
 
     fn instantiate(&self) -> fmi2Component {
@@ -137,12 +106,16 @@ impl Host {
         c
     }
 
-    fn take(&self) -> Vec<(fmi2Status, String, String)> {
-        std::mem::take(&mut *self.messages.lock().unwrap())
+    fn functions(&self) -> *const fmi2CallbackFunctions {
+        self.0.host.functions()
+    }
+
+    fn take(&self) -> Vec<LogRecord> {
+        self.0.host.take()
     }
 
     fn logged(&self, needle: &str) -> bool {
-        self.take().iter().any(|(_, _, m)| m.contains(needle))
+        self.0.host.logged(needle)
     }
 }
 
@@ -201,81 +174,6 @@ unsafe fn instance_in(host: &Host, state: State) -> Option<fmi2Component> {
     Some(c)
 }
 
-/// Calls `f` with well-formed arguments; returns the status (FreeInstance returns OK).
-unsafe fn call(c: fmi2Component, f: Function) -> fmi2Status {
-    let vr_real = [Y];
-    let mut real = [0.0];
-    let mut int = [0];
-    let mut boolean = [0];
-    let mut string: [fmi2String; 1] = [ptr::null()];
-    let mut state: fmi2FMUstate = ptr::null_mut();
-    let mut size = 0usize;
-    match f {
-        Function::SetDebugLogging => fmi2SetDebugLogging(c, fmi2True, 0, ptr::null()),
-        Function::FreeInstance => {
-            fmi2FreeInstance(c);
-            fmi2Status::fmi2OK
-        }
-        Function::SetupExperiment => fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
-        Function::EnterInitializationMode => fmi2EnterInitializationMode(c),
-        Function::ExitInitializationMode => fmi2ExitInitializationMode(c),
-        Function::Terminate => fmi2Terminate(c),
-        Function::Reset => fmi2Reset(c),
-        Function::GetReal => fmi2GetReal(c, vr_real.as_ptr(), 1, real.as_mut_ptr()),
-        Function::GetInteger => fmi2GetInteger(c, [STEPS].as_ptr(), 1, int.as_mut_ptr()),
-        Function::GetBoolean => fmi2GetBoolean(c, [POSITIVE].as_ptr(), 1, boolean.as_mut_ptr()),
-        Function::GetString => fmi2GetString(c, [LABEL].as_ptr(), 1, string.as_mut_ptr()),
-        Function::SetReal => fmi2SetReal(c, [U].as_ptr(), 1, [0.5].as_ptr()),
-        Function::SetInteger => fmi2SetInteger(c, [COUNT].as_ptr(), 0, [4].as_ptr()),
-        Function::SetBoolean => fmi2SetBoolean(c, [FLAG].as_ptr(), 0, [1].as_ptr()),
-        Function::SetString => fmi2SetString(c, [LABEL].as_ptr(), 0, [c"x".as_ptr()].as_ptr()),
-        Function::GetFMUstate => {
-            let s = fmi2GetFMUstate(c, &mut state);
-            if s == fmi2Status::fmi2OK {
-                ok(fmi2FreeFMUstate(c, &mut state));
-            }
-            s
-        }
-        Function::SetFMUstate => fmi2SetFMUstate(c, ptr::null_mut()),
-        Function::FreeFMUstate => fmi2FreeFMUstate(c, &mut state),
-        Function::SerializedFMUstateSize => fmi2SerializedFMUstateSize(c, ptr::null_mut(), &mut size),
-        Function::SerializeFMUstate => fmi2SerializeFMUstate(c, ptr::null_mut(), ptr::null_mut(), 0),
-        Function::DeSerializeFMUstate => fmi2DeSerializeFMUstate(c, ptr::null(), 0, &mut state),
-        Function::GetDirectionalDerivative => fmi2GetDirectionalDerivative(c, ptr::null(), 0, ptr::null(), 0, ptr::null(), ptr::null_mut()),
-        Function::SetRealInputDerivatives => fmi2SetRealInputDerivatives(c, ptr::null(), 0, ptr::null(), ptr::null()),
-        Function::GetRealOutputDerivatives => fmi2GetRealOutputDerivatives(c, ptr::null(), 0, ptr::null(), ptr::null_mut()),
-        Function::DoStep => fmi2DoStep(c, 0.0, 1e-3, fmi2True),
-        Function::CancelStep => fmi2CancelStep(c),
-        Function::GetStatus => fmi2GetStatus(c, fmi2DoStepStatus, int.as_mut_ptr()),
-        Function::GetRealStatus => fmi2GetRealStatus(c, fmi2LastSuccessfulTime, real.as_mut_ptr()),
-        Function::GetIntegerStatus => fmi2GetIntegerStatus(c, fmi2DoStepStatus, int.as_mut_ptr()),
-        Function::GetBooleanStatus => fmi2GetBooleanStatus(c, fmi2Terminated, boolean.as_mut_ptr()),
-        Function::GetStringStatus => fmi2GetStringStatus(c, fmi2PendingStatus, string.as_mut_ptr()),
-    }
-}
-
-/// The FMI 2.0 Co-Simulation state table (section 4.2.4), transcribed independently of
-/// the layer: columns Inst, Init, Cmpl, Prog, Fail, Canc, Term, Err, Fatal.
-fn standard_table(f: Function) -> [u8; 9] {
-    use Function::*;
-    match f {
-        SetDebugLogging => [1, 1, 1, 1, 1, 1, 1, 1, 0],
-        FreeInstance | Reset => [1, 1, 1, 0, 1, 1, 1, 1, 0],
-        SetupExperiment | EnterInitializationMode => [1, 0, 0, 0, 0, 0, 0, 0, 0],
-        ExitInitializationMode => [0, 1, 0, 0, 0, 0, 0, 0, 0],
-        Terminate => [0, 0, 1, 0, 1, 0, 0, 0, 0],
-        GetReal | GetInteger | GetBoolean | GetString | GetDirectionalDerivative => [0, 1, 1, 0, 1, 1, 1, 1, 0],
-        SetReal | SetInteger | SetBoolean | SetString | SetRealInputDerivatives => [1, 1, 1, 0, 0, 0, 0, 0, 0],
-        GetFMUstate | SetFMUstate | FreeFMUstate | SerializedFMUstateSize | SerializeFMUstate | DeSerializeFMUstate => {
-            [1, 1, 1, 0, 1, 1, 1, 1, 0]
-        }
-        GetRealOutputDerivatives => [0, 0, 1, 0, 1, 1, 1, 1, 0],
-        DoStep => [0, 0, 1, 0, 0, 0, 0, 0, 0],
-        CancelStep => [0, 0, 0, 1, 0, 0, 0, 0, 0],
-        GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => [0, 0, 1, 1, 1, 0, 1, 0, 0],
-    }
-}
-
 #[test]
 fn state_table_matches_the_standard() {
     for f in Function::ALL {
@@ -293,9 +191,9 @@ fn every_function_in_every_reachable_state() {
     for state in State::ALL {
         for f in Function::ALL {
             let Some(c) = (unsafe { instance_in(&host, state) }) else { continue };
-            let status = unsafe { call(c, f) };
+            let status = unsafe { host.0.call_well_formed(c, f) };
             let messages = host.take();
-            let illegal = messages.iter().any(|(_, _, m)| m.contains("illegal call sequence") && m.contains(f.name()));
+            let illegal = messages.iter().any(|r| r.message.contains("illegal call sequence") && r.message.contains(f.name()));
             if f.allowed_in(state) {
                 assert!(!illegal, "{} refused in {state:?}: {messages:?}", f.name());
             } else {
@@ -325,10 +223,10 @@ fn instantiate_refuses_bad_arguments_with_a_reason() {
     assert!(host.instantiate_with("", fmi2CoSimulation, &guid).is_null());
     assert!(host.logged("instance name"));
     let g = CString::new(guid).unwrap();
-    let c = unsafe { fmi2Instantiate(ptr::null(), fmi2CoSimulation, g.as_ptr(), ptr::null(), &*host.functions, 0, 0) };
+    let c = unsafe { fmi2Instantiate(ptr::null(), fmi2CoSimulation, g.as_ptr(), ptr::null(), host.functions(), 0, 0) };
     assert!(c.is_null());
     assert!(host.logged("instance name"));
-    let c = unsafe { fmi2Instantiate(c"n".as_ptr(), fmi2CoSimulation, ptr::null(), ptr::null(), &*host.functions, 0, 0) };
+    let c = unsafe { fmi2Instantiate(c"n".as_ptr(), fmi2CoSimulation, ptr::null(), ptr::null(), host.functions(), 0, 0) };
     assert!(c.is_null());
     assert!(host.logged("GUID is NULL"));
     let c = unsafe { fmi2Instantiate(c"n".as_ptr(), fmi2CoSimulation, g.as_ptr(), ptr::null(), ptr::null(), 0, 0) };
@@ -476,7 +374,7 @@ fn logging_follows_set_debug_logging() {
         ok(fmi2SetDebugLogging(c, fmi2True, 1, [c"logEvents".as_ptr()].as_ptr()));
         ok(fmi2DoStep(c, 0.003, 0.001, fmi2True));
         let messages = host.take();
-        assert!(messages.iter().any(|(s, cat, m)| *s == fmi2Status::fmi2OK && cat == "logEvents" && m == "stepped"));
+        assert!(messages.iter().any(|r| r.status == fmi2Status::fmi2OK as c_int && r.category == "logEvents" && r.message == "stepped" && r.format == "%s"));
         assert_eq!(fmi2SetDebugLogging(c, fmi2True, 1, [c"logNoSuchThing".as_ptr()].as_ptr()), fmi2Status::fmi2Error);
         assert!(host.logged("unknown log category \"logNoSuchThing\""));
         // errors always reach the logger, and a % in a message is not a format directive

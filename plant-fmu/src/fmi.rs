@@ -2,11 +2,19 @@
 //! variables and [`crate::model`]. FMI itself is handled by the `fmu` crate.
 
 use fmu::model_description::{DefaultExperiment, ModelInfo, Quantity, Variable};
-use fmu::{FmuModel, Log, Values};
+use fmu::{FmuModel, Log, StepError, Values};
 use serde::{Deserialize, Serialize};
 
 use crate::model::params::PARAMETER_NAMES;
 use crate::model::{Plant, PlantParams};
+
+/// Longest communication step, in units of `solver.maxStep` (100 s at the default 1 ms):
+/// bounds the run time of one fmi2DoStep (about 0.3 s of integration at most).
+pub const MAX_STEP_IN_SOLVER_STEPS: f64 = 1e5;
+
+/// The plant's time must resolve this fraction of `solver.maxStep` (1e-7 s at the default:
+/// times up to about 8e8 s, 25 years).
+pub const TIME_RESOLUTION_IN_SOLVER_STEPS: f64 = 1e-4;
 
 /// Value references: positions in the table below. Parameters follow the outputs, in
 /// the order of [`PARAMETER_NAMES`].
@@ -33,39 +41,43 @@ pub mod vr {
 }
 
 /// (name, quantity, min, max, description) of each parameter; the default comes from
-/// [`PlantParams::default`], the exclusive bounds are checked by [`PlantParams::validate`].
+/// [`PlantParams::default`], the exclusive bounds and the bounds that depend on other
+/// parameters are checked by [`PlantParams::validate`]. The declared ranges are generous
+/// physical limits (a gram to 100 t, up to 1000 bar, ...) that keep the model away from
+/// magnitudes where the integration cannot work (an acceleration of 1e23 m/s^2, a dead
+/// volume of 1e-300 m^3); the layer refuses values outside them when they are set.
 const PARAMETERS: [(&str, Quantity, Option<f64>, Option<f64>, &str); 31] = [
-    ("load.m", Quantity::Mass, Some(0.0), None, "Moving mass m of piston and inertia load, > 0 (Table 4.2: 37 kg)"),
-    ("piston.A", Quantity::Area, Some(0.0), None, "Annular piston area A of the symmetric actuator, > 0 (Tables 3.2-4.2: 2.9e-3 m^2; 63.5 mm bore, 18 mm rod)"),
-    ("cylinder.L", Quantity::Position, Some(0.0), None, "Stroke L, > 0 (Table 4.2: 300 mm)"),
-    ("valve.A_supply", Quantity::Area, Some(0.0), None, "Effective orifice area A_O1 of the supply path of each valve (Table 4.2: 3.1e-6 m^2, section 3.5)"),
-    ("valve.A_exhaust", Quantity::Area, Some(0.0), None, "Effective orifice area A_O2 of the exhaust path of each valve (Table 4.2: 4.6e-6 m^2, section 3.5)"),
+    ("load.m", Quantity::Mass, Some(1e-3), Some(1e5), "Moving mass m of piston and inertia load, > 0 (Table 4.2: 37 kg)"),
+    ("piston.A", Quantity::Area, Some(1e-6), Some(1.0), "Annular piston area A of the symmetric actuator, > 0 (Tables 3.2-4.2: 2.9e-3 m^2; 63.5 mm bore, 18 mm rod)"),
+    ("cylinder.L", Quantity::Position, Some(1e-3), Some(10.0), "Stroke L, > 0 (Table 4.2: 300 mm)"),
+    ("valve.A_supply", Quantity::Area, Some(0.0), Some(1e-3), "Effective orifice area A_O1 of the supply path of each valve (Table 4.2: 3.1e-6 m^2, section 3.5)"),
+    ("valve.A_exhaust", Quantity::Area, Some(0.0), Some(1e-3), "Effective orifice area A_O2 of the exhaust path of each valve (Table 4.2: 4.6e-6 m^2, section 3.5)"),
     ("valve.b", Quantity::Ratio, Some(0.0), Some(1.0), "Critical pressure ratio b of the Sanville flow formula (eqs 10-11), in [0, 1); not given by the thesis: 0.3, typical of small solenoid valves"),
     ("valve.laminarBand", Quantity::Ratio, Some(0.0), Some(1.0), "Width in pressure ratio of the linear (laminar) flow region next to r = 1 (ISO 6358 style), in (0, 1 - b); keeps the flow slope finite; not in the thesis"),
-    ("valve.firstDelay", Quantity::Time, Some(0.0), None, "Dead time of a command change made while both valves are at supply (closed mode), >= 0 (Table 4.2 solenoid dead time: 30 ms, section 3.5.1)"),
-    ("valve.switchDelay", Quantity::Time, Some(0.0), None, "Dead time of every later valve command change, >= 0 (section 4.3.1 bounds the AC solenoid delay at 10 ms)"),
-    ("friction.F_C", Quantity::Force, Some(0.0), None, "Coulomb friction F_C of actuator and load while sliding (eq 16, Table 4.2: 22 N)"),
-    ("friction.C_FV", Quantity::ViscousDamping, Some(0.0), None, "Velocity friction coefficient C_FV before the first reversal of motion (Table 4.2: 75 N s/m, section 3.6.1)"),
-    ("friction.C_FV_reversed", Quantity::ViscousDamping, Some(0.0), None, "Velocity friction coefficient C_FV after the first reversal of motion (Table 4.2: 375 N s/m, section 3.6.1)"),
-    ("friction.C_FA", Quantity::AccelerationFriction, Some(0.0), None, "Acceleration friction coefficient C_FA (eq 16), in [0, load.m); 0 because Table 4.2 drops the term (section 3.6.1 measured 43 N s^2/m but replaced it by the C_FV switch)"),
-    ("friction.C_FP", Quantity::Area, Some(0.0), None, "Pressure-difference friction coefficient C_FP, an area (eq 16, Table 4.2: 30e-5 m^2; printed there as m^-2)"),
-    ("friction.F_static", Quantity::Force, Some(0.0), None, "Static (break-away) friction of actuator and load; below F_C it acts as F_C (section 3.6.1 reports no separate stiction: 22 N)"),
-    ("brake.F_C", Quantity::Force, Some(0.0), None, "Coulomb friction of the optional friction brake (section 5.7); 0 = no brake"),
-    ("brake.F_static", Quantity::Force, Some(0.0), None, "Static friction of the friction brake (section 5.7); below brake.F_C it acts as brake.F_C"),
-    ("brake.C_V", Quantity::ViscousDamping, Some(0.0), None, "Viscous friction coefficient of the friction brake (section 5.7)"),
+    ("valve.firstDelay", Quantity::Time, Some(0.0), Some(10.0), "Dead time of a command change made while both valves are at supply (closed mode), >= 0 (Table 4.2 solenoid dead time: 30 ms, section 3.5.1)"),
+    ("valve.switchDelay", Quantity::Time, Some(0.0), Some(10.0), "Dead time of every later valve command change, >= 0 (section 4.3.1 bounds the AC solenoid delay at 10 ms)"),
+    ("friction.F_C", Quantity::Force, Some(0.0), Some(1e5), "Coulomb friction F_C of actuator and load while sliding (eq 16, Table 4.2: 22 N)"),
+    ("friction.C_FV", Quantity::ViscousDamping, Some(0.0), Some(1e6), "Velocity friction coefficient C_FV before the first reversal of motion (Table 4.2: 75 N s/m, section 3.6.1)"),
+    ("friction.C_FV_reversed", Quantity::ViscousDamping, Some(0.0), Some(1e6), "Velocity friction coefficient C_FV after the first reversal of motion (Table 4.2: 375 N s/m, section 3.6.1)"),
+    ("friction.C_FA", Quantity::AccelerationFriction, Some(0.0), Some(1e5), "Acceleration friction coefficient C_FA (eq 16), in [0, load.m); 0 because Table 4.2 drops the term (section 3.6.1 measured 43 N s^2/m but replaced it by the C_FV switch)"),
+    ("friction.C_FP", Quantity::Area, Some(0.0), Some(1.0), "Pressure-difference friction coefficient C_FP, an area (eq 16, Table 4.2: 30e-5 m^2; printed there as m^-2)"),
+    ("friction.F_static", Quantity::Force, Some(0.0), Some(1e5), "Static (break-away) friction of actuator and load; below F_C it acts as F_C (section 3.6.1 reports no separate stiction: 22 N)"),
+    ("brake.F_C", Quantity::Force, Some(0.0), Some(1e5), "Coulomb friction of the optional friction brake (section 5.7); 0 = no brake"),
+    ("brake.F_static", Quantity::Force, Some(0.0), Some(1e5), "Static friction of the friction brake (section 5.7); below brake.F_C it acts as brake.F_C"),
+    ("brake.C_V", Quantity::ViscousDamping, Some(0.0), Some(1e6), "Viscous friction coefficient of the friction brake (section 5.7)"),
     ("gas.n", Quantity::Ratio, Some(1.0), Some(1.67), "Polytropic exponent n of the chamber processes, in [1, 1.67] (section 3.5.1, Table 4.2: 1.27)"),
-    ("gas.T", Quantity::Temperature, Some(0.0), None, "Gas temperature T_s, constant, > 0 (section 3.3.1, Table 4.2: 293 K)"),
-    ("gas.R", Quantity::GasConstant, Some(0.0), None, "Specific gas constant R of air, > 0 (287 J/(kg K))"),
-    ("supply.p0", Quantity::Pressure, Some(0.0), None, "Absolute supply pressure p_s0 at the start time (Table 4.2: 6.50 bar, i.e. about 5.5 bar gauge)"),
-    ("supply.k", Quantity::PressureRate, Some(0.0), None, "Rate of fall k_ps of the supply pressure, p_s = p_s0 - k_ps t, never below exhaust.p (section 3.5.1, Table 4.2: 0.17 bar/s)"),
-    ("exhaust.p", Quantity::Pressure, Some(0.0), None, "Absolute exhaust pressure p_e, > 0 (Table 4.2: 1.0 bar)"),
-    ("chamber1.p0", Quantity::Pressure, Some(0.0), None, "Initial absolute pressure of chamber 1 (Table 4.2: 6.50 bar, closed mode)"),
-    ("chamber2.p0", Quantity::Pressure, Some(0.0), None, "Initial absolute pressure of chamber 2 (Table 4.2: 6.50 bar, closed mode)"),
-    ("chamber1.V_dead", Quantity::Volume, Some(0.0), None, "Dead volume of chamber 1 at x = 0, > 0; not in the thesis: 15 cm^3 for ports, valve passages and end cap with valves at the cylinder (section 3.4.2)"),
-    ("chamber2.V_dead", Quantity::Volume, Some(0.0), None, "Dead volume of chamber 2 at x = L, > 0; same reasoning as chamber1.V_dead"),
-    ("piston.x0", Quantity::Position, Some(0.0), None, "Initial piston position x0, in [0, cylinder.L] (Table 4.2: 30 mm)"),
-    ("solver.tolerance", Quantity::Ratio, Some(0.0), Some(1e-2), "Relative error tolerance of the plant's adaptive integrator, in (0, 0.01]; chosen from the accuracy-cost study in docs/performance.md"),
-    ("solver.maxStep", Quantity::Time, Some(0.0), Some(1.0), "Largest internal integration step, in (0, 1] s, so no velocity reversal or break-away can pass unseen inside one step"),
+    ("gas.T", Quantity::Temperature, Some(1.0), Some(2000.0), "Gas temperature T_s, constant, > 0 (section 3.3.1, Table 4.2: 293 K)"),
+    ("gas.R", Quantity::GasConstant, Some(1.0), Some(1e5), "Specific gas constant R of air, > 0 (287 J/(kg K))"),
+    ("supply.p0", Quantity::Pressure, Some(0.0), Some(1e8), "Absolute supply pressure p_s0 at the start time (Table 4.2: 6.50 bar, i.e. about 5.5 bar gauge)"),
+    ("supply.k", Quantity::PressureRate, Some(0.0), Some(1e8), "Rate of fall k_ps of the supply pressure, p_s = p_s0 - k_ps t, never below exhaust.p (section 3.5.1, Table 4.2: 0.17 bar/s)"),
+    ("exhaust.p", Quantity::Pressure, Some(0.0), Some(1e8), "Absolute exhaust pressure p_e, > 0 (Table 4.2: 1.0 bar)"),
+    ("chamber1.p0", Quantity::Pressure, Some(0.0), Some(1e8), "Initial absolute pressure of chamber 1 (Table 4.2: 6.50 bar, closed mode)"),
+    ("chamber2.p0", Quantity::Pressure, Some(0.0), Some(1e8), "Initial absolute pressure of chamber 2 (Table 4.2: 6.50 bar, closed mode)"),
+    ("chamber1.V_dead", Quantity::Volume, Some(1e-8), Some(1.0), "Dead volume of chamber 1 at x = 0, > 0; not in the thesis: 15 cm^3 for ports, valve passages and end cap with valves at the cylinder (section 3.4.2)"),
+    ("chamber2.V_dead", Quantity::Volume, Some(1e-8), Some(1.0), "Dead volume of chamber 2 at x = L, > 0; same reasoning as chamber1.V_dead"),
+    ("piston.x0", Quantity::Position, Some(0.0), Some(10.0), "Initial piston position x0, in [0, cylinder.L] (Table 4.2: 30 mm)"),
+    ("solver.tolerance", Quantity::Ratio, Some(1e-12), Some(1e-2), "Relative error tolerance of the plant's adaptive integrator, in (0, 0.01]; chosen from the accuracy-cost study in docs/performance.md"),
+    ("solver.maxStep", Quantity::Time, Some(1e-6), Some(1.0), "Largest internal integration step, in (0, 1] s, so no velocity reversal or break-away can pass unseen inside one step"),
 ];
 
 fn variables() -> Vec<Variable> {
@@ -75,8 +87,8 @@ fn variables() -> Vec<Variable> {
             .input().discrete().start_boolean(false),
         Variable::boolean(vr::VALVE2_TO_EXHAUST, "valve2.toExhaust", "Valve 2 command: true connects chamber 2 to exhaust, false to supply (3/2 valve, section 3.2); applied after the valve delays")
             .input().discrete().start_boolean(false),
-        Variable::real(vr::LOAD_F, "load.F", "External force on the load, positive toward +x (eq 12; 0 in the thesis's tests)")
-            .input().start_real(0.0).quantity(Force),
+        Variable::real(vr::LOAD_F, "load.F", "External force on the load, positive toward +x, at most 1 MN either way (eq 12; 0 in the thesis's tests)")
+            .input().start_real(0.0).quantity(Force).range(-1e6, 1e6),
         Variable::real(vr::PISTON_X, "piston.x", "Piston position x from the bump stop of chamber 1 (section 3.3.3)").output().quantity(Position),
         Variable::real(vr::PISTON_V, "piston.v", "Piston velocity dx/dt").output().quantity(Velocity),
         Variable::real(vr::PISTON_A, "piston.a", "Piston acceleration d2x/dt2 (eq 12)").output().quantity(Acceleration),
@@ -157,10 +169,33 @@ impl FmuModel for PneumaticActuator {
         values.set_real(vr::SENSOR_P2, o.sensor_p2);
     }
 
-    fn do_step(&mut self, values: &Values, t: f64, h: f64, _log: &Log) -> Result<(), String> {
+    fn do_step(&mut self, values: &Values, t: f64, h: f64, _log: &Log) -> Result<(), StepError> {
+        // The layer accepts a communication point a few ulps before or after the plant's
+        // time (a master's round-off); with a step shorter than that difference t + h would
+        // lie before the plant's time, which the integrator rightly refuses.
+        let start = self.plant.time();
+        let end = (t + h).max(start);
+        let max_step = self.plant.params().max_step;
+        // One call's work is bounded: at least (end - start) / solver.maxStep internal
+        // steps are taken, so a huge step (or a few ulps at a huge time) would keep the
+        // importer waiting for hours. Refused; the instance stays usable.
+        let max_span = MAX_STEP_IN_SOLVER_STEPS * max_step;
+        if !(end - start <= max_span) {
+            return Err(StepError::Refused(format!(
+                "communicationStepSize = {h} s (to t = {end} from the plant's time {start}) is longer than {max_span} s ({MAX_STEP_IN_SOLVER_STEPS:e} x solver.maxStep); this FMU is meant for steps of 10 us to 1 s"
+            )));
+        }
+        // The internal steps must be resolvable at this time.
+        let ulp = f64::from_bits(start.abs().to_bits() + 1) - start.abs();
+        if ulp > TIME_RESOLUTION_IN_SOLVER_STEPS * max_step {
+            return Err(StepError::Refused(format!(
+                "time {start} s is too large: its resolution {ulp:e} s is coarser than {:e} x solver.maxStep",
+                TIME_RESOLUTION_IN_SOLVER_STEPS
+            )));
+        }
         self.plant.command_valves(values.boolean(vr::VALVE1_TO_EXHAUST), values.boolean(vr::VALVE2_TO_EXHAUST));
         self.plant.set_external_force(values.real(vr::LOAD_F));
-        self.plant.advance_to(t + h).map_err(|e| format!("integration from t = {t} to {} failed: {e}", t + h))
+        self.plant.advance_to(end).map_err(|e| StepError::Failed(format!("integration from t = {t} to {end} failed: {e}")))
     }
 }
 
