@@ -28,6 +28,13 @@ use std::fmt;
 
 /// Width of the final bracket around a state event, s.
 pub const EVENT_TIME_TOLERANCE: f64 = 1e-11;
+/// Breakpoints and step ends closer together than this (relative to max(|t|, 1): 64 ulps
+/// of the time) are merged. Communication points computed by the importer (k h) and valve
+/// switch instants computed by the plant (command time + delay) differ by a few ulps;
+/// without merging, each such pair costs a full extra step over a sliver of ~1e-16 s.
+pub const MERGE_TOLERANCE: f64 = 64.0 * f64::EPSILON;
+/// Error norms below this give 0.9 norm^-0.2 > 5, the growth limit ((0.9 / 5)^5 = 1.8896e-4).
+const GROW_LIMIT_NORM: f64 = 1.8e-4;
 /// Step-size proposal used for the first step ever.
 pub const INITIAL_STEP: f64 = 1e-5;
 /// Loop iterations (steps, rejections, events) allowed per call, in addition to
@@ -199,7 +206,13 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
     let scale = sys.error_scale();
 
     loop {
+        let merge = MERGE_TOLERANCE * t.abs().max(1.0);
         sys.apply_due(*t);
+        // A change due a sliver from now is applied now rather than after a sliver step.
+        let next = sys.next_breakpoint(*t);
+        if next <= *t + merge {
+            sys.apply_due(next);
+        }
         if sys.guard(*t, y) < 0.0 {
             // An event is already due at the start (e.g. a force changed discontinuously).
             stats.events += 1;
@@ -215,9 +228,13 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
             return fail(format!("iteration budget of {} exhausted", budget), *t);
         }
 
-        let t_bp = sys.next_breakpoint(*t).min(t_end);
+        // A breakpoint a sliver before the end of the call is taken at the end (apply_due
+        // at the top of the loop applies it there), and a step that would stop a sliver
+        // short of the breakpoint is stretched onto it.
+        let t_bp = sys.next_breakpoint(*t);
+        let t_bp = if t_bp >= t_end - merge { t_end } else { t_bp };
         let h_max = h_prop.min(settings.max_step);
-        let (h, clipped) = if *t + h_max >= t_bp { (t_bp - *t, true) } else { (h_max, false) };
+        let (h, clipped) = if *t + h_max >= t_bp - merge { (t_bp - *t, true) } else { (h_max, false) };
         let (y_new, err) = dp_step(sys, *t, y, h);
         let norm = if all_finite(&y_new) && all_finite(&err) {
             error_norm(y, &y_new, &err, &scale, settings.tolerance)
@@ -228,7 +245,8 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
         if norm <= 1.0 {
             stats.accepted += 1;
             let t_new = if clipped { t_bp } else { *t + h };
-            let grow = if norm == 0.0 { 5.0 } else { (0.9 * norm.powf(-0.2)).clamp(0.2, 5.0) };
+            // Below GROW_LIMIT_NORM the clamp gives 5 anyway; skip the powf (same result).
+            let grow = if norm < GROW_LIMIT_NORM { 5.0 } else { (0.9 * norm.powf(-0.2)).clamp(0.2, 5.0) };
             let h_next = (h * grow).min(settings.max_step);
             // A step shortened to land on a breakpoint says little about the step size the
             // solution allows; keep the previous proposal unless the error asks for less.
@@ -273,7 +291,12 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
     Ok(stats)
 }
 
-/// Bisect the step length for the guard crossing; returns the state just past it.
+/// Locate the guard crossing inside an accepted step by bracketing the step length;
+/// returns the state just past it. Each trial point re-integrates from the step start
+/// with one Dormand-Prince step. Trial points come from the Illinois variant of regula
+/// falsi on the guard values (superlinear for a smooth guard), with a bisection whenever
+/// that fails to at least halve the bracket (kinks, a guard of zero at the start, a
+/// non-finite trial state), so the bracket always closes as fast as pure bisection would.
 fn locate_event<S: HybridSystem<N>, const N: usize>(
     sys: &S,
     t0: f64,
@@ -283,20 +306,49 @@ fn locate_event<S: HybridSystem<N>, const N: usize>(
     y_end: [f64; N],
 ) -> (f64, [f64; N]) {
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    // g_lo >= 0 (the mode was valid at the step start), g_hi < 0.
+    let mut g_lo = sys.guard(t0, y0).max(0.0);
+    let mut g_hi = sys.guard(t_end, &y_end);
     let (mut t_hi, mut y_hi) = (t_end, y_end);
+    // Which end moved last (+1 lo, -1 hi); bracket widths before the last two updates.
+    let mut last_side = 0i8;
+    let mut widths = [2.0_f64, 1.0_f64];
     let mut iter = 0;
     while (hi - lo) * h > EVENT_TIME_TOLERANCE && iter < 200 {
         iter += 1;
-        let mid = 0.5 * (lo + hi);
+        let width = hi - lo;
+        // Regula falsi unless the last two updates together failed to halve the bracket.
+        let halved = width <= 0.5 * widths[0];
+        widths = [widths[1], width];
+        // Keep trial points off the bracket ends, so that either outcome shrinks it.
+        let margin = (0.25 * EVENT_TIME_TOLERANCE / h).min(0.25 * width);
+        let secant = lo + width * g_lo / (g_lo - g_hi);
+        let mid = if halved && secant.is_finite() {
+            secant.clamp(lo + margin, hi - margin)
+        } else {
+            0.5 * (lo + hi)
+        };
         let (mut ym, _) = dp_step(sys, t0, y0, mid * h);
         sys.project(&mut ym);
         let tm = t0 + mid * h;
-        if !all_finite(&ym) || sys.guard(tm, &ym) < 0.0 {
+        let gm = if all_finite(&ym) { sys.guard(tm, &ym) } else { f64::NAN };
+        // A negative guard or a non-finite trial state (gm NaN): the crossing lies before.
+        if gm.is_nan() || gm < 0.0 {
             hi = mid;
             t_hi = tm;
             y_hi = ym;
+            g_hi = if gm.is_finite() { gm } else { -f64::MIN_POSITIVE };
+            if last_side == -1 {
+                g_lo *= 0.5;
+            }
+            last_side = -1;
         } else {
             lo = mid;
+            g_lo = gm;
+            if last_side == 1 {
+                g_hi *= 0.5;
+            }
+            last_side = 1;
         }
     }
     (t_hi, y_hi)

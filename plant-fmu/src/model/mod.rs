@@ -20,6 +20,7 @@ pub mod friction;
 pub mod integrator;
 pub mod load;
 pub mod params;
+pub mod reference;
 pub mod sensor;
 pub mod supply;
 pub mod valve;
@@ -370,15 +371,22 @@ impl Plant {
         if t_end == self.time {
             return Ok(integrator::Stats::default());
         }
-        let mut core = self.core.clone();
+        // Integrate in place; one copy of the core restores it on error.
+        let backup = self.core.clone();
         let (mut t, mut y, mut memory) = (self.time, self.state, self.solver);
-        let settings = core.settings();
-        let stats = integrator::advance(&mut core, &mut t, &mut y, &mut memory, &settings, t_end)?;
-        self.core = core;
-        self.time = t;
-        self.state = y;
-        self.solver = memory;
-        Ok(stats)
+        let settings = self.core.settings();
+        match integrator::advance(&mut self.core, &mut t, &mut y, &mut memory, &settings, t_end) {
+            Ok(stats) => {
+                self.time = t;
+                self.state = y;
+                self.solver = memory;
+                Ok(stats)
+            }
+            Err(e) => {
+                self.core = backup;
+                Err(e)
+            }
+        }
     }
 
     /// Outputs consistent with the state at `self.time()`.

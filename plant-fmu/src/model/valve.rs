@@ -83,8 +83,26 @@ pub fn mass_flow_into_chamber(p_port: f64, p_chamber: f64, area: f64, gas: &Orif
     if up <= 0.0 || area <= 0.0 {
         return 0.0;
     }
-    let f = flow_function(down / up, gas.b, gas.laminar_band);
-    sign * f * flow_constant(gas.gas_constant) * area * up / gas.temperature.sqrt()
+    let f = flow_function_of_pressures(up, down, gas.b, gas.laminar_band);
+    // K / sqrt(T) does not depend on the state, so it stays off the dependency chain.
+    let k = flow_constant(gas.gas_constant) / gas.temperature.sqrt();
+    sign * f * k * area * up
+}
+
+/// [`flow_function`] of r = `down` / `up` (0 <= down <= up, up > 0), written with a
+/// single division: the flow is evaluated several times per integration step and each
+/// division or square root on its dependency chain costs ~15 cycles of latency.
+fn flow_function_of_pressures(up: f64, down: f64, b: f64, laminar_band: f64) -> f64 {
+    let r_lam = 1.0 - laminar_band;
+    if down <= b * up {
+        1.0
+    } else if down < r_lam * up {
+        let s = (down - b * up) / ((1.0 - b) * up);
+        (1.0 - s * s).max(0.0).sqrt()
+    } else {
+        let s = (r_lam - b) / (1.0 - b);
+        (1.0 - s * s).max(0.0).sqrt() * (up - down) / (laminar_band * up)
+    }
 }
 
 /// One scheduled change of a valve.
@@ -254,6 +272,18 @@ mod tests {
             let f = flow_function(r, b, d);
             assert!(f <= prev + 1e-15, "r = {r}");
             prev = f;
+        }
+    }
+
+    #[test]
+    fn single_division_form_matches_flow_function() {
+        let (b, d) = (0.3, 1e-3);
+        for i in 0..=100_000 {
+            let r = i as f64 / 100_000.0;
+            for up in [1e5, 6.5e5] {
+                let f = flow_function_of_pressures(up, r * up, b, d);
+                assert!((f - flow_function(r, b, d)).abs() < 1e-9, "r = {r}");
+            }
         }
     }
 

@@ -1,0 +1,100 @@
+//! No heap allocation inside the plant's FMI step loop: `fmi2SetBoolean` / `fmi2SetReal`
+//! of the inputs, `fmi2DoStep` and `fmi2GetReal` / `fmi2GetBoolean` of the outputs, called
+//! through the exported C entry points (the layer included), after initialisation.
+//! tests/model_alloc.rs covers the model loop alone.
+
+#[path = "../benches/common/mod.rs"]
+mod common;
+
+use common::{exp12_chatter, exp12_recorded, FmiPlant};
+use fmu::ffi::*;
+use plant_fmu::vr;
+
+use fmu::testing::alloc::{allocations_in, CountingAllocator};
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+/// Real outputs read after every step (all of them).
+const REAL_OUTPUTS: [u32; 14] = [
+    vr::PISTON_X,
+    vr::PISTON_V,
+    vr::PISTON_A,
+    vr::CHAMBER1_P,
+    vr::CHAMBER2_P,
+    vr::DP,
+    vr::FRICTION_F,
+    vr::VALVE1_MDOT,
+    vr::VALVE2_MDOT,
+    vr::SUPPLY_P,
+    vr::SENSOR_X,
+    vr::SENSOR_V,
+    vr::SENSOR_P1,
+    vr::SENSOR_P2,
+];
+
+/// One master step, counted: load force and valve inputs, doStep, every output.
+fn master_step(p: &mut FmiPlant, k: usize, cmd: [bool; 2], force: f64) -> f64 {
+    let mut values = [0.0; REAL_OUTPUTS.len()];
+    let mut stuck = fmi2False;
+    let count = allocations_in(|| unsafe {
+        assert_eq!(
+            plant_fmu::fmi2SetReal(p.c, &vr::LOAD_F, 1, &force),
+            fmi2Status::fmi2OK
+        );
+        p.step(k, cmd);
+        let s = plant_fmu::fmi2GetReal(
+            p.c,
+            REAL_OUTPUTS.as_ptr(),
+            REAL_OUTPUTS.len(),
+            values.as_mut_ptr(),
+        );
+        assert_eq!(s, fmi2Status::fmi2OK);
+        assert_eq!(
+            plant_fmu::fmi2GetBoolean(p.c, &vr::PISTON_STUCK, 1, &mut stuck),
+            fmi2Status::fmi2OK
+        );
+    });
+    assert_eq!(
+        count,
+        0,
+        "step {k} (t = {} s) allocated {count} times",
+        k as f64 * common::H
+    );
+    values[0]
+}
+
+#[test]
+fn exp12_step_loop_does_not_allocate() {
+    let mut p = FmiPlant::new(None);
+    let mut x = 0.0;
+    for (k, &cmd) in exp12_recorded().iter().enumerate() {
+        x = master_step(&mut p, k, cmd, 0.0);
+    }
+    assert!((x - 0.130).abs() < 1e-3, "EXP12 arrives: x = {x}");
+}
+
+#[test]
+fn chatter_with_brake_and_changing_force_does_not_allocate() {
+    // 1 kHz valve chatter, a friction brake (stick/slip events), a load force that changes
+    // every 0.25 s and a tight tolerance (rejected steps).
+    let mut p = FmiPlant::with_parameters(&[
+        ("brake.F_C", 50.0),
+        ("brake.F_static", 60.0),
+        ("brake.C_V", 20.0),
+        ("solver.tolerance", 1e-10),
+    ]);
+    for (k, &cmd) in exp12_chatter().iter().enumerate() {
+        let force = if k % 500 < 250 { 40.0 } else { -40.0 };
+        master_step(&mut p, k, cmd, force);
+    }
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let n = allocations_in(|| {
+        std::hint::black_box(Box::new(1u64));
+        std::hint::black_box(format!("{}", 2.5));
+    });
+    assert_eq!(n, 2);
+}
