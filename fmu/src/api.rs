@@ -149,17 +149,11 @@ unsafe fn with_instance<M: FmuModel>(
     }
 }
 
-/// Addresses of the live instances of every FMU in this process. A component pointer is
-/// looked up here before it is dereferenced, so a NULL, freed (double fmi2FreeInstance,
-/// call after free) or foreign pointer is refused without reading memory that is not
-/// ours. The lock is held only for the lookup, never while a call runs.
-fn live_instances() -> std::sync::MutexGuard<'static, std::collections::HashSet<usize>> {
-    static LIVE: std::sync::OnceLock<std::sync::Mutex<std::collections::HashSet<usize>>> = std::sync::OnceLock::new();
-    LIVE.get_or_init(Default::default).lock().unwrap_or_else(|poisoned| poisoned.into_inner())
-}
-
+/// A component pointer from the importer: NULL and pointers without our magic number are
+/// refused. A pointer to a freed instance is the importer's undefined behaviour; the magic
+/// is cleared on free so such a pointer is refused in practice.
 unsafe fn instance_from<'a, M: FmuModel>(component: fmi2Component) -> Option<&'a mut Instance<M>> {
-    if component.is_null() || !live_instances().contains(&(component as usize)) {
+    if component.is_null() {
         return None;
     }
     let instance = &mut *(component as *mut Instance<M>);
@@ -401,9 +395,7 @@ pub unsafe fn instantiate<M: FmuModel>(
             stored_states: Vec::new(),
             returned_strings: Vec::new(),
         });
-        let component = Box::into_raw(instance) as fmi2Component;
-        live_instances().insert(component as usize);
-        component
+        Box::into_raw(instance) as fmi2Component
     }));
     outcome.unwrap_or(ptr::null_mut())
 }
@@ -415,7 +407,6 @@ pub unsafe fn free_instance<M: FmuModel>(component: fmi2Component) {
     if status != fmi2Status::fmi2OK {
         return;
     }
-    live_instances().remove(&(component as usize));
     let _ = catch_unwind(AssertUnwindSafe(|| {
         let mut instance = Box::from_raw(component as *mut Instance<M>);
         for state in instance.stored_states.drain(..) {

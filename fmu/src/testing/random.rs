@@ -5,7 +5,8 @@
 //! ranges, NaN, infinities, huge numbers, zero-length and NULL arrays, FMU states of the
 //! instance, of the other instance, freed or bogus, serialized buffers intact, truncated,
 //! corrupted or of another FMU, steps at the right time or not, of any size and sign, and
-//! calls on NULL and freed components.
+//! calls on NULL components. (Calls on a freed component are undefined behaviour in
+//! FMI 2.0 and the layer keeps no process-wide registry to catch them, so none are made.)
 //!
 //! The checker predicts every outcome from the standard (the state table of
 //! [`super::standard_table`], the variable table's causality, variability and range) and
@@ -132,7 +133,6 @@ pub enum BufArg {
 pub enum Target {
     Slot(u8),
     Null,
-    Stale,
 }
 
 #[derive(Clone, Debug)]
@@ -324,7 +324,7 @@ pub fn op() -> impl Strategy<Value = Op> {
             .prop_map(|(slot, name, fmu_type, guid, callbacks, logging_on)| Op::Instantiate {
                 slot, name, fmu_type, guid, callbacks, logging_on }),
         10 => lifecycle,
-        3 => (prop_oneof![8 => slot().prop_map(Target::Slot), 1 => Just(Target::Null), 1 => Just(Target::Stale)], prop::sample::select(&SIMPLE[..]))
+        3 => (prop_oneof![8 => slot().prop_map(Target::Slot), 1 => Just(Target::Null)], prop::sample::select(&SIMPLE[..]))
             .prop_map(|(target, f)| Op::Simple { target, f }),
         1 => (slot(), any::<bool>(), prop::option::of(prop::collection::vec(category(), 0..3)), 0usize..3)
             .prop_map(|(slot, on, categories, n)| Op::SetDebugLogging { slot, on, categories, n }),
@@ -425,7 +425,7 @@ pub struct Stats {
     pub discard: u64,
     pub model_refusals: u64,
     pub steps: u64,
-    pub null_or_stale_component: u64,
+    pub null_component: u64,
     pub resets_checked: u64,
     /// Accepted steps that failed inside the model (fmi2Error, Error state), when allowed.
     pub model_failures: u64,
@@ -436,7 +436,6 @@ pub struct Stats {
 struct Run<'a> {
     h: &'a Harness,
     slots: [Option<Slot>; SLOTS],
-    stale_components: Vec<fmi2Component>,
     stale_states: Vec<fmi2FMUstate>,
     buffers: Vec<(Vec<u8>, Pred)>,
     names: usize,
@@ -462,7 +461,6 @@ impl<'a> Run<'a> {
         Run {
             h,
             slots: [None, None],
-            stale_components: Vec::new(),
             stale_states: Vec::new(),
             buffers: Vec::new(),
             names: 0,
@@ -699,7 +697,6 @@ impl<'a> Run<'a> {
                     }
                     self.stats.refused += 1;
                 } else {
-                    self.stale_components.retain(|s| *s != c);
                     self.stats.ok += 1;
                     self.slots[i] = Some(Slot { c, name: unique.unwrap(), logs: matches!(callbacks, Callbacks::Logger), pred: Pred::fresh(), states: Vec::new() });
                 }
@@ -707,22 +704,16 @@ impl<'a> Run<'a> {
             Op::Simple { target, f } => {
                 let i = match target {
                     Target::Slot(s) => *s as usize,
-                    Target::Null | Target::Stale => {
-                        let c = match target {
-                            Target::Null => ptr::null_mut(),
-                            _ => match self.stale_components.last() {
-                                Some(c) => *c,
-                                None => return Ok(()),
-                            },
-                        };
+                    Target::Null => {
+                        let c = ptr::null_mut();
                         let status = self.call(&what, || unsafe { self.h.call_well_formed(c, *f) })?;
                         let records = self.h.host.take();
-                        self.stats.null_or_stale_component += 1;
+                        self.stats.null_component += 1;
                         if *f != Function::FreeInstance && status != fmi2Status::fmi2Error {
-                            return self.fail(format!("{what}: a NULL or freed component must give fmi2Error, got {status:?}"));
+                            return self.fail(format!("{what}: a NULL component must give fmi2Error, got {status:?}"));
                         }
                         if !records.is_empty() {
-                            return self.fail(format!("{what}: a NULL or freed component has no logger, yet {records:?}"));
+                            return self.fail(format!("{what}: a NULL component has no logger, yet {records:?}"));
                         }
                         return Ok(());
                     }
@@ -745,10 +736,6 @@ impl<'a> Run<'a> {
                     }
                     let slot = self.slots[i].take().unwrap();
                     self.stale_states.extend(slot.states.iter().map(|(p, _)| *p));
-                    self.stale_components.push(c);
-                    if unsafe { (x.state_of)(c) }.is_some() {
-                        return self.fail(format!("{what}: the instance is still alive after fmi2FreeInstance"));
-                    }
                     return Ok(());
                 }
                 let status = self.call(&what, || unsafe { self.h.call_well_formed(c, *f) })?;
@@ -1194,7 +1181,6 @@ impl<'a> Run<'a> {
     /// Resets every live instance, runs the legal script and compares with `reference`;
     /// frees everything.
     fn finish(&mut self, script: &Script, reference: &Trace) -> Result<(), TestCaseError> {
-        let x = self.h.x;
         for i in 0..SLOTS {
             let Some(s) = self.slots[i].take() else { continue };
             let instance = super::Instance::from_raw(self.h, s.c);
@@ -1218,9 +1204,6 @@ impl<'a> Run<'a> {
                 ));
             }
             drop(instance);
-            if unsafe { (x.state_of)(s.c) }.is_some() {
-                return self.fail("instance alive after free".into());
-            }
         }
         self.h.host.take();
         if panic_count() != self.panics_at_start {
@@ -1294,7 +1277,7 @@ pub fn check_random_sequences(h: &Harness, script: &Script, cases: u32, max_len:
         t.discard += s.discard;
         t.model_refusals += s.model_refusals;
         t.steps += s.steps;
-        t.null_or_stale_component += s.null_or_stale_component;
+        t.null_component += s.null_component;
         t.resets_checked += s.resets_checked;
         t.model_failures += s.model_failures;
         if t.failure_examples.len() < 5 {
