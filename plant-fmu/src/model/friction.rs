@@ -32,7 +32,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Friction coefficients, copied from the plant parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrictionCoefficients {
     pub coulomb: f64,
     pub viscous: f64,
@@ -95,6 +95,44 @@ impl FrictionCoefficients {
     }
 }
 
+/// [`FrictionCoefficients::sliding`] with the parameter-only parts precomputed (no
+/// division: the two possible denominators m +- C_FA are inverted once).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SlidingFriction {
+    /// F_C + F_C,brake, N.
+    base: f64,
+    pressure: f64,
+    /// Viscous coefficient before / after the first reversal (incl. brake), N s/m.
+    viscous: [f64; 2],
+    acceleration: f64,
+    /// 1 / (m + C_FA), 1 / (m - C_FA).
+    inv_mass: [f64; 2],
+}
+
+impl SlidingFriction {
+    pub fn new(c: &FrictionCoefficients, mass: f64) -> Self {
+        SlidingFriction {
+            base: c.coulomb + c.brake_coulomb,
+            pressure: c.pressure,
+            viscous: [c.viscous + c.brake_viscous, c.viscous_reversed + c.brake_viscous],
+            acceleration: c.acceleration,
+            inv_mass: [1.0 / (mass + c.acceleration), 1.0 / (mass - c.acceleration)],
+        }
+    }
+
+    /// As [`FrictionCoefficients::sliding`] (equal to rounding).
+    #[inline]
+    pub fn sliding(&self, state: &FrictionState, drive: f64, dir: i8, v: f64, dp: f64) -> (f64, f64) {
+        let s = f64::from(dir);
+        let viscous = self.viscous[state.reversed as usize];
+        let f0 = s * (self.base + self.pressure * dp.abs()) + viscous * v;
+        let g = drive - f0;
+        // m + s C_FA sign(g): the + case when s and g have the same sign.
+        let a = if g == 0.0 { 0.0 } else { g * self.inv_mass[((s > 0.0) != (g > 0.0)) as usize] };
+        (a, f0 + s * self.acceleration * a.abs())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -128,6 +166,29 @@ mod tests {
                         let ff = s * (22.0 + 250.0 + (75.0 + 10.0) * v.abs() + c_fa * a.abs() + 30e-5 * dp);
                         assert!((fr - ff).abs() < 1e-9, "{fr} {ff}");
                         assert!((37.0 * a - (drive - ff)).abs() < 1e-9);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn precomputed_sliding_matches() {
+        for &c_fa in &[0.0, 10.0, 36.0] {
+            let c = coeffs(c_fa);
+            let fast = SlidingFriction::new(&c, 37.0);
+            for reversed in [false, true] {
+                let st = FrictionState { reversed, last_direction: 1 };
+                for &dir in &[1i8, -1] {
+                    for &drive in &[-2000.0, -300.0, 0.0, 150.0, 272.5, 900.0, 3000.0] {
+                        for &v in &[0.0, 0.05, -0.05, 0.6] {
+                            for dp in [-1.2e5, 0.0, 3e5] {
+                                let (a, fr) = c.sliding(&st, 37.0, drive, dir, v, dp);
+                                let (a2, fr2) = fast.sliding(&st, drive, dir, v, dp);
+                                assert!((a - a2).abs() <= 1e-12 * a.abs().max(1.0), "{a} {a2}");
+                                assert!((fr - fr2).abs() <= 1e-12 * fr.abs().max(1.0), "{fr} {fr2}");
+                            }
+                        }
                     }
                 }
             }

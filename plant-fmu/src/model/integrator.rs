@@ -77,6 +77,14 @@ pub trait HybridSystem<const N: usize> {
     fn error_scale(&self) -> [f64; N];
     /// Keep the state in its physical domain (e.g. pressures >= 0).
     fn project(&self, y: &mut [f64; N]);
+    /// Bits of every discrete quantity [`HybridSystem::rhs`] depends on besides `t` and
+    /// `y` (mode, valve positions, external inputs), such that two calls of `rhs` with
+    /// bitwise equal `t`, `y` and key return equal results. With a key, a derivative
+    /// already evaluated at (t, y) (the last stage of the previous step, FSAL) is reused
+    /// instead of being evaluated again; `None` (the default) disables the reuse.
+    fn rhs_key(&self) -> Option<[u64; 2]> {
+        None
+    }
 }
 
 /// Tolerance and step limit.
@@ -86,17 +94,41 @@ pub struct SolverSettings {
     pub max_step: f64,
 }
 
+/// A derivative `dy` = rhs(`t`, `y`) evaluated with the system's discrete state `key`
+/// ([`HybridSystem::rhs_key`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(bound(serialize = "[f64; N]: Serialize", deserialize = "[f64; N]: Deserialize<'de>"))]
+pub struct Stage<const N: usize> {
+    pub t: f64,
+    pub y: [f64; N],
+    pub key: [u64; 2],
+    pub dy: [f64; N],
+}
+
+impl<const N: usize> Stage<N> {
+    /// Was this derivative evaluated at exactly (t, y) with discrete state `key`?
+    #[inline]
+    pub fn matches(&self, t: f64, y: &[f64; N], key: [u64; 2]) -> bool {
+        self.key == key && self.t.to_bits() == t.to_bits() && self.y.iter().zip(y).all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+}
+
 /// Integrator memory carried between calls (part of the plant state, so a restored
 /// plant continues bit-identically).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SolverState {
+#[serde(bound(serialize = "[f64; N]: Serialize", deserialize = "[f64; N]: Deserialize<'de>"))]
+pub struct SolverState<const N: usize> {
     /// Proposed size of the next step, s.
     pub step: f64,
+    /// The last derivative evaluated at the start or end of a step (the FSAL stage of the
+    /// last accepted step): reused by the next step, or the next call, while it
+    /// [`Stage::matches`] the state. A cache only: the results are the same without it.
+    pub last_stage: Option<Stage<N>>,
 }
 
-impl Default for SolverState {
+impl<const N: usize> Default for SolverState<N> {
     fn default() -> Self {
-        SolverState { step: INITIAL_STEP }
+        SolverState { step: INITIAL_STEP, last_stage: None }
     }
 }
 
@@ -130,38 +162,63 @@ const E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
-/// One Dormand-Prince step of size `h`: (5th-order solution, error estimate).
-pub fn dp_step<S: HybridSystem<N>, const N: usize>(sys: &S, t: f64, y: &[f64; N], h: f64) -> ([f64; N], [f64; N]) {
-    let mut k = [[0.0; N]; 7];
-    k[0] = sys.rhs(t, y);
-    let stage_state = |k: &[[f64; N]; 7], s: usize| {
+/// The 5th-order solution of one Dormand-Prince step of size `h` from (`t`, `y`) with
+/// `k1` = rhs(t, y), and the stages k3..k6 the error estimate needs (k2 has weight 0).
+/// Five right-hand sides; the seventh (FSAL) stage is only needed for the error estimate.
+#[inline(always)]
+fn dp_solution<S: HybridSystem<N>, const N: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    k1: &[f64; N],
+    h: f64,
+) -> ([f64; N], [[f64; N]; 4]) {
+    #[inline(always)]
+    fn shifted<const N: usize>(y: &[f64; N], h: f64, f: impl Fn(usize) -> f64) -> [f64; N] {
         let mut ys = *y;
-        for (j, kj) in k.iter().enumerate().take(s) {
-            let a = A[s][j];
-            if a != 0.0 {
-                for i in 0..N {
-                    ys[i] += h * a * kj[i];
-                }
-            }
+        for (i, v) in ys.iter_mut().enumerate() {
+            *v += h * f(i);
         }
         ys
-    };
-    for s in 1..6 {
-        let ys = stage_state(&k, s);
-        k[s] = sys.rhs(t + C[s] * h, &ys);
     }
-    // Row 7 of A holds the 5th-order weights; stage 7 is evaluated there (FSAL point).
-    let y5 = stage_state(&k, 6);
-    k[6] = sys.rhs(t + h, &y5);
+    let k2 = sys.rhs(t + C[1] * h, &shifted(y, h, |i| A[1][0] * k1[i]));
+    let k3 = sys.rhs(t + C[2] * h, &shifted(y, h, |i| A[2][0] * k1[i] + A[2][1] * k2[i]));
+    let k4 = sys.rhs(t + C[3] * h, &shifted(y, h, |i| A[3][0] * k1[i] + A[3][1] * k2[i] + A[3][2] * k3[i]));
+    let k5 = sys.rhs(
+        t + C[4] * h,
+        &shifted(y, h, |i| A[4][0] * k1[i] + A[4][1] * k2[i] + A[4][2] * k3[i] + A[4][3] * k4[i]),
+    );
+    let k6 = sys.rhs(
+        t + C[5] * h,
+        &shifted(y, h, |i| A[5][0] * k1[i] + A[5][1] * k2[i] + A[5][2] * k3[i] + A[5][3] * k4[i] + A[5][4] * k5[i]),
+    );
+    // Row 7 of A holds the 5th-order weights (A[6][1] = 0); stage 7 is evaluated there
+    // (the FSAL point).
+    let y5 = shifted(y, h, |i| A[6][0] * k1[i] + A[6][2] * k3[i] + A[6][3] * k4[i] + A[6][4] * k5[i] + A[6][5] * k6[i]);
+    (y5, [k3, k4, k5, k6])
+}
+
+/// One Dormand-Prince step of size `h` from (`t`, `y`) with `k1` = rhs(t, y): (5th-order
+/// solution, error estimate, rhs at (`t_end`, solution)). `t_end` is the end time of the
+/// step as the caller will record it (t + h up to rounding; a step clipped onto a
+/// breakpoint ends exactly on it), so that the last stage (FSAL) is exactly the derivative
+/// the next step starts from.
+#[inline]
+pub fn dp_step<S: HybridSystem<N>, const N: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    k1: &[f64; N],
+    h: f64,
+    t_end: f64,
+) -> ([f64; N], [f64; N], [f64; N]) {
+    let (y5, [k3, k4, k5, k6]) = dp_solution(sys, t, y, k1, h);
+    let k7 = sys.rhs(t_end, &y5);
     let mut err = [0.0; N];
-    for (i, e_i) in err.iter_mut().enumerate() {
-        let mut e = 0.0;
-        for (st, ks) in k.iter().enumerate() {
-            e += E[st] * ks[i];
-        }
-        *e_i = h * e;
+    for (i, e) in err.iter_mut().enumerate() {
+        *e = h * (E[0] * k1[i] + E[2] * k3[i] + E[3] * k4[i] + E[4] * k5[i] + E[5] * k6[i] + E[6] * k7[i]);
     }
-    (y5, err)
+    (y5, err, k7)
 }
 
 fn error_norm<const N: usize>(y0: &[f64; N], y1: &[f64; N], err: &[f64; N], scale: &[f64; N], tol: f64) -> f64 {
@@ -184,7 +241,7 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
     sys: &mut S,
     t: &mut f64,
     y: &mut [f64; N],
-    memory: &mut SolverState,
+    memory: &mut SolverState<N>,
     settings: &SolverSettings,
     t_end: f64,
 ) -> Result<Stats, IntegrationError> {
@@ -204,20 +261,25 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
     let mut iterations: u64 = 0;
     let mut h_prop = if memory.step.is_finite() && memory.step > 0.0 { memory.step } else { INITIAL_STEP };
     let scale = sys.error_scale();
+    // The last derivative evaluated (at a step start or, FSAL, at a step end).
+    let mut last = memory.last_stage;
 
     loop {
         let merge = MERGE_TOLERANCE * t.abs().max(1.0);
         sys.apply_due(*t);
         // A change due a sliver from now is applied now rather than after a sliver step.
-        let next = sys.next_breakpoint(*t);
+        let mut next = sys.next_breakpoint(*t);
+        let mut stale = false;
         if next <= *t + merge {
             sys.apply_due(next);
+            stale = true;
         }
         if sys.guard(*t, y) < 0.0 {
             // An event is already due at the start (e.g. a force changed discontinuously).
             stats.events += 1;
             sys.on_event(*t, y);
             sys.project(y);
+            stale = true;
         }
         if *t >= t_end {
             break;
@@ -225,17 +287,33 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
         iterations += 1;
         if iterations > budget {
             memory.step = h_prop;
+            memory.last_stage = last;
             return fail(format!("iteration budget of {} exhausted", budget), *t);
         }
+        if stale {
+            next = sys.next_breakpoint(*t);
+        }
+
+        // First stage: reused if it was evaluated at exactly this state (the last stage of
+        // the previous accepted step, or the first stage of a rejected attempt).
+        let key = sys.rhs_key();
+        let k1 = match (&last, key) {
+            (Some(st), Some(k)) if st.matches(*t, y, k) => st.dy,
+            _ => {
+                let dy = sys.rhs(*t, y);
+                last = key.map(|key| Stage { t: *t, y: *y, key, dy });
+                dy
+            }
+        };
 
         // A breakpoint a sliver before the end of the call is taken at the end (apply_due
         // at the top of the loop applies it there), and a step that would stop a sliver
         // short of the breakpoint is stretched onto it.
-        let t_bp = sys.next_breakpoint(*t);
-        let t_bp = if t_bp >= t_end - merge { t_end } else { t_bp };
+        let t_bp = if next >= t_end - merge { t_end } else { next };
         let h_max = h_prop.min(settings.max_step);
         let (h, clipped) = if *t + h_max >= t_bp - merge { (t_bp - *t, true) } else { (h_max, false) };
-        let (y_new, err) = dp_step(sys, *t, y, h);
+        let t_new = if clipped { t_bp } else { *t + h };
+        let (y_new, err, k_end) = dp_step(sys, *t, y, &k1, h, t_new);
         let norm = if all_finite(&y_new) && all_finite(&err) {
             error_norm(y, &y_new, &err, &scale, settings.tolerance)
         } else {
@@ -244,7 +322,6 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
 
         if norm <= 1.0 {
             stats.accepted += 1;
-            let t_new = if clipped { t_bp } else { *t + h };
             // Below GROW_LIMIT_NORM the clamp gives 5 anyway; skip the powf (same result).
             let grow = if norm < GROW_LIMIT_NORM { 5.0 } else { (0.9 * norm.powf(-0.2)).clamp(0.2, 5.0) };
             let h_next = (h * grow).min(settings.max_step);
@@ -258,10 +335,16 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
                 h_prop
             };
 
+            // FSAL: k_end = rhs(t_new, y_new before projection) in the current mode; it is
+            // the next first stage unless the projection, an event or a discrete change
+            // alters the state or mode (then it no longer matches and is not used).
+            if let Some(key) = key {
+                last = Some(Stage { t: t_new, y: y_new, key, dy: k_end });
+            }
             let mut y_new = y_new;
             sys.project(&mut y_new);
             if sys.guard(t_new, &y_new) < 0.0 {
-                let (te, ye) = locate_event(sys, *t, y, h, t_new, y_new);
+                let (te, ye) = locate_event(sys, *t, y, &k1, h, t_new, y_new);
                 *t = te;
                 *y = ye;
                 sys.project(y);
@@ -274,6 +357,7 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
             }
             if !all_finite(y) {
                 memory.step = h_prop;
+                memory.last_stage = last;
                 return fail("state became non-finite".into(), *t);
             }
         } else {
@@ -283,11 +367,13 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
             let h_min = 1e-14 * t.abs().max(1.0);
             if h_prop < h_min {
                 memory.step = INITIAL_STEP;
+                memory.last_stage = last;
                 return fail(format!("step size collapsed below {} s (error norm {})", h_min, norm), *t);
             }
         }
     }
     memory.step = h_prop;
+    memory.last_stage = last;
     Ok(stats)
 }
 
@@ -301,6 +387,7 @@ fn locate_event<S: HybridSystem<N>, const N: usize>(
     sys: &S,
     t0: f64,
     y0: &[f64; N],
+    k1: &[f64; N],
     h: f64,
     t_end: f64,
     y_end: [f64; N],
@@ -328,9 +415,10 @@ fn locate_event<S: HybridSystem<N>, const N: usize>(
         } else {
             0.5 * (lo + hi)
         };
-        let (mut ym, _) = dp_step(sys, t0, y0, mid * h);
-        sys.project(&mut ym);
         let tm = t0 + mid * h;
+        // The trial's error estimate is not used: the solution alone (5 right-hand sides).
+        let (mut ym, _) = dp_solution(sys, t0, y0, k1, mid * h);
+        sys.project(&mut ym);
         let gm = if all_finite(&ym) { sys.guard(tm, &ym) } else { f64::NAN };
         // A negative guard or a non-finite trial state (gm NaN): the crossing lies before.
         if gm.is_nan() || gm < 0.0 {

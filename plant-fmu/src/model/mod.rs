@@ -28,10 +28,10 @@ pub mod valve;
 pub use integrator::IntegrationError;
 pub use params::{ParamError, PlantParams};
 
-use friction::{FrictionCoefficients, FrictionState};
+use friction::{FrictionCoefficients, FrictionState, SlidingFriction};
 use integrator::{HybridSystem, SolverSettings, SolverState};
 use serde::{Deserialize, Serialize};
-use valve::{OrificeGas, ValvePair};
+use valve::{Orifice, OrificeGas, ValvePair};
 
 /// Index of each continuous state.
 const X: usize = 0;
@@ -60,6 +60,59 @@ struct Core {
     valves: ValvePair,
     friction: FrictionState,
     external_force: f64,
+    /// Parameter-only constants of the right-hand side, computed once from `params`.
+    k: Constants,
+}
+
+/// Parameter-only constants of the right-hand side (computed at construction; part of
+/// the serialized state only because `Core` is).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct Constants {
+    friction: FrictionCoefficients,
+    sliding: SlidingFriction,
+    supply_orifice: Orifice,
+    exhaust_orifice: Orifice,
+    /// n R T, J/kg.
+    n_rt: f64,
+    /// Absolute time of the supply clamp kink, or infinity.
+    supply_clamp_time: f64,
+    error_scale: [f64; N_STATES],
+}
+
+impl Constants {
+    fn new(p: &PlantParams, start_time: f64) -> Self {
+        let friction = FrictionCoefficients {
+            coulomb: p.coulomb_friction,
+            viscous: p.viscous_friction,
+            viscous_reversed: p.viscous_friction_reversed,
+            acceleration: p.acceleration_friction,
+            pressure: p.pressure_friction,
+            static_friction: p.static_friction,
+            brake_coulomb: p.brake_coulomb,
+            brake_static: p.brake_static,
+            brake_viscous: p.brake_viscous,
+        };
+        let gas = OrificeGas {
+            b: p.critical_pressure_ratio,
+            laminar_band: p.laminar_band,
+            gas_constant: p.gas_constant,
+            temperature: p.temperature,
+        };
+        let supply_clamp_time = supply::clamp_elapsed_time(p.supply_pressure, p.supply_pressure_rate, p.exhaust_pressure)
+            .map_or(f64::INFINITY, |dt| start_time + dt);
+        let p_ref = p.supply_pressure.max(p.p1_initial).max(p.p2_initial).max(p.exhaust_pressure);
+        let v_total = p.dead_volume1 + p.dead_volume2 + p.piston_area * p.stroke;
+        let m_ref = chamber::gas_mass(p_ref, v_total, p.gas_constant, p.temperature);
+        Constants {
+            friction,
+            sliding: SlidingFriction::new(&friction, p.mass),
+            supply_orifice: Orifice::new(p.supply_orifice_area, &gas),
+            exhaust_orifice: Orifice::new(p.exhaust_orifice_area, &gas),
+            n_rt: p.polytropic_exponent * p.gas_constant * p.temperature,
+            supply_clamp_time,
+            error_scale: [p.stroke, 1.0, p_ref, p_ref, m_ref, m_ref],
+        }
+    }
 }
 
 /// Derived quantities at one state.
@@ -73,31 +126,6 @@ struct Eval {
 }
 
 impl Core {
-    fn coefficients(&self) -> FrictionCoefficients {
-        let p = &self.params;
-        FrictionCoefficients {
-            coulomb: p.coulomb_friction,
-            viscous: p.viscous_friction,
-            viscous_reversed: p.viscous_friction_reversed,
-            acceleration: p.acceleration_friction,
-            pressure: p.pressure_friction,
-            static_friction: p.static_friction,
-            brake_coulomb: p.brake_coulomb,
-            brake_static: p.brake_static,
-            brake_viscous: p.brake_viscous,
-        }
-    }
-
-    fn gas(&self) -> OrificeGas {
-        let p = &self.params;
-        OrificeGas {
-            b: p.critical_pressure_ratio,
-            laminar_band: p.laminar_band,
-            gas_constant: p.gas_constant,
-            temperature: p.temperature,
-        }
-    }
-
     fn supply_pressure(&self, t: f64) -> f64 {
         let p = &self.params;
         supply::supply_pressure(p.supply_pressure, p.supply_pressure_rate, p.exhaust_pressure, t - self.start_time)
@@ -107,23 +135,12 @@ impl Core {
         load::drive_force(self.params.piston_area, y[P1].max(0.0), y[P2].max(0.0), self.external_force)
     }
 
-    fn evaluate(&self, t: f64, y: &[f64; N_STATES]) -> Eval {
+    /// Velocity, acceleration and friction force at `y` in the current mode.
+    #[inline]
+    fn mechanics(&self, y: &[f64; N_STATES]) -> (f64, f64, f64) {
         let p = &self.params;
-        let gas = self.gas();
-        let supply_p = self.supply_pressure(t);
-        let (p1, p2) = (y[P1].max(0.0), y[P2].max(0.0));
-        let valves = self.valves.effective();
-        let flow = |to_exhaust: bool, p_ch: f64| {
-            if to_exhaust {
-                valve::mass_flow_into_chamber(p.exhaust_pressure, p_ch, p.exhaust_orifice_area, &gas)
-            } else {
-                valve::mass_flow_into_chamber(supply_p, p_ch, p.supply_orifice_area, &gas)
-            }
-        };
-        let mdot = [flow(valves[0], p1), flow(valves[1], p2)];
-
         let drive = self.drive(y);
-        let (v, a, friction) = match self.motion {
+        match self.motion {
             Motion::Stuck => {
                 // Static friction balances the drive, except the part an end stop takes.
                 let x = y[X];
@@ -131,17 +148,38 @@ impl Core {
                 (0.0, 0.0, if into_stop { 0.0 } else { drive })
             }
             Motion::Sliding { dir } => {
-                let (a, fr) = self.coefficients().sliding(&self.friction, p.mass, drive, dir, y[V], p1 - p2);
+                let (p1, p2) = (y[P1].max(0.0), y[P2].max(0.0));
+                let (a, fr) = self.k.sliding.sliding(&self.friction, drive, dir, y[V], p1 - p2);
                 (y[V], a, fr)
             }
-        };
+        }
+    }
 
+    #[inline]
+    fn evaluate(&self, t: f64, y: &[f64; N_STATES]) -> Eval {
+        let p = &self.params;
+        let supply_p = self.supply_pressure(t);
+        let (p1, p2) = (y[P1].max(0.0), y[P2].max(0.0));
+        let valves = self.valves.effective();
+        let flow = |to_exhaust: bool, p_ch: f64| {
+            if to_exhaust {
+                self.k.exhaust_orifice.mass_flow_into_chamber(p.exhaust_pressure, p_ch)
+            } else {
+                self.k.supply_orifice.mass_flow_into_chamber(supply_p, p_ch)
+            }
+        };
+        let mdot = [flow(valves[0], p1), flow(valves[1], p2)];
+        let (v, a, friction) = self.mechanics(y);
+
+        // dp/dt = n / V (mdot R T - p dV/dt) (chamber::pressure_rate), with one division
+        // for both chambers: n / V1 = n V2 / (V1 V2).
         let vol = chamber::volumes(y[X], p.piston_area, p.stroke, p.dead_volume1, p.dead_volume2);
         let dvol = chamber::volume_rates(v, p.piston_area);
-        let rate = |i: usize, pr: f64| {
-            chamber::pressure_rate(p.polytropic_exponent, p.gas_constant, p.temperature, vol[i], pr, mdot[i], dvol[i])
-        };
-        let deriv = [v, a, rate(0, p1), rate(1, p2), mdot[0], mdot[1]];
+        let inv = 1.0 / (vol[0] * vol[1]);
+        let n = p.polytropic_exponent;
+        let rate1 = inv * vol[1] * (self.k.n_rt * mdot[0] - n * p1 * dvol[0]);
+        let rate2 = inv * vol[0] * (self.k.n_rt * mdot[1] - n * p2 * dvol[1]);
+        let deriv = [v, a, rate1, rate2, mdot[0], mdot[1]];
         Eval { supply_p, mdot, a, friction, deriv }
     }
 
@@ -151,7 +189,7 @@ impl Core {
         let p = &self.params;
         y[V] = 0.0;
         let drive = self.drive(y);
-        let breakaway = self.coefficients().breakaway(y[P1].max(0.0) - y[P2].max(0.0));
+        let breakaway = self.k.friction.breakaway(y[P1].max(0.0) - y[P2].max(0.0));
         for dir in [1i8, -1] {
             if load::direction_allowed(y[X], p.stroke, dir) && f64::from(dir) * drive > breakaway {
                 self.motion = Motion::Sliding { dir };
@@ -178,7 +216,7 @@ impl HybridSystem<N_STATES> for Core {
             Motion::Stuck => {
                 // Margin to break-away in the most loaded allowed direction.
                 let drive = self.drive(y);
-                let breakaway = self.coefficients().breakaway(y[P1].max(0.0) - y[P2].max(0.0));
+                let breakaway = self.k.friction.breakaway(y[P1].max(0.0) - y[P2].max(0.0));
                 let mut worst = f64::INFINITY;
                 for dir in [1i8, -1] {
                     if load::direction_allowed(y[X], p.stroke, dir) {
@@ -208,13 +246,10 @@ impl HybridSystem<N_STATES> for Core {
     }
 
     fn next_breakpoint(&self, t: f64) -> f64 {
-        let p = &self.params;
         let mut next = self.valves.next_change_time().unwrap_or(f64::INFINITY);
-        if let Some(dt) = supply::clamp_elapsed_time(p.supply_pressure, p.supply_pressure_rate, p.exhaust_pressure) {
-            let tc = self.start_time + dt;
-            if tc > t {
-                next = next.min(tc);
-            }
+        let tc = self.k.supply_clamp_time;
+        if tc > t {
+            next = next.min(tc);
         }
         next
     }
@@ -224,16 +259,24 @@ impl HybridSystem<N_STATES> for Core {
     }
 
     fn error_scale(&self) -> [f64; N_STATES] {
-        let p = &self.params;
-        let p_ref = p.supply_pressure.max(p.p1_initial).max(p.p2_initial).max(p.exhaust_pressure);
-        let v_total = p.dead_volume1 + p.dead_volume2 + p.piston_area * p.stroke;
-        let m_ref = chamber::gas_mass(p_ref, v_total, p.gas_constant, p.temperature);
-        [p.stroke, 1.0, p_ref, p_ref, m_ref, m_ref]
+        self.k.error_scale
     }
 
     fn project(&self, y: &mut [f64; N_STATES]) {
         y[P1] = y[P1].max(0.0);
         y[P2] = y[P2].max(0.0);
+    }
+
+    fn rhs_key(&self) -> Option<[u64; 2]> {
+        // evaluate() reads, besides t, y and the parameters: the effective valve positions,
+        // the motion mode, the C_FV reversal latch and the external force.
+        let [v1, v2] = self.valves.effective();
+        let motion = match self.motion {
+            Motion::Stuck => 0u64,
+            Motion::Sliding { dir } => 1 + u64::from(dir > 0),
+        };
+        let bits = u64::from(v1) | u64::from(v2) << 1 | motion << 2 | u64::from(self.friction.reversed) << 4;
+        Some([self.external_force.to_bits(), bits])
     }
 }
 
@@ -243,7 +286,7 @@ pub struct Plant {
     core: Core,
     time: f64,
     state: [f64; N_STATES],
-    solver: SolverState,
+    solver: SolverState<N_STATES>,
 }
 
 /// Outputs at the plant's current time.
@@ -292,6 +335,7 @@ impl Plant {
             return Err(ParamError { name: "startTime", allowed: "finite".into(), value: start_time });
         }
         let state = [params.x0, 0.0, params.p1_initial, params.p2_initial, 0.0, 0.0];
+        let k = Constants::new(&params, start_time);
         let mut core = Core {
             params,
             start_time,
@@ -299,6 +343,7 @@ impl Plant {
             valves: ValvePair::new(),
             friction: FrictionState::default(),
             external_force: 0.0,
+            k,
         };
         let mut state = state;
         core.resolve_at_rest(&mut state);
@@ -371,8 +416,9 @@ impl Plant {
         if t_end == self.time {
             return Ok(integrator::Stats::default());
         }
-        // Integrate in place; one copy of the core restores it on error.
-        let backup = self.core.clone();
+        // Integrate in place; on error the discrete state advance() may change (mode,
+        // friction latch, consumed valve changes) is restored.
+        let backup = (self.core.motion, self.core.friction, self.core.valves.mark());
         let (mut t, mut y, mut memory) = (self.time, self.state, self.solver);
         let settings = self.core.settings();
         match integrator::advance(&mut self.core, &mut t, &mut y, &mut memory, &settings, t_end) {
@@ -383,7 +429,8 @@ impl Plant {
                 Ok(stats)
             }
             Err(e) => {
-                self.core = backup;
+                (self.core.motion, self.core.friction) = (backup.0, backup.1);
+                self.core.valves.rewind(backup.2);
                 Err(e)
             }
         }
@@ -392,7 +439,17 @@ impl Plant {
     /// Outputs consistent with the state at `self.time()`.
     pub fn outputs(&self) -> PlantOutputs {
         let y = &self.state;
-        let e = self.core.evaluate(self.time, y);
+        // The integrator's last stage is the right-hand side at exactly this state when
+        // nothing discrete changed since (FSAL); then only the cheap parts are recomputed.
+        let key = self.core.rhs_key().unwrap_or_default();
+        let e = match self.solver.last_stage {
+            Some(st) if st.matches(self.time, y, key) => {
+                let (_, a, friction) = self.core.mechanics(y);
+                let supply_p = self.core.supply_pressure(self.time);
+                Eval { supply_p, mdot: [st.dy[M1], st.dy[M2]], a, friction, deriv: st.dy }
+            }
+            _ => self.core.evaluate(self.time, y),
+        };
         let [sx, sv, sp1, sp2] = sensor::readings(y[X], y[V], y[P1], y[P2]);
         PlantOutputs {
             x: y[X],

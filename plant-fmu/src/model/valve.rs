@@ -89,6 +89,58 @@ pub fn mass_flow_into_chamber(p_port: f64, p_chamber: f64, area: f64, gas: &Orif
     sign * f * k * area * up
 }
 
+/// One orifice (a valve's supply or exhaust path) with its parameter-only constants
+/// precomputed, for the right-hand side: [`mass_flow_into_chamber`] without a division.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Orifice {
+    b: f64,
+    one_minus_b: f64,
+    r_lam: f64,
+    /// f(1 - band) / band: the laminar line is f = slope (1 - r).
+    laminar_slope: f64,
+    /// K A / sqrt(T), kg / (s Pa).
+    gain: f64,
+}
+
+impl Orifice {
+    /// Orifice of effective `area` for `gas`.
+    pub fn new(area: f64, gas: &OrificeGas) -> Self {
+        let (b, band) = (gas.b, gas.laminar_band);
+        let r_lam = 1.0 - band;
+        let s = (r_lam - b) / (1.0 - b);
+        let gain = if area > 0.0 { flow_constant(gas.gas_constant) / gas.temperature.sqrt() * area } else { 0.0 };
+        Orifice { b, one_minus_b: 1.0 - b, r_lam, laminar_slope: (1.0 - s * s).max(0.0).sqrt() / band, gain }
+    }
+
+    /// As [`mass_flow_into_chamber`] (equal to rounding): f(r) p_up is evaluated as
+    /// sqrt(p_up^2 - ((p_down - b p_up) / (1 - b))^2) on the ellipse and as
+    /// slope (p_up - p_down) on the laminar line, so the flow has one square root and no
+    /// division on its dependency chain.
+    #[inline]
+    pub fn mass_flow_into_chamber(&self, p_port: f64, p_chamber: f64) -> f64 {
+        let p_port = p_port.max(0.0);
+        let p_chamber = p_chamber.max(0.0);
+        let (up, down, sign) = if p_port >= p_chamber {
+            (p_port, p_chamber, 1.0)
+        } else {
+            (p_chamber, p_port, -1.0)
+        };
+        if up <= 0.0 || self.gain <= 0.0 {
+            return 0.0;
+        }
+        // f(r) * up
+        let f_up = if down <= self.b * up {
+            up
+        } else if down < self.r_lam * up {
+            let q = (down - self.b * up) * (1.0 / self.one_minus_b);
+            (up * up - q * q).max(0.0).sqrt()
+        } else {
+            self.laminar_slope * (up - down)
+        };
+        sign * self.gain * f_up
+    }
+}
+
 /// [`flow_function`] of r = `down` / `up` (0 <= down <= up, up > 0), written with a
 /// single division: the flow is evaluated several times per integration step and each
 /// division or square root on its dependency chain costs ~15 cycles of latency.
@@ -190,6 +242,12 @@ impl DelayLine {
     }
 }
 
+/// See [`ValvePair::mark`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ValveMark {
+    lines: [(bool, usize, usize); 2],
+}
+
 /// Both valves with the delay rule of the module docs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ValvePair {
@@ -239,6 +297,21 @@ impl ValvePair {
         }
     }
 
+    /// The part of the state [`ValvePair::apply_due`] changes (it only consumes pending
+    /// changes, never overwrites them), to undo it with [`ValvePair::rewind`].
+    pub fn mark(&self) -> ValveMark {
+        ValveMark { lines: [0, 1].map(|i| (self.lines[i].effective, self.lines[i].head, self.lines[i].len)) }
+    }
+
+    /// Undo the `apply_due` calls made since `mark` was taken (no `command` in between).
+    pub fn rewind(&mut self, mark: ValveMark) {
+        for (line, &(effective, head, len)) in self.lines.iter_mut().zip(mark.lines.iter()) {
+            line.effective = effective;
+            line.head = head;
+            line.len = len;
+        }
+    }
+
     /// Earliest pending change time, if any.
     pub fn next_change_time(&self) -> Option<f64> {
         match (self.lines[0].next_time(), self.lines[1].next_time()) {
@@ -285,6 +358,34 @@ mod tests {
                 assert!((f - flow_function(r, b, d)).abs() < 1e-9, "r = {r}");
             }
         }
+    }
+
+    #[test]
+    fn precomputed_orifice_matches_mass_flow() {
+        for area in [0.0, 3.1e-6, 4.6e-6] {
+            let o = Orifice::new(area, &GAS);
+            for i in 0..=20_000 {
+                let pc = 7e5 * i as f64 / 20_000.0;
+                for port in [0.0, 1e5, 6.5e5] {
+                    let m = mass_flow_into_chamber(port, pc, area, &GAS);
+                    let mo = o.mass_flow_into_chamber(port, pc);
+                    assert!((m - mo).abs() <= 1e-12 * m.abs() + 1e-18, "{area} {port} {pc}: {m} {mo}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn valve_rewind_undoes_apply_due() {
+        let mut v = ValvePair::new();
+        v.command(0.0, [true, true], 0.030, 0.010);
+        v.command(0.04, [false, true], 0.030, 0.010);
+        let before = v.clone();
+        let mark = v.mark();
+        v.apply_due(1.0);
+        assert_ne!(v, before);
+        v.rewind(mark);
+        assert_eq!(v, before);
     }
 
     #[test]
