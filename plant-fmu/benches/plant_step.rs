@@ -9,7 +9,9 @@
 //! `fmi2DoStep(t, 1 ms)` per communication step. Throughput is in steps, so criterion's
 //! "elem/s" is communication steps per second and x 1e-3 the real-time factor.
 //! `layer/set_get` times one `fmi2SetBoolean` + one `fmi2GetReal` of four outputs, which a
-//! closed-loop master adds per step.
+//! closed-loop master adds per step. `plant_method_*` replays both sequences with each
+//! `solver.method`: DP5(4) at tolerance 1e-7 (the default before BS3(2) was added), BS3(2)
+//! at 1e-5 (the current default); the other groups run the defaults of params.rs.
 
 mod common;
 
@@ -18,8 +20,14 @@ use std::time::{Duration, Instant};
 
 use common::{exp12_chatter, exp12_recorded, FmiPlant};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use plant_fmu::model::params::{METHOD_BOGACKI_SHAMPINE, METHOD_DORMAND_PRINCE};
 
 fn replay(c: &mut Criterion, group: &str, cmds: &[[bool; 2]], phases: &[(&str, usize, usize)]) {
+    replay_with(c, group, cmds, phases, None);
+}
+
+/// `method`: (solver.method, solver.tolerance), None for the defaults.
+fn replay_with(c: &mut Criterion, group: &str, cmds: &[[bool; 2]], phases: &[(&str, usize, usize)], method: Option<(i32, f64)>) {
     let mut g = c.benchmark_group(group);
     g.sample_size(30).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(6));
     for &(name, from, to) in phases {
@@ -28,7 +36,10 @@ fn replay(c: &mut Criterion, group: &str, cmds: &[[bool; 2]], phases: &[(&str, u
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
-                    let mut p = FmiPlant::new(None);
+                    let mut p = match method {
+                        Some((m, tol)) => FmiPlant::with_method(&[("solver.tolerance", tol)], Some(m)),
+                        None => FmiPlant::new(None),
+                    };
                     for (k, &cmd) in cmds.iter().enumerate().take(from) {
                         p.step(k, cmd);
                     }
@@ -54,6 +65,15 @@ fn plant_exp12(c: &mut Criterion) {
     replay(c, "plant_exp12_chatter_1kHz", &chat, &[("full_0-3s", 0, 3000), ("chatter_0.6-3s", 600, 3000)]);
 }
 
+fn plant_method(c: &mut Criterion) {
+    let rec = exp12_recorded();
+    let chat = exp12_chatter();
+    for (name, method) in [("dp5", (METHOD_DORMAND_PRINCE, 1e-7)), ("bs3", (METHOD_BOGACKI_SHAMPINE, 1e-5))] {
+        replay_with(c, &format!("plant_method_{name}_recorded"), &rec, &[("full_0-3s", 0, 3000)], Some(method));
+        replay_with(c, &format!("plant_method_{name}_chatter_1kHz"), &chat, &[("full_0-3s", 0, 3000)], Some(method));
+    }
+}
+
 fn layer(c: &mut Criterion) {
     let mut g = c.benchmark_group("plant_layer");
     let mut p = FmiPlant::new(None);
@@ -71,5 +91,5 @@ fn layer(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, plant_exp12, layer);
+criterion_group!(benches, plant_exp12, plant_method, layer);
 criterion_main!(benches);

@@ -5,7 +5,7 @@ use fmu::model_description::{DefaultExperiment, ModelInfo, Quantity, Variable};
 use fmu::{FmuModel, Log, StepError, Values};
 use serde::{Deserialize, Serialize};
 
-use crate::model::params::PARAMETER_NAMES;
+use crate::model::params::{METHOD_BOGACKI_SHAMPINE, METHOD_DORMAND_PRINCE, PARAMETER_NAMES};
 use crate::model::{Plant, PlantParams};
 
 /// Longest communication step, in units of `solver.maxStep` (100 s at the default 1 ms):
@@ -16,8 +16,8 @@ pub const MAX_STEP_IN_SOLVER_STEPS: f64 = 1e5;
 /// times up to about 8e8 s, 25 years).
 pub const TIME_RESOLUTION_IN_SOLVER_STEPS: f64 = 1e-4;
 
-/// Value references: positions in the table below. Parameters follow the outputs, in
-/// the order of [`PARAMETER_NAMES`].
+/// Value references: positions in the table below. Real parameters follow the outputs, in
+/// the order of [`PARAMETER_NAMES`]; the integer parameter `solver.method` comes last.
 pub mod vr {
     pub const VALVE1_TO_EXHAUST: u32 = 0;
     pub const VALVE2_TO_EXHAUST: u32 = 1;
@@ -38,6 +38,8 @@ pub mod vr {
     pub const SENSOR_P1: u32 = 16;
     pub const SENSOR_P2: u32 = 17;
     pub const FIRST_PARAMETER: u32 = 18;
+    /// `solver.method` (Integer), after the Real parameters.
+    pub const SOLVER_METHOD: u32 = FIRST_PARAMETER + super::PARAMETER_NAMES.len() as u32;
 }
 
 /// (name, quantity, min, max, description) of each parameter; the default comes from
@@ -113,6 +115,12 @@ fn variables() -> Vec<Variable> {
         v.max = *max;
         table.push(v);
     }
+    table.push(
+        Variable::integer(vr::SOLVER_METHOD, "solver.method", "Embedded Runge-Kutta pair of the plant's adaptive integrator: 1 Dormand-Prince 5(4), 2 Bogacki-Shampine 3(2); both share step control, valve-switch breakpoints and event location; default chosen from the accuracy-cost study in docs/performance.md")
+            .parameter()
+            .start_integer(defaults.method)
+            .range(f64::from(METHOD_DORMAND_PRINCE), f64::from(METHOD_BOGACKI_SHAMPINE)),
+    );
     table
 }
 
@@ -144,6 +152,7 @@ impl FmuModel for PneumaticActuator {
         for (i, name) in PARAMETER_NAMES.iter().enumerate() {
             params.set_value(name, values.real(vr::FIRST_PARAMETER + i as u32));
         }
+        params.method = values.integer(vr::SOLVER_METHOD);
         let mut plant = Plant::new(params, start_time).map_err(|e| e.to_string())?;
         plant.command_valves(values.boolean(vr::VALVE1_TO_EXHAUST), values.boolean(vr::VALVE2_TO_EXHAUST));
         plant.set_external_force(values.real(vr::LOAD_F));

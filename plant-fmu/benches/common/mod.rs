@@ -52,13 +52,59 @@ pub fn parameter_vr(name: &str) -> u32 {
             .expect("known parameter") as u32
 }
 
+/// An instantiated and initialised plant instance (as `fmu::testing::QuietInstance`, which
+/// sets Real parameters only, plus Integer ones); terminated and freed on drop.
+struct Instance {
+    c: fmi2Component,
+    x: fmu::testing::Exports,
+    _callbacks: Box<fmi2CallbackFunctions>,
+}
+
+impl Instance {
+    fn new(reals: &[(u32, f64)], integers: &[(u32, i32)]) -> Instance {
+        let x = fmu::testing_exports!(plant_fmu);
+        let callbacks = Box::new(fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        });
+        let name = std::ffi::CString::new("plant").unwrap();
+        let guid = std::ffi::CString::new(x.description.guid.as_str()).unwrap();
+        unsafe {
+            let c = (x.instantiate)(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &*callbacks, fmi2False, fmi2False);
+            assert!(!c.is_null(), "fmi2Instantiate refused");
+            for &(vr, value) in reals {
+                fmu::testing::ok((x.set_real)(c, &vr, 1, &value));
+            }
+            for &(vr, value) in integers {
+                fmu::testing::ok((x.set_integer)(c, &vr, 1, &value));
+            }
+            fmu::testing::ok((x.setup_experiment)(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+            fmu::testing::ok((x.enter_initialization_mode)(c));
+            fmu::testing::ok((x.exit_initialization_mode)(c));
+            Instance { c, x, _callbacks: callbacks }
+        }
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        unsafe {
+            (self.x.terminate)(self.c);
+            (self.x.free_instance)(self.c);
+        }
+    }
+}
+
 /// One instance of the plant, driven through its C entry points.
 pub struct FmiPlant {
     pub c: fmi2Component,
     pub t: f64,
     // The layer keeps the pointer to the callbacks struct only during instantiation, but
     // keep it alive for the instance's life anyway.
-    _instance: fmu::testing::QuietInstance,
+    _instance: Instance,
 }
 
 impl FmiPlant {
@@ -70,14 +116,19 @@ impl FmiPlant {
         }
     }
 
-    /// Instantiate, set the given parameters (public names), initialise at t = 0.
+    /// Instantiate, set the given Real parameters (public names), initialise at t = 0.
     pub fn with_parameters(parameters: &[(&str, f64)]) -> FmiPlant {
+        Self::with_method(parameters, None)
+    }
+
+    /// As [`FmiPlant::with_parameters`], also setting `solver.method` (None: the default).
+    pub fn with_method(parameters: &[(&str, f64)], method: Option<i32>) -> FmiPlant {
         let reals: Vec<(u32, f64)> = parameters
             .iter()
             .map(|&(name, value)| (parameter_vr(name), value))
             .collect();
-        let instance =
-            fmu::testing::QuietInstance::new(fmu::testing_exports!(plant_fmu), "plant", &reals);
+        let integers: Vec<(u32, i32)> = method.map(|m| (vr::SOLVER_METHOD, m)).into_iter().collect();
+        let instance = Instance::new(&reals, &integers);
         FmiPlant {
             c: instance.c,
             t: 0.0,

@@ -1,7 +1,8 @@
 //! Adaptive integration of a hybrid (piecewise smooth) system.
 //!
-//! Choice: Dormand-Prince 5(4) with local extrapolation and a standard I-controller
-//! on the step size. Reasons: the plant is not stiff with physical parameters (the
+//! Choice: an explicit embedded Runge-Kutta pair with the FSAL property and local
+//! extrapolation ([`EmbeddedPair`]: Dormand-Prince 5(4) or Bogacki-Shampine 3(2),
+//! parameter `solver.method`) and a standard I-controller on the step size. Reasons: the plant is not stiff with physical parameters (the
 //! fastest chamber mode, a few kHz with the default laminar band, sets steps of
 //! ~0.3-1 ms), the right-hand side is cheap, and an explicit embedded pair gives
 //! tolerance-controlled accuracy that is independent of how the caller splits the
@@ -17,7 +18,7 @@
 //!   described by one guard function of the current mode that is >= 0 while the
 //!   mode is valid. When an accepted step ends with the guard < 0, the crossing is
 //!   bracketed by bisection on the step length, re-integrating from the step start
-//!   with a single Dormand-Prince step (accurate, because it is shorter than an
+//!   with a single step of the same pair (accurate, because it is shorter than an
 //!   accepted step), down to [`EVENT_TIME_TOLERANCE`]. The state just after the
 //!   crossing is handed to the system's event handler.
 //! * Each call has a bounded number of iterations and a minimum step size; any
@@ -33,8 +34,6 @@ pub const EVENT_TIME_TOLERANCE: f64 = 1e-11;
 /// switch instants computed by the plant (command time + delay) differ by a few ulps;
 /// without merging, each such pair costs a full extra step over a sliver of ~1e-16 s.
 pub const MERGE_TOLERANCE: f64 = 64.0 * f64::EPSILON;
-/// Error norms below this give 0.9 norm^-0.2 > 5, the growth limit ((0.9 / 5)^5 = 1.8896e-4).
-const GROW_LIMIT_NORM: f64 = 1.8e-4;
 /// Step-size proposal used for the first step ever.
 pub const INITIAL_STEP: f64 = 1e-5;
 /// Loop iterations (steps, rejections, events) allowed per call, in addition to
@@ -140,6 +139,42 @@ pub struct Stats {
     pub events: u64,
 }
 
+/// An explicit embedded Runge-Kutta pair with the FSAL property (the last stage is the
+/// derivative at the step's solution), as [`advance`] uses it. Everything else (step-size
+/// control, breakpoints, event location, the FSAL cache) is shared by all pairs.
+pub trait EmbeddedPair {
+    /// Name for reports.
+    const NAME: &'static str;
+    /// Exponent of the step-size controller, 1 / (order of the error estimate + 1).
+    const ERROR_EXPONENT: f64;
+    /// Error norms below this give 0.9 norm^-ERROR_EXPONENT > 5, the growth limit; the
+    /// powf is skipped there (same result).
+    const GROW_LIMIT_NORM: f64;
+    /// The propagated (higher-order) solution of one step of size `h` from (`t`, `y`)
+    /// with `k1` = rhs(t, y), without the FSAL stage (used alone by event location).
+    /// `Stages` carries what [`EmbeddedPair::error`] needs.
+    fn solution<S: HybridSystem<N>, const N: usize>(sys: &S, t: f64, y: &[f64; N], k1: &[f64; N], h: f64) -> ([f64; N], Self::Stages<N>);
+    /// Intermediate stages kept for the error estimate.
+    type Stages<const N: usize>;
+    /// Error estimate (higher minus lower order solution) from the stages and the FSAL
+    /// stage `k_end` = rhs(t + h, solution).
+    fn error<const N: usize>(k1: &[f64; N], stages: &Self::Stages<N>, k_end: &[f64; N], h: f64) -> [f64; N];
+}
+
+#[inline(always)]
+fn shifted<const N: usize>(y: &[f64; N], h: f64, f: impl Fn(usize) -> f64) -> [f64; N] {
+    let mut ys = *y;
+    for (i, v) in ys.iter_mut().enumerate() {
+        *v += h * f(i);
+    }
+    ys
+}
+
+/// Dormand-Prince 5(4): 7 stages, FSAL (6 new right-hand sides per step), local
+/// extrapolation (the 5th-order solution is propagated).
+#[derive(Clone, Copy, Debug)]
+pub struct DormandPrince54;
+
 // Dormand-Prince 5(4) tableau.
 const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
 const A: [[f64; 6]; 7] = [
@@ -162,47 +197,105 @@ const E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
-/// The 5th-order solution of one Dormand-Prince step of size `h` from (`t`, `y`) with
-/// `k1` = rhs(t, y), and the stages k3..k6 the error estimate needs (k2 has weight 0).
-/// Five right-hand sides; the seventh (FSAL) stage is only needed for the error estimate.
-#[inline(always)]
-fn dp_solution<S: HybridSystem<N>, const N: usize>(
+impl EmbeddedPair for DormandPrince54 {
+    const NAME: &'static str = "DP5(4)";
+    const ERROR_EXPONENT: f64 = 0.2;
+    /// (0.9 / 5)^5 = 1.8896e-4.
+    const GROW_LIMIT_NORM: f64 = 1.8e-4;
+    /// k3..k6 (k2 has weight 0 in the error).
+    type Stages<const N: usize> = [[f64; N]; 4];
+
+    /// Five right-hand sides; the seventh (FSAL) stage is only needed for the error estimate.
+    #[inline(always)]
+    fn solution<S: HybridSystem<N>, const N: usize>(sys: &S, t: f64, y: &[f64; N], k1: &[f64; N], h: f64) -> ([f64; N], [[f64; N]; 4]) {
+        let k2 = sys.rhs(t + C[1] * h, &shifted(y, h, |i| A[1][0] * k1[i]));
+        let k3 = sys.rhs(t + C[2] * h, &shifted(y, h, |i| A[2][0] * k1[i] + A[2][1] * k2[i]));
+        let k4 = sys.rhs(t + C[3] * h, &shifted(y, h, |i| A[3][0] * k1[i] + A[3][1] * k2[i] + A[3][2] * k3[i]));
+        let k5 = sys.rhs(
+            t + C[4] * h,
+            &shifted(y, h, |i| A[4][0] * k1[i] + A[4][1] * k2[i] + A[4][2] * k3[i] + A[4][3] * k4[i]),
+        );
+        let k6 = sys.rhs(
+            t + C[5] * h,
+            &shifted(y, h, |i| A[5][0] * k1[i] + A[5][1] * k2[i] + A[5][2] * k3[i] + A[5][3] * k4[i] + A[5][4] * k5[i]),
+        );
+        // Row 7 of A holds the 5th-order weights (A[6][1] = 0); stage 7 is evaluated there
+        // (the FSAL point).
+        let y5 = shifted(y, h, |i| A[6][0] * k1[i] + A[6][2] * k3[i] + A[6][3] * k4[i] + A[6][4] * k5[i] + A[6][5] * k6[i]);
+        (y5, [k3, k4, k5, k6])
+    }
+
+    #[inline(always)]
+    fn error<const N: usize>(k1: &[f64; N], stages: &[[f64; N]; 4], k7: &[f64; N], h: f64) -> [f64; N] {
+        let [k3, k4, k5, k6] = stages;
+        let mut err = [0.0; N];
+        for (i, e) in err.iter_mut().enumerate() {
+            *e = h * (E[0] * k1[i] + E[2] * k3[i] + E[3] * k4[i] + E[4] * k5[i] + E[5] * k6[i] + E[6] * k7[i]);
+        }
+        err
+    }
+}
+
+/// Bogacki-Shampine 3(2): 4 stages, FSAL (3 new right-hand sides per step), local
+/// extrapolation (the 3rd-order solution is propagated).
+#[derive(Clone, Copy, Debug)]
+pub struct BogackiShampine32;
+
+// Bogacki-Shampine 3(2) tableau (c = 0, 1/2, 3/4, 1; row 4 of A = the 3rd-order weights).
+const BS_C: [f64; 3] = [1.0 / 2.0, 3.0 / 4.0, 1.0];
+const BS_B: [f64; 3] = [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0];
+/// 3rd-order minus 2nd-order weights (b* = 7/24, 1/4, 1/3, 1/8).
+const BS_E: [f64; 4] = [-5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0];
+
+impl EmbeddedPair for BogackiShampine32 {
+    const NAME: &'static str = "BS3(2)";
+    const ERROR_EXPONENT: f64 = 1.0 / 3.0;
+    /// (0.9 / 5)^3 = 5.832e-3.
+    const GROW_LIMIT_NORM: f64 = 5.8e-3;
+    /// k2, k3.
+    type Stages<const N: usize> = [[f64; N]; 2];
+
+    /// Two right-hand sides; the fourth (FSAL) stage is only needed for the error estimate.
+    #[inline(always)]
+    fn solution<S: HybridSystem<N>, const N: usize>(sys: &S, t: f64, y: &[f64; N], k1: &[f64; N], h: f64) -> ([f64; N], [[f64; N]; 2]) {
+        let k2 = sys.rhs(t + BS_C[0] * h, &shifted(y, h, |i| 0.5 * k1[i]));
+        let k3 = sys.rhs(t + BS_C[1] * h, &shifted(y, h, |i| 0.75 * k2[i]));
+        let y3 = shifted(y, h, |i| BS_B[0] * k1[i] + BS_B[1] * k2[i] + BS_B[2] * k3[i]);
+        (y3, [k2, k3])
+    }
+
+    #[inline(always)]
+    fn error<const N: usize>(k1: &[f64; N], stages: &[[f64; N]; 2], k4: &[f64; N], h: f64) -> [f64; N] {
+        let [k2, k3] = stages;
+        let mut err = [0.0; N];
+        for (i, e) in err.iter_mut().enumerate() {
+            *e = h * (BS_E[0] * k1[i] + BS_E[1] * k2[i] + BS_E[2] * k3[i] + BS_E[3] * k4[i]);
+        }
+        err
+    }
+}
+
+/// One step of the pair `M` of size `h` from (`t`, `y`) with `k1` = rhs(t, y): (solution,
+/// error estimate, rhs at (`t_end`, solution)). `t_end` is the end time of the step as the
+/// caller will record it (t + h up to rounding; a step clipped onto a breakpoint ends
+/// exactly on it), so that the last stage (FSAL) is exactly the derivative the next step
+/// starts from.
+#[inline]
+pub fn rk_step<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
     sys: &S,
     t: f64,
     y: &[f64; N],
     k1: &[f64; N],
     h: f64,
-) -> ([f64; N], [[f64; N]; 4]) {
-    #[inline(always)]
-    fn shifted<const N: usize>(y: &[f64; N], h: f64, f: impl Fn(usize) -> f64) -> [f64; N] {
-        let mut ys = *y;
-        for (i, v) in ys.iter_mut().enumerate() {
-            *v += h * f(i);
-        }
-        ys
-    }
-    let k2 = sys.rhs(t + C[1] * h, &shifted(y, h, |i| A[1][0] * k1[i]));
-    let k3 = sys.rhs(t + C[2] * h, &shifted(y, h, |i| A[2][0] * k1[i] + A[2][1] * k2[i]));
-    let k4 = sys.rhs(t + C[3] * h, &shifted(y, h, |i| A[3][0] * k1[i] + A[3][1] * k2[i] + A[3][2] * k3[i]));
-    let k5 = sys.rhs(
-        t + C[4] * h,
-        &shifted(y, h, |i| A[4][0] * k1[i] + A[4][1] * k2[i] + A[4][2] * k3[i] + A[4][3] * k4[i]),
-    );
-    let k6 = sys.rhs(
-        t + C[5] * h,
-        &shifted(y, h, |i| A[5][0] * k1[i] + A[5][1] * k2[i] + A[5][2] * k3[i] + A[5][3] * k4[i] + A[5][4] * k5[i]),
-    );
-    // Row 7 of A holds the 5th-order weights (A[6][1] = 0); stage 7 is evaluated there
-    // (the FSAL point).
-    let y5 = shifted(y, h, |i| A[6][0] * k1[i] + A[6][2] * k3[i] + A[6][3] * k4[i] + A[6][4] * k5[i] + A[6][5] * k6[i]);
-    (y5, [k3, k4, k5, k6])
+    t_end: f64,
+) -> ([f64; N], [f64; N], [f64; N]) {
+    let (y1, stages) = M::solution(sys, t, y, k1, h);
+    let k_end = sys.rhs(t_end, &y1);
+    let err = M::error(k1, &stages, &k_end, h);
+    (y1, err, k_end)
 }
 
-/// One Dormand-Prince step of size `h` from (`t`, `y`) with `k1` = rhs(t, y): (5th-order
-/// solution, error estimate, rhs at (`t_end`, solution)). `t_end` is the end time of the
-/// step as the caller will record it (t + h up to rounding; a step clipped onto a
-/// breakpoint ends exactly on it), so that the last stage (FSAL) is exactly the derivative
-/// the next step starts from.
+/// One Dormand-Prince step ([`rk_step`] with [`DormandPrince54`]).
 #[inline]
 pub fn dp_step<S: HybridSystem<N>, const N: usize>(
     sys: &S,
@@ -212,13 +305,7 @@ pub fn dp_step<S: HybridSystem<N>, const N: usize>(
     h: f64,
     t_end: f64,
 ) -> ([f64; N], [f64; N], [f64; N]) {
-    let (y5, [k3, k4, k5, k6]) = dp_solution(sys, t, y, k1, h);
-    let k7 = sys.rhs(t_end, &y5);
-    let mut err = [0.0; N];
-    for (i, e) in err.iter_mut().enumerate() {
-        *e = h * (E[0] * k1[i] + E[2] * k3[i] + E[3] * k4[i] + E[4] * k5[i] + E[5] * k6[i] + E[6] * k7[i]);
-    }
-    (y5, err, k7)
+    rk_step::<DormandPrince54, S, N>(sys, t, y, k1, h, t_end)
 }
 
 fn error_norm<const N: usize>(y0: &[f64; N], y1: &[f64; N], err: &[f64; N], scale: &[f64; N], tol: f64) -> f64 {
@@ -235,9 +322,9 @@ fn all_finite<const N: usize>(y: &[f64; N]) -> bool {
     y.iter().all(|v| v.is_finite())
 }
 
-/// Advance `sys` with state (`t`, `y`) to exactly `t_end`. On error, `t`/`y` hold the
-/// last good state (callers that need atomicity work on a copy).
-pub fn advance<S: HybridSystem<N>, const N: usize>(
+/// Advance `sys` with state (`t`, `y`) to exactly `t_end` with the embedded pair `M`. On
+/// error, `t`/`y` hold the last good state (callers that need atomicity work on a copy).
+pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
     sys: &mut S,
     t: &mut f64,
     y: &mut [f64; N],
@@ -313,7 +400,7 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
         let h_max = h_prop.min(settings.max_step);
         let (h, clipped) = if *t + h_max >= t_bp - merge { (t_bp - *t, true) } else { (h_max, false) };
         let t_new = if clipped { t_bp } else { *t + h };
-        let (y_new, err, k_end) = dp_step(sys, *t, y, &k1, h, t_new);
+        let (y_new, err, k_end) = rk_step::<M, S, N>(sys, *t, y, &k1, h, t_new);
         let norm = if all_finite(&y_new) && all_finite(&err) {
             error_norm(y, &y_new, &err, &scale, settings.tolerance)
         } else {
@@ -323,7 +410,7 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
         if norm <= 1.0 {
             stats.accepted += 1;
             // Below GROW_LIMIT_NORM the clamp gives 5 anyway; skip the powf (same result).
-            let grow = if norm < GROW_LIMIT_NORM { 5.0 } else { (0.9 * norm.powf(-0.2)).clamp(0.2, 5.0) };
+            let grow = if norm < M::GROW_LIMIT_NORM { 5.0 } else { (0.9 * norm.powf(-M::ERROR_EXPONENT)).clamp(0.2, 5.0) };
             let h_next = (h * grow).min(settings.max_step);
             // A step shortened to land on a breakpoint says little about the step size the
             // solution allows; keep the previous proposal unless the error asks for less.
@@ -344,7 +431,7 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
             let mut y_new = y_new;
             sys.project(&mut y_new);
             if sys.guard(t_new, &y_new) < 0.0 {
-                let (te, ye) = locate_event(sys, *t, y, &k1, h, t_new, y_new);
+                let (te, ye) = locate_event::<M, S, N>(sys, *t, y, &k1, h, t_new, y_new);
                 *t = te;
                 *y = ye;
                 sys.project(y);
@@ -362,7 +449,7 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
             }
         } else {
             stats.rejected += 1;
-            let shrink = if norm.is_finite() { (0.9 * norm.powf(-0.2)).clamp(0.1, 0.9) } else { 0.25 };
+            let shrink = if norm.is_finite() { (0.9 * norm.powf(-M::ERROR_EXPONENT)).clamp(0.1, 0.9) } else { 0.25 };
             h_prop = h * shrink;
             let h_min = 1e-14 * t.abs().max(1.0);
             if h_prop < h_min {
@@ -379,11 +466,11 @@ pub fn advance<S: HybridSystem<N>, const N: usize>(
 
 /// Locate the guard crossing inside an accepted step by bracketing the step length;
 /// returns the state just past it. Each trial point re-integrates from the step start
-/// with one Dormand-Prince step. Trial points come from the Illinois variant of regula
+/// with one step of the pair. Trial points come from the Illinois variant of regula
 /// falsi on the guard values (superlinear for a smooth guard), with a bisection whenever
 /// that fails to at least halve the bracket (kinks, a guard of zero at the start, a
 /// non-finite trial state), so the bracket always closes as fast as pure bisection would.
-fn locate_event<S: HybridSystem<N>, const N: usize>(
+fn locate_event<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
     sys: &S,
     t0: f64,
     y0: &[f64; N],
@@ -416,8 +503,9 @@ fn locate_event<S: HybridSystem<N>, const N: usize>(
             0.5 * (lo + hi)
         };
         let tm = t0 + mid * h;
-        // The trial's error estimate is not used: the solution alone (5 right-hand sides).
-        let (mut ym, _) = dp_solution(sys, t0, y0, k1, mid * h);
+        // The trial's error estimate is not used: the solution alone (5 right-hand sides
+        // with DP5(4), 2 with BS3(2)).
+        let (mut ym, _) = M::solution(sys, t0, y0, k1, mid * h);
         sys.project(&mut ym);
         let gm = if all_finite(&ym) { sys.guard(tm, &ym) } else { f64::NAN };
         // A negative guard or a non-finite trial state (gm NaN): the crossing lies before.
@@ -492,13 +580,18 @@ mod tests {
 
     #[test]
     fn lands_at_the_exact_time() {
+        lands_at_the_exact_time_with::<DormandPrince54>();
+        lands_at_the_exact_time_with::<BogackiShampine32>();
+    }
+
+    fn lands_at_the_exact_time_with<M: EmbeddedPair>() {
         // Free fall with g = 10 for 0.1 s, then g = 20 from 1 m height.
         let mut s = Fall { landed: false, switch_at: 0.1, gravity: 10.0 };
         let (mut t, mut y, mut m) = (0.0, [1.0, 0.0], SolverState::default());
         let set = SolverSettings { tolerance: 1e-9, max_step: 1e-2 };
         let mut landed_at = None;
         for i in 1..=100 {
-            advance(&mut s, &mut t, &mut y, &mut m, &set, i as f64 * 0.01).unwrap();
+            advance::<M, _, 2>(&mut s, &mut t, &mut y, &mut m, &set, i as f64 * 0.01).unwrap();
             if s.landed && landed_at.is_none() {
                 landed_at = Some(t);
             }
@@ -510,21 +603,26 @@ mod tests {
         // Re-run in one call and check the event time via a run stopped just after.
         let mut s2 = Fall { landed: false, switch_at: 0.1, gravity: 10.0 };
         let (mut t2, mut y2, mut m2) = (0.0, [1.0, 0.0], SolverState::default());
-        advance(&mut s2, &mut t2, &mut y2, &mut m2, &set, tl - 1e-6).unwrap();
+        advance::<M, _, 2>(&mut s2, &mut t2, &mut y2, &mut m2, &set, tl - 1e-6).unwrap();
         assert!(!s2.landed);
         assert!((y2[0] - 1e-6 * (-y2[1])).abs() < 1e-9);
-        advance(&mut s2, &mut t2, &mut y2, &mut m2, &set, tl + 1e-6).unwrap();
+        advance::<M, _, 2>(&mut s2, &mut t2, &mut y2, &mut m2, &set, tl + 1e-6).unwrap();
         assert!(s2.landed);
     }
 
     #[test]
     fn refuses_bad_end_times() {
+        refuses_bad_end_times_with::<DormandPrince54>();
+        refuses_bad_end_times_with::<BogackiShampine32>();
+    }
+
+    fn refuses_bad_end_times_with<M: EmbeddedPair>() {
         let mut s = Fall { landed: false, switch_at: 0.1, gravity: 10.0 };
         let (mut t, mut y, mut m) = (0.5, [1.0, 0.0], SolverState::default());
         let set = SolverSettings { tolerance: 1e-6, max_step: 1e-2 };
-        assert!(advance(&mut s, &mut t, &mut y, &mut m, &set, 0.4).is_err());
-        assert!(advance(&mut s, &mut t, &mut y, &mut m, &set, f64::NAN).is_err());
-        assert!(advance(&mut s, &mut t, &mut y, &mut m, &set, 0.5).is_ok());
+        assert!(advance::<M, _, 2>(&mut s, &mut t, &mut y, &mut m, &set, 0.4).is_err());
+        assert!(advance::<M, _, 2>(&mut s, &mut t, &mut y, &mut m, &set, f64::NAN).is_err());
+        assert!(advance::<M, _, 2>(&mut s, &mut t, &mut y, &mut m, &set, 0.5).is_ok());
         assert_eq!(t, 0.5);
     }
 }

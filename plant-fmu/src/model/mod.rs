@@ -421,7 +421,14 @@ impl Plant {
         let backup = (self.core.motion, self.core.friction, self.core.valves.mark());
         let (mut t, mut y, mut memory) = (self.time, self.state, self.solver);
         let settings = self.core.settings();
-        match integrator::advance(&mut self.core, &mut t, &mut y, &mut memory, &settings, t_end) {
+        let result = match self.core.params.method {
+            params::METHOD_BOGACKI_SHAMPINE => {
+                integrator::advance::<integrator::BogackiShampine32, _, N_STATES>(&mut self.core, &mut t, &mut y, &mut memory, &settings, t_end)
+            }
+            // validate() admits only the two methods.
+            _ => integrator::advance::<integrator::DormandPrince54, _, N_STATES>(&mut self.core, &mut t, &mut y, &mut memory, &settings, t_end),
+        };
+        match result {
             Ok(stats) => {
                 self.time = t;
                 self.state = y;

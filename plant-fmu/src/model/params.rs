@@ -42,6 +42,12 @@
 //! | `piston.x0`             | `x0`                         | m           |
 //! | `solver.tolerance`      | `tolerance`                  | 1           |
 //! | `solver.maxStep`        | `max_step`                   | s           |
+//!
+//! plus one integer parameter, not in [`PARAMETER_NAMES`] (which lists the Real ones):
+//!
+//! | public name             | field                        | values      |
+//! |-------------------------|------------------------------|-------------|
+//! | `solver.method`         | `method`                     | [`METHOD_DORMAND_PRINCE`] = 1, [`METHOD_BOGACKI_SHAMPINE`] = 2 |
 
 pub use model_description::range::ParamError;
 use model_description::range::{check, Bound};
@@ -50,7 +56,12 @@ use serde::{Deserialize, Serialize};
 /// 1 bar in Pa.
 pub const BAR: f64 = 1.0e5;
 
-/// All public parameter names, in the order of the table in the module docs.
+/// `solver.method` = 1: Dormand-Prince 5(4) ([`super::integrator::DormandPrince54`]).
+pub const METHOD_DORMAND_PRINCE: i32 = 1;
+/// `solver.method` = 2: Bogacki-Shampine 3(2) ([`super::integrator::BogackiShampine32`]).
+pub const METHOD_BOGACKI_SHAMPINE: i32 = 2;
+
+/// All public Real parameter names, in the order of the table in the module docs.
 pub const PARAMETER_NAMES: [&str; 31] = [
     "load.m",
     "piston.A",
@@ -172,13 +183,23 @@ pub struct PlantParams {
     /// `piston.x0`: initial piston position, m. Table 4.2 (30 mm).
     pub x0: f64,
     /// `solver.tolerance`: relative error tolerance of the adaptive integrator (absolute parts
-    /// scale with stroke, 1 m/s, supply pressure and full chamber mass). 1e-7 keeps splitting
-    /// effects far below the 0.05 mm / 0.01 bar requirement at negligible cost.
+    /// scale with stroke, 1 m/s, supply pressure and full chamber mass). 1e-5 with the default
+    /// `solver.method` (Bogacki-Shampine 3(2)): the tightest tolerance that costs nothing on
+    /// the thesis cases (the 1 ms `solver.maxStep` sets the step there; 1e-6 starts to add
+    /// steps), keeping the error vs a 1 us RK4 reference at 3e-5 mm on EXP12 and 3.6e-4 mm
+    /// on a 1 kHz valve chatter (docs/performance.md section 4).
     pub tolerance: f64,
     /// `solver.maxStep`: largest internal step, s. 1 ms (the thesis's finest time increment,
     /// SIM3 / Table 4.2) so that no sign change of velocity, gap to a stop or break-away margin
     /// can appear and vanish inside one step unseen.
     pub max_step: f64,
+    /// `solver.method`: the embedded Runge-Kutta pair of the adaptive integrator,
+    /// [`METHOD_DORMAND_PRINCE`] (1) or [`METHOD_BOGACKI_SHAMPINE`] (2). Both share the step
+    /// control, breakpoints, event location and FSAL reuse. Default 2: with steps capped at
+    /// 1 ms the 3 right-hand sides per step of BS3(2) (6 for DP5(4)) keep the error within
+    /// 0.001 mm of a 1 us RK4 reference on EXP12 and a 1 kHz chatter at ~0.6x the cost
+    /// (the accuracy-cost study in docs/performance.md section 4).
+    pub method: i32,
 }
 
 impl Default for PlantParams {
@@ -213,8 +234,9 @@ impl Default for PlantParams {
             dead_volume1: 1.5e-5,
             dead_volume2: 1.5e-5,
             x0: 0.030,
-            tolerance: 1.0e-7,
+            tolerance: 1.0e-5,
             max_step: 1.0e-3,
+            method: METHOD_BOGACKI_SHAMPINE,
         }
     }
 }
@@ -280,6 +302,12 @@ impl PlantParams {
         check("piston.x0", self.x0, Bound::Closed(0.0), Bound::Closed(self.stroke))?;
         check("solver.tolerance", self.tolerance, Bound::Open(0.0), Bound::Closed(1.0e-2))?;
         check("solver.maxStep", self.max_step, Bound::Open(0.0), Bound::Closed(1.0))?;
+        check(
+            "solver.method",
+            f64::from(self.method),
+            Bound::Closed(f64::from(METHOD_DORMAND_PRINCE)),
+            Bound::Closed(f64::from(METHOD_BOGACKI_SHAMPINE)),
+        )?;
         Ok(())
     }
 
@@ -414,6 +442,11 @@ mod tests {
             let e = p.validate().expect_err(name);
             assert_eq!(e.name, name, "{v}");
         }
+        for bad in [0, 3, -1] {
+            let p = PlantParams { method: bad, ..PlantParams::default() };
+            assert_eq!(p.validate().expect_err("solver.method").name, "solver.method");
+        }
+        PlantParams { method: METHOD_BOGACKI_SHAMPINE, ..PlantParams::default() }.validate().unwrap();
         for name in PARAMETER_NAMES {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let mut p = PlantParams::default();
