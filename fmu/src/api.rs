@@ -333,11 +333,11 @@ impl<M: FmuModel> Instance<M> {
 }
 
 pub fn types_platform() -> *const c_char {
-    b"default\0".as_ptr().cast()
+    c"default".as_ptr()
 }
 
 pub fn version() -> *const c_char {
-    b"2.0\0".as_ptr().cast()
+    c"2.0".as_ptr()
 }
 
 /// # Safety

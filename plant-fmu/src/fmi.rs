@@ -42,13 +42,15 @@ pub mod vr {
     pub const SOLVER_METHOD: u32 = FIRST_PARAMETER + super::PARAMETER_NAMES.len() as u32;
 }
 
+type ParameterSpec = (&'static str, Quantity, Option<f64>, Option<f64>, &'static str);
+
 /// (name, quantity, min, max, description) of each parameter; the default comes from
 /// [`PlantParams::default`], the exclusive bounds and the bounds that depend on other
 /// parameters are checked by [`PlantParams::validate`]. The declared ranges are generous
 /// physical limits (a gram to 100 t, up to 1000 bar, ...) that keep the model away from
 /// magnitudes where the integration cannot work (an acceleration of 1e23 m/s^2, a dead
 /// volume of 1e-300 m^3); the layer refuses values outside them when they are set.
-const PARAMETERS: [(&str, Quantity, Option<f64>, Option<f64>, &str); 31] = [
+const PARAMETERS: [ParameterSpec; 31] = [
     ("load.m", Quantity::Mass, Some(1e-3), Some(1e5), "Moving mass m of piston and inertia load, > 0 (Table 4.2: 37 kg)"),
     ("piston.A", Quantity::Area, Some(1e-6), Some(1.0), "Annular piston area A of the symmetric actuator, > 0 (Tables 3.2-4.2: 2.9e-3 m^2; 63.5 mm bore, 18 mm rod)"),
     ("cylinder.L", Quantity::Position, Some(1e-3), Some(10.0), "Stroke L, > 0 (Table 4.2: 300 mm)"),
@@ -189,7 +191,8 @@ impl FmuModel for PneumaticActuator {
         // steps are taken, so a huge step (or a few ulps at a huge time) would keep the
         // importer waiting for hours. Refused; the instance stays usable.
         let max_span = MAX_STEP_IN_SOLVER_STEPS * max_step;
-        if !(end - start <= max_span) {
+        // Written so that a NaN span is refused too.
+        if (end - start).is_nan() || end - start > max_span {
             return Err(StepError::Refused(format!(
                 "communicationStepSize = {h} s (to t = {end} from the plant's time {start}) is longer than {max_span} s ({MAX_STEP_IN_SOLVER_STEPS:e} x solver.maxStep); this FMU is meant for steps of 10 us to 1 s"
             )));
