@@ -61,7 +61,8 @@ fn import(path: &Path) -> Fmi2Import {
     CLEANUP.get_or_init(|| unsafe {
         atexit(remove_unpacked);
     });
-    let imported = fmi::import::from_path::<Fmi2Import>(path).unwrap_or_else(|e| panic!("rust-fmi cannot import {}: {e}", path.display()));
+    let imported = fmi::import::from_path::<Fmi2Import>(path)
+        .unwrap_or_else(|e| panic!("rust-fmi cannot import {}: {e}", path.display()));
     UNPACKED.lock().unwrap_or_else(|p| p.into_inner()).push(imported.archive_path().to_path_buf());
     imported
 }
@@ -97,8 +98,14 @@ pub fn fmus() -> &'static Fmus {
         }
         let out = std::env::temp_dir().join(format!("conformance-fmus-{}", std::process::id()));
         std::fs::create_dir_all(&out).unwrap();
-        for (pack, lib) in [("pack-pneumatic-actuator", "libplant_fmu.so"), ("pack-dual-mode-controller", "libcontroller_fmu.so")] {
-            let status = Command::new(release.join(pack)).arg(release.join(lib)).arg(&out).status().expect("run the pack binary");
+        for (pack, lib) in
+            [("pack-pneumatic-actuator", "libplant_fmu.so"), ("pack-dual-mode-controller", "libcontroller_fmu.so")]
+        {
+            let status = Command::new(release.join(pack))
+                .arg(release.join(lib))
+                .arg(&out)
+                .status()
+                .expect("run the pack binary");
             assert!(status.success(), "{pack} failed");
         }
         let fmus = Fmus {
@@ -174,8 +181,16 @@ pub struct Fmu {
 
 impl Fmu {
     pub fn new(import: &Fmi2Import, name: &str) -> Fmu {
-        let inst = import.instantiate_cs(name, false, false).unwrap_or_else(|e| panic!("instantiate {name}: {e} {:?}", take_messages(name)));
-        let vrs = import.model_description().model_variables.variables.iter().map(|v| (v.name.clone(), v.value_reference)).collect();
+        let inst = import
+            .instantiate_cs(name, false, false)
+            .unwrap_or_else(|e| panic!("instantiate {name}: {e} {:?}", take_messages(name)));
+        let vrs = import
+            .model_description()
+            .model_variables
+            .variables
+            .iter()
+            .map(|v| (v.name.clone(), v.value_reference))
+            .collect();
         Fmu { name: name.to_string(), inst, vrs }
     }
 
@@ -264,7 +279,12 @@ impl Setup {
     pub fn exp12() -> Setup {
         Setup {
             plant: vec![],
-            controller_real: vec![("Ksw".into(), 0.16), ("tau_c".into(), 0.032), ("Kp".into(), 92e-9), ("target.x".into(), 0.13)],
+            controller_real: vec![
+                ("Ksw".into(), 0.16),
+                ("tau_c".into(), 0.032),
+                ("Kp".into(), 92e-9),
+                ("target.x".into(), 0.13),
+            ],
             controller_integer: vec![("scheme".into(), 3)],
             controller_boolean: vec![("holdOnArrival".into(), false)],
         }
@@ -304,7 +324,18 @@ pub struct Sample {
 
 /// Reals of the plant recorded in a trace (bitwise comparisons).
 pub const PLANT_TRACE: [&str; 12] = [
-    "piston.x", "piston.v", "piston.a", "chamber1.p", "chamber2.p", "friction.F", "valve1.mdot", "valve2.mdot", "supply.p", "sensor.x", "sensor.v", "sensor.p1",
+    "piston.x",
+    "piston.v",
+    "piston.a",
+    "chamber1.p",
+    "chamber2.p",
+    "friction.F",
+    "valve1.mdot",
+    "valve2.mdot",
+    "supply.p",
+    "sensor.x",
+    "sensor.v",
+    "sensor.p1",
 ];
 
 impl Loop {
@@ -327,7 +358,9 @@ impl Loop {
     /// Applies `setup` (Instantiated state) and initializes both at `start`; an error
     /// names the refused parameter with the FMU's own message.
     pub fn initialize(&mut self, setup: &Setup, start: f64) -> Result<(), String> {
-        let refuse = |who: &Fmu, what: &str| format!("{what}: {:?}", take_messages(&who.name).into_iter().map(|m| m.text).collect::<Vec<_>>());
+        let refuse = |who: &Fmu, what: &str| {
+            format!("{what}: {:?}", take_messages(&who.name).into_iter().map(|m| m.text).collect::<Vec<_>>())
+        };
         for (n, v) in &setup.plant {
             self.plant.set_real(n, *v).map_err(|_| refuse(&self.plant, &format!("plant {n} = {v}")))?;
         }
@@ -335,10 +368,14 @@ impl Loop {
             self.controller.set_real(n, *v).map_err(|_| refuse(&self.controller, &format!("controller {n} = {v}")))?;
         }
         for (n, v) in &setup.controller_integer {
-            self.controller.set_integer(n, *v).map_err(|_| refuse(&self.controller, &format!("controller {n} = {v}")))?;
+            self.controller
+                .set_integer(n, *v)
+                .map_err(|_| refuse(&self.controller, &format!("controller {n} = {v}")))?;
         }
         for (n, v) in &setup.controller_boolean {
-            self.controller.set_boolean(n, *v).map_err(|_| refuse(&self.controller, &format!("controller {n} = {v}")))?;
+            self.controller
+                .set_boolean(n, *v)
+                .map_err(|_| refuse(&self.controller, &format!("controller {n} = {v}")))?;
         }
         self.plant.initialize(start).map_err(|_| refuse(&self.plant, "plant initialization"))?;
         self.controller.initialize(start).map_err(|_| refuse(&self.controller, "controller initialization"))?;
@@ -359,7 +396,11 @@ impl Loop {
     }
 
     pub fn set_target(&mut self, x: f64) -> Result<(), String> {
-        self.controller.inst.set_real(&[self.wiring.target], &[x]).map(|_| ()).map_err(|e| format!("target.x = {x}: {e:?}"))
+        self.controller
+            .inst
+            .set_real(&[self.wiring.target], &[x])
+            .map(|_| ())
+            .map_err(|e| format!("target.x = {x}: {e:?}"))
     }
 
     /// One communication step; returns the plant's valve inputs after it.
@@ -368,14 +409,27 @@ impl Loop {
         let w = &self.wiring;
         let mut y = [0.0; 4];
         self.plant.inst.get_real(&w.plant_out, &mut y).map_err(|e| format!("plant get at t = {t}: {e:?}"))?;
-        self.controller.inst.set_real(&w.controller_in, &y).map_err(|e| format!("controller set {y:?} at t = {t}: {e:?}"))?;
-        self.controller.inst.do_step(t, self.h, true).map_err(|e| {
-            format!("controller doStep at t = {t}: {e:?} {:?}", take_messages(&self.controller.name))
-        })?;
+        self.controller
+            .inst
+            .set_real(&w.controller_in, &y)
+            .map_err(|e| format!("controller set {y:?} at t = {t}: {e:?}"))?;
+        self.controller
+            .inst
+            .do_step(t, self.h, true)
+            .map_err(|e| format!("controller doStep at t = {t}: {e:?} {:?}", take_messages(&self.controller.name)))?;
         let mut valves = [0; 2];
-        self.controller.inst.get_boolean(&w.controller_valves, &mut valves).map_err(|e| format!("controller get at t = {t}: {e:?}"))?;
-        self.plant.inst.set_boolean(&w.plant_valves, &valves).map_err(|e| format!("plant set valves at t = {t}: {e:?}"))?;
-        self.plant.inst.do_step(t, self.h, true).map_err(|e| format!("plant doStep at t = {t}: {e:?} {:?}", take_messages(&self.plant.name)))?;
+        self.controller
+            .inst
+            .get_boolean(&w.controller_valves, &mut valves)
+            .map_err(|e| format!("controller get at t = {t}: {e:?}"))?;
+        self.plant
+            .inst
+            .set_boolean(&w.plant_valves, &valves)
+            .map_err(|e| format!("plant set valves at t = {t}: {e:?}"))?;
+        self.plant
+            .inst
+            .do_step(t, self.h, true)
+            .map_err(|e| format!("plant doStep at t = {t}: {e:?} {:?}", take_messages(&self.plant.name)))?;
         self.k += 1;
         Ok(())
     }
@@ -427,5 +481,8 @@ pub fn first_difference(a: &[Vec<u64>], b: &[Vec<u64>]) -> Option<(usize, usize)
     if a.len() != b.len() {
         return Some((a.len().min(b.len()), 0));
     }
-    a.iter().zip(b).enumerate().find_map(|(k, (x, y))| (x != y).then(|| (k, x.iter().zip(y).position(|(p, q)| p != q).unwrap_or(0))))
+    a.iter()
+        .zip(b)
+        .enumerate()
+        .find_map(|(k, (x, y))| (x != y).then(|| (k, x.iter().zip(y).position(|(p, q)| p != q).unwrap_or(0))))
 }

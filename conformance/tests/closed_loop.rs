@@ -26,7 +26,11 @@ fn exp12_reset_reproduces_the_run_bitwise() {
     assert_eq!(first_difference(&first, &l.run(STEPS).unwrap()), None, "after a reset mid-run");
     let mut fresh = Loop::new(f, "fresh", &setup, 0.0, 1e-3).unwrap();
     assert_eq!(first_difference(&first, &fresh.run(STEPS).unwrap()), None, "fresh pair");
-    let errors: Vec<_> = take_messages("reset.").into_iter().chain(take_messages("fresh.")).filter(|m| m.level == log::Level::Error).collect();
+    let errors: Vec<_> = take_messages("reset.")
+        .into_iter()
+        .chain(take_messages("fresh."))
+        .filter(|m| m.level == log::Level::Error)
+        .collect();
     assert!(errors.is_empty(), "{errors:?}");
 }
 

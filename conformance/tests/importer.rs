@@ -10,8 +10,8 @@ use std::ptr;
 
 use conformance::fmi::fmi2::binding;
 use conformance::fmi::fmi2::instance::{CoSimulation, Common};
-use conformance::fmi::fmi2::CallbackFunctions;
 use conformance::fmi::fmi2::schema::{Causality, ScalarVariableElement};
+use conformance::fmi::fmi2::CallbackFunctions;
 use conformance::fmi::traits::FmiImport;
 use conformance::{fmus, take_messages, Fmu};
 
@@ -45,7 +45,9 @@ fn model_descriptions_parse_and_match_the_binaries() {
         assert_eq!(fmu.inst.get_version(), "2.0");
         assert_eq!(fmu.inst.get_types_platform(), "default");
         fmu.initialize(0.0).unwrap();
-        for v in vars.iter().filter(|v| v.causality == Causality::Output && matches!(v.elem, ScalarVariableElement::Real(_))) {
+        for v in
+            vars.iter().filter(|v| v.causality == Causality::Output && matches!(v.elem, ScalarVariableElement::Real(_)))
+        {
             let x = fmu.real(&v.name);
             assert!(x.is_finite(), "{id}: {} = {x} after initialization", v.name);
         }
@@ -80,14 +82,30 @@ fn wrong_interface_or_guid_is_refused_through_the_importer() {
             (&own, binding::fmi2Type_fmi2ModelExchange, "Co-Simulation FMU only"),
         ] {
             let c = unsafe {
-                binding.fmi2Instantiate(name.as_ptr(), kind, guid.as_ptr(), ptr::null(), &callbacks as *const CallbackFunctions as *const _, 0, 0)
+                binding.fmi2Instantiate(
+                    name.as_ptr(),
+                    kind,
+                    guid.as_ptr(),
+                    ptr::null(),
+                    &callbacks as *const CallbackFunctions as *const _,
+                    0,
+                    0,
+                )
             };
             assert!(c.is_null(), "{id} accepted {guid:?} / type {kind}");
             let log = take_messages(name.to_str().unwrap());
             assert!(log.iter().any(|m| m.level == log::Level::Error && m.text.contains(needle)), "{id}: {log:?}");
         }
         let c = unsafe {
-            binding.fmi2Instantiate(name.as_ptr(), binding::fmi2Type_fmi2CoSimulation, own.as_ptr(), ptr::null(), &callbacks as *const CallbackFunctions as *const _, 0, 0)
+            binding.fmi2Instantiate(
+                name.as_ptr(),
+                binding::fmi2Type_fmi2CoSimulation,
+                own.as_ptr(),
+                ptr::null(),
+                &callbacks as *const CallbackFunctions as *const _,
+                0,
+                0,
+            )
         };
         assert!(!c.is_null(), "{id} refused its own GUID");
         unsafe { binding.fmi2FreeInstance(c) };

@@ -20,7 +20,12 @@ fn one_hour_of_random_moves() {
     let mut setup = Setup::exp12();
     setup.plant.push(("supply.k".into(), 0.0));
     let mut l = Loop::new(f, "long", &setup, 0.0, 1e-3).unwrap();
-    let (area, stroke, vd1, vd2) = (l.plant.real("piston.A"), l.plant.real("cylinder.L"), l.plant.real("chamber1.V_dead"), l.plant.real("chamber2.V_dead"));
+    let (area, stroke, vd1, vd2) = (
+        l.plant.real("piston.A"),
+        l.plant.real("cylinder.L"),
+        l.plant.real("chamber1.V_dead"),
+        l.plant.real("chamber2.V_dead"),
+    );
     let rt = l.plant.real("gas.R") * l.plant.real("gas.T");
     let gas = |x: f64, p1: f64, p2: f64| (p1 * (vd1 + area * x) + p2 * (vd2 + area * (stroke - x))) / rt;
 
@@ -57,7 +62,13 @@ fn one_hour_of_random_moves() {
         let error = (s.x - target).abs();
         worst_error = worst_error.max(error);
         if !(s.in_position || error <= 1e-3) {
-            misses.push(format!("move {m} at t = {:.0} s: {previous:.4} -> {target:.4} m ended at {:.4} m (error {:.2} mm, mode {})", l.time() - 2.0, s.x, error * 1e3, s.mode));
+            misses.push(format!(
+                "move {m} at t = {:.0} s: {previous:.4} -> {target:.4} m ended at {:.4} m (error {:.2} mm, mode {})",
+                l.time() - 2.0,
+                s.x,
+                error * 1e3,
+                s.mode
+            ));
         }
         end_gas.push(gas(s.x, s.p1, s.p2));
         if m == 29 {
@@ -71,7 +82,8 @@ fn one_hour_of_random_moves() {
     let tenth = (n / 10).max(1);
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (gas_first, gas_last) = (mean(&end_gas[..tenth]), mean(&end_gas[n - tenth..]));
-    let (gas_min, gas_max) = end_gas.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), g| (a.min(*g), b.max(*g)));
+    let (gas_min, gas_max) =
+        end_gas.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), g| (a.min(*g), b.max(*g)));
     eprintln!(
         "long run: {seconds} s simulated ({moves} moves, {} coupled steps) in {wall:.1?}; {} moves missed; worst final error {:.3} mm; \
          pressures {:.3}..{:.3} bar; chamber gas at move ends {:.3}..{:.3} g, first tenth mean {:.4} g, last tenth {:.4} g; RSS {} KiB after 60 s, {} KiB at the end",
@@ -94,7 +106,10 @@ fn one_hour_of_random_moves() {
     let (pe, ps) = (l.plant.real("exhaust.p"), l.plant.real("supply.p0"));
     assert!(p_min > 0.5 * pe && p_max < 1.5 * ps, "pressures {p_min}..{p_max} Pa");
     // no drift of the gas content: the move ends of the last tenth hold what the first did
-    assert!((gas_last - gas_first).abs() < 0.03 * gas_first, "gas content drifted from {gas_first} kg to {gas_last} kg");
+    assert!(
+        (gas_last - gas_first).abs() < 0.03 * gas_first,
+        "gas content drifted from {gas_first} kg to {gas_last} kg"
+    );
     if moves >= 60 {
         let growth = rss_end.saturating_sub(rss_after_warmup);
         assert!(growth < 2 << 20, "RSS grew by {} KiB", growth / 1024);

@@ -15,7 +15,21 @@ const STEPS: [f64; 6] = [1e-5, 1e-4, 1e-3, 1e-2, 0.1, 1.0];
 
 /// Plant outputs checked after every step.
 const REALS: [&str; 15] = [
-    "piston.x", "piston.v", "piston.a", "chamber1.p", "chamber2.p", "dp", "friction.F", "valve1.mdot", "valve2.mdot", "supply.p", "sensor.x", "sensor.v", "sensor.p1", "sensor.p2", "load.F",
+    "piston.x",
+    "piston.v",
+    "piston.a",
+    "chamber1.p",
+    "chamber2.p",
+    "dp",
+    "friction.F",
+    "valve1.mdot",
+    "valve2.mdot",
+    "supply.p",
+    "sensor.x",
+    "sensor.v",
+    "sensor.p1",
+    "sensor.p2",
+    "load.F",
 ];
 
 fn setup(m: f64, ps_bar: f64, stroke: f64) -> Setup {
@@ -84,7 +98,11 @@ fn grid_sweep() {
             }
         }
     }
-    eprintln!("sweep: {runs} closed-loop runs, {steps} coupled steps, {} failures, {:.1?}", failures.len(), started.elapsed());
+    eprintln!(
+        "sweep: {runs} closed-loop runs, {steps} coupled steps, {} failures, {:.1?}",
+        failures.len(),
+        started.elapsed()
+    );
     assert!(failures.is_empty(), "{} of {runs} runs failed:\n{}", failures.len(), failures.join("\n"));
 }
 
@@ -131,7 +149,10 @@ fn meaningless_parameters_are_refused_before_stepping() {
         }
     }
     // the controller, too
-    for (i, (n, v)) in [("mode1.rate", 0.0), ("mode2.rate", -1.0), ("inPosition.xTolerance", 0.0), ("Ksw", -0.1)].into_iter().enumerate() {
+    for (i, (n, v)) in [("mode1.rate", 0.0), ("mode2.rate", -1.0), ("inPosition.xTolerance", 0.0), ("Ksw", -0.1)]
+        .into_iter()
+        .enumerate()
+    {
         let mut s = Setup::exp12();
         s.controller_real.push((n.into(), v));
         match Loop::new(f, &format!("meaningless.c{i}"), &s, 0.0, 1e-3) {

@@ -167,7 +167,10 @@ impl FmuModel for DualModeController {
         }
         let after = self.controller.outputs();
         if after.mode != before.mode {
-            log.event_args(format_args!("t = {t}: mode {} -> {} (error {:.6} m)", before.mode, after.mode, after.error));
+            log.event_args(format_args!(
+                "t = {t}: mode {} -> {} (error {:.6} m)",
+                before.mode, after.mode, after.error
+            ));
         }
         if after.in_position != before.in_position {
             log.event_args(format_args!("t = {t}: inPosition = {}", after.in_position));

@@ -3,13 +3,7 @@
 use controller_fmu::controller::{Controller, ControllerInputs, ControllerParams, Mode};
 
 fn u(target_x: f64, x: f64, v: f64) -> ControllerInputs {
-    ControllerInputs {
-        target_x,
-        x,
-        v,
-        p1: 4.0e5,
-        p2: 4.0e5,
-    }
+    ControllerInputs { target_x, x, v, p1: 4.0e5, p2: 4.0e5 }
 }
 
 #[test]
@@ -53,14 +47,10 @@ fn in_position_after_hold_time_and_dropped_at_once() {
 #[test]
 fn hold_time_parameter_is_respected() {
     // inside both bands (0.2 mm, 4 mm/s) with a 20 ms hold time
-    let params = ControllerParams {
-        hold_time: 0.02,
-        ..ControllerParams::default()
-    };
+    let params = ControllerParams { hold_time: 0.02, ..ControllerParams::default() };
     let mut c = Controller::new(params, 0.0).unwrap();
     for n in 0..19 {
-        c.step(n as f64 * 1e-3, 1e-3, &u(0.1, 0.1002, 0.004))
-            .unwrap();
+        c.step(n as f64 * 1e-3, 1e-3, &u(0.1, 0.1002, 0.004)).unwrap();
         assert!(!c.outputs().in_position);
     }
     c.step(0.019, 1e-3, &u(0.1, 0.1002, 0.004)).unwrap();
@@ -82,19 +72,12 @@ fn thesis_behaviour_keeps_regulating_after_arrival() {
 
 #[test]
 fn hold_on_arrival_goes_to_mode3_until_setpoint_changes() {
-    let params = ControllerParams {
-        hold_on_arrival: true,
-        ..ControllerParams::default()
-    };
+    let params = ControllerParams { hold_on_arrival: true, ..ControllerParams::default() };
     let mut c = Controller::new(params, 0.0).unwrap();
     for n in 0..100 {
         c.step(n as f64 * 1e-3, 1e-3, &u(0.1, 0.1003, 0.0)).unwrap();
         let o = c.outputs();
-        assert_eq!(
-            (o.mode, o.command, o.in_position),
-            (2, -1, false),
-            "n = {n}"
-        );
+        assert_eq!((o.mode, o.command, o.in_position), (2, -1, false), "n = {n}");
     }
     // in position at 0.100 s: holding at that same sample, closed mode
     c.step(0.100, 1e-3, &u(0.1, 0.1003, 0.0)).unwrap();
@@ -118,11 +101,7 @@ fn hold_on_arrival_goes_to_mode3_until_setpoint_changes() {
 
 #[test]
 fn zero_hold_time_is_immediate() {
-    let params = ControllerParams {
-        hold_time: 0.0,
-        hold_on_arrival: true,
-        ..ControllerParams::default()
-    };
+    let params = ControllerParams { hold_time: 0.0, hold_on_arrival: true, ..ControllerParams::default() };
     let mut c = Controller::new(params, 0.0).unwrap();
     c.step(0.0, 1e-3, &u(0.1, 0.1, 0.0)).unwrap();
     let o = c.outputs();

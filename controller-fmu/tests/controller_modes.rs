@@ -5,13 +5,7 @@ use controller_fmu::controller::{
 };
 
 fn inputs(target_x: f64, x: f64, v: f64, p1: f64, p2: f64) -> ControllerInputs {
-    ControllerInputs {
-        target_x,
-        x,
-        v,
-        p1,
-        p2,
-    }
+    ControllerInputs { target_x, x, v, p1, p2 }
 }
 
 fn legal(o: &ControllerOutputs) -> bool {
@@ -45,10 +39,7 @@ fn mode1_switches_at_first_200hz_sample_past_the_curve() {
         let rec = constant_velocity_run(h, 0.2);
         // first call whose output is mode 2
         let (t_switch, o, _) = rec.iter().find(|(_, o, _)| o.mode == 2).copied().unwrap();
-        assert!(
-            (t_switch - 0.190).abs() < 1e-9,
-            "h = {h}: switch seen after the call at {t_switch}"
-        );
+        assert!((t_switch - 0.190).abs() < 1e-9, "h = {h}: switch seen after the call at {t_switch}");
         // the switch sample's command is mode 2's: e = 0.024 - 0.032*0.4 - 92e-9*2e5 < 0
         assert_eq!(o.command, -1);
         let e = 0.13 - (0.03 + 0.4 * 0.19 + 0.032 * 0.4 + 92e-9 * 2.0e5);
@@ -62,19 +53,11 @@ fn mode1_switches_at_first_200hz_sample_past_the_curve() {
             }
         }
         // mode 1 error output is x_d - x of its last sample: after the call at 0.185
-        let o185 = rec
-            .iter()
-            .find(|(t, _, _)| (t - 0.185).abs() < 1e-9)
-            .unwrap()
-            .1;
+        let o185 = rec.iter().find(|(t, _, _)| (t - 0.185).abs() < 1e-9).unwrap().1;
         assert!((o185.error - (0.13 - (0.03 + 0.4 * 0.185))).abs() < 1e-12);
         // between 0.186 and 0.189 the curve is already crossed but there is no mode-1
         // sample: still mode 1
-        let o188 = rec
-            .iter()
-            .find(|(t, _, _)| (t - 0.188).abs() < 1e-9)
-            .unwrap()
-            .1;
+        let o188 = rec.iter().find(|(t, _, _)| (t - 0.188).abs() < 1e-9).unwrap().1;
         assert_eq!(o188.mode, 1);
     }
 }
@@ -104,10 +87,7 @@ fn mode1_samples_at_200hz_then_mode2_at_1khz_reanchored_at_switch() {
 #[test]
 fn mode1_ends_when_the_target_is_passed() {
     // K_sw = 0: the curve degenerates to the target itself.
-    let params = ControllerParams {
-        k_sw: 0.0,
-        ..ControllerParams::default()
-    };
+    let params = ControllerParams { k_sw: 0.0, ..ControllerParams::default() };
     let mut c = Controller::new(params, 0.0).unwrap();
     let mut first_mode2 = None;
     for i in 0..300 {
@@ -130,40 +110,30 @@ fn mode1_ignores_the_curve_while_moving_away() {
     // 30 mm to go, 0.5 m/s away: |d| = 30 mm <= 0.16 * 0.25 = 40 mm, but moving away
     for i in 0..20 {
         let t = i as f64 * 5e-3;
-        c.step(t, 5e-3, &inputs(0.13, 0.10, -0.5, 5.0e5, 5.0e5))
-            .unwrap();
+        c.step(t, 5e-3, &inputs(0.13, 0.10, -0.5, 5.0e5, 5.0e5)).unwrap();
         assert_eq!(c.outputs().mode, 1);
         assert_eq!(c.outputs().command, 1);
     }
     // now moving toward the target at the same speed: switch at the next sample
-    c.step(0.1, 5e-3, &inputs(0.13, 0.10, 0.5, 5.0e5, 5.0e5))
-        .unwrap();
+    c.step(0.1, 5e-3, &inputs(0.13, 0.10, 0.5, 5.0e5, 5.0e5)).unwrap();
     assert_eq!(c.outputs().mode, 2);
 }
 
 #[test]
 fn mode1_negative_direction() {
     let mut c = Controller::new(ControllerParams::default(), 0.0).unwrap();
-    c.step(0.0, 1e-3, &inputs(0.03, 0.13, 0.0, 5.0e5, 5.0e5))
-        .unwrap();
+    c.step(0.0, 1e-3, &inputs(0.03, 0.13, 0.0, 5.0e5, 5.0e5)).unwrap();
     let o = c.outputs();
-    assert_eq!(
-        (o.mode, o.command, o.valve1_to_exhaust, o.valve2_to_exhaust),
-        (1, -1, true, false)
-    );
+    assert_eq!((o.mode, o.command, o.valve1_to_exhaust, o.valve2_to_exhaust), (1, -1, true, false));
     assert!((o.error - (-0.10)).abs() < 1e-15);
     // 20 mm to go at -0.5 m/s: inside the curve
-    c.step(0.005, 1e-3, &inputs(0.03, 0.05, -0.5, 5.0e5, 5.0e5))
-        .unwrap();
+    c.step(0.005, 1e-3, &inputs(0.03, 0.05, -0.5, 5.0e5, 5.0e5)).unwrap();
     assert_eq!(c.outputs().mode, 2);
 }
 
 /// Start inside the 1 mm band: straight to mode 2, one command per scheme.
 fn mode2_command(scheme: Scheme, u: ControllerInputs) -> ControllerOutputs {
-    let params = ControllerParams {
-        scheme,
-        ..ControllerParams::default()
-    };
+    let params = ControllerParams { scheme, ..ControllerParams::default() };
     let mut c = Controller::new(params, 0.0).unwrap();
     c.step(0.0, 1e-3, &u).unwrap();
     assert_eq!(c.outputs().mode, 2);
@@ -199,25 +169,13 @@ fn scheme_signs_on_hand_made_inputs() {
     let u_eq = inputs(0.125, 0.125, 0.0, 4.0e5, 4.0e5);
     for s in [Position, PositionVelocity, PositionVelocityPressure] {
         let o = mode2_command(s, u_eq);
-        assert_eq!(
-            (o.command, o.valve1_to_exhaust, o.valve2_to_exhaust),
-            (0, false, false)
-        );
+        assert_eq!((o.command, o.valve1_to_exhaust, o.valve2_to_exhaust), (0, false, false));
     }
 }
 
 #[test]
 fn law_functions_match_the_formulas() {
-    let e3 = law::switching_function(
-        Scheme::PositionVelocityPressure,
-        0.032,
-        92e-9,
-        0.13,
-        0.12,
-        0.2,
-        5e5,
-        4e5,
-    );
+    let e3 = law::switching_function(Scheme::PositionVelocityPressure, 0.032, 92e-9, 0.13, 0.12, 0.2, 5e5, 4e5);
     assert!((e3 - (0.13 - (0.12 + 0.032 * 0.2 + 92e-9 * 1e5))).abs() < 1e-15);
     assert_eq!(law::valves(1), (false, true));
     assert_eq!(law::valves(-1), (true, false));
@@ -230,31 +188,19 @@ fn before_any_step_closed_mode_idle() {
     let o = c.outputs();
     assert_eq!(o, ControllerOutputs::IDLE);
     assert_eq!(
-        (
-            o.command,
-            o.mode,
-            o.valve1_to_exhaust,
-            o.valve2_to_exhaust,
-            o.in_position
-        ),
+        (o.command, o.mode, o.valve1_to_exhaust, o.valve2_to_exhaust, o.in_position),
         (0, 0, false, false, false)
     );
     assert_eq!(c.position(), None);
     // a step that ends before the start time processes nothing
     let mut c = Controller::new(ControllerParams::default(), 1.0).unwrap();
-    let r = c
-        .step(0.0, 0.5, &inputs(0.13, 0.03, 0.0, 1e5, 1e5))
-        .unwrap();
+    let r = c.step(0.0, 0.5, &inputs(0.13, 0.03, 0.0, 1e5, 1e5)).unwrap();
     assert_eq!(r.samples, 0);
     assert_eq!(c.outputs(), ControllerOutputs::IDLE);
     // h = 0 processes nothing
-    let r = c
-        .step(1.0, 0.0, &inputs(0.13, 0.03, 0.0, 1e5, 1e5))
-        .unwrap();
+    let r = c.step(1.0, 0.0, &inputs(0.13, 0.03, 0.0, 1e5, 1e5)).unwrap();
     assert_eq!(r.samples, 0);
-    let r = c
-        .step(1.0, 1e-3, &inputs(0.13, 0.03, 0.0, 1e5, 1e5))
-        .unwrap();
+    let r = c.step(1.0, 1e-3, &inputs(0.13, 0.03, 0.0, 1e5, 1e5)).unwrap();
     assert_eq!(r.samples, 1);
     assert_eq!(c.outputs().mode, 1);
 }
@@ -284,8 +230,7 @@ fn setpoint_change_restarts_a_move() {
     c.step(0.018, 1e-3, &rest(0.03)).unwrap(); // no sample at 18 ms
     assert_eq!(c.outputs().command, 1);
     for i in 19..23 {
-        c.step(i as f64 * 1e-3, 1e-3, &inputs(0.0, 0.03, 0.0, 5e5, 5e5))
-            .unwrap();
+        c.step(i as f64 * 1e-3, 1e-3, &inputs(0.0, 0.03, 0.0, 5e5, 5e5)).unwrap();
     }
     // sample at 22 ms sees target 0.0
     assert_eq!((c.outputs().mode, c.outputs().command), (1, -1));

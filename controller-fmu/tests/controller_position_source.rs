@@ -3,10 +3,7 @@
 use controller_fmu::controller::{Controller, ControllerInputs, ControllerParams, PositionSource};
 
 fn integrated() -> ControllerParams {
-    ControllerParams {
-        position_source: PositionSource::IntegratedVelocity,
-        ..ControllerParams::default()
-    }
+    ControllerParams { position_source: PositionSource::IntegratedVelocity, ..ControllerParams::default() }
 }
 
 #[test]
@@ -22,21 +19,11 @@ fn start_latched_at_first_sample_then_velocity_integrated() {
         let t = n as f64 * 1e-3;
         // the position input is only right at the first sample; afterwards it is garbage
         let x_in = if n == 0 { x_true(0.0) } else { 0.5 };
-        let u = ControllerInputs {
-            target_x: 0.2,
-            x: x_in,
-            v: a * t,
-            p1: 5e5,
-            p2: 5e5,
-        };
+        let u = ControllerInputs { target_x: 0.2, x: x_in, v: a * t, p1: 5e5, p2: 5e5 };
         let r = c.step(t, 1e-3, &u).unwrap();
         if r.samples == 1 {
             let x = c.position().unwrap();
-            assert!(
-                (x - x_true(t)).abs() < 1e-12,
-                "t = {t}: {x} vs {}",
-                x_true(t)
-            );
+            assert!((x - x_true(t)).abs() < 1e-12, "t = {t}: {x} vs {}", x_true(t));
         }
         modes.push(c.outputs().mode);
     }
@@ -44,30 +31,8 @@ fn start_latched_at_first_sample_then_velocity_integrated() {
     assert!(modes.contains(&1) && modes.contains(&2));
     // the mode-1 error output is computed from the estimate, not the garbage input
     let mut c = Controller::new(integrated(), 0.0).unwrap();
-    c.step(
-        0.0,
-        5e-3,
-        &ControllerInputs {
-            target_x: 0.2,
-            x: 0.03,
-            v: 0.0,
-            p1: 5e5,
-            p2: 5e5,
-        },
-    )
-    .unwrap();
-    c.step(
-        0.005,
-        5e-3,
-        &ControllerInputs {
-            target_x: 0.2,
-            x: 0.9,
-            v: 0.2,
-            p1: 5e5,
-            p2: 5e5,
-        },
-    )
-    .unwrap();
+    c.step(0.0, 5e-3, &ControllerInputs { target_x: 0.2, x: 0.03, v: 0.0, p1: 5e5, p2: 5e5 }).unwrap();
+    c.step(0.005, 5e-3, &ControllerInputs { target_x: 0.2, x: 0.9, v: 0.2, p1: 5e5, p2: 5e5 }).unwrap();
     // x = 0.03 + (0 + 0.2) / 2 * 5 ms = 0.0305
     assert!((c.position().unwrap() - 0.0305).abs() < 1e-15);
     assert!((c.outputs().error - (0.2 - 0.0305)).abs() < 1e-15);
@@ -100,29 +65,7 @@ fn tracks_a_sinusoidal_trajectory() {
 #[test]
 fn measured_source_uses_the_input() {
     let mut c = Controller::new(ControllerParams::default(), 0.0).unwrap();
-    c.step(
-        0.0,
-        1e-3,
-        &ControllerInputs {
-            target_x: 0.2,
-            x: 0.03,
-            v: 1.0,
-            p1: 5e5,
-            p2: 5e5,
-        },
-    )
-    .unwrap();
-    c.step(
-        0.005,
-        1e-3,
-        &ControllerInputs {
-            target_x: 0.2,
-            x: 0.04,
-            v: 1.0,
-            p1: 5e5,
-            p2: 5e5,
-        },
-    )
-    .unwrap();
+    c.step(0.0, 1e-3, &ControllerInputs { target_x: 0.2, x: 0.03, v: 1.0, p1: 5e5, p2: 5e5 }).unwrap();
+    c.step(0.005, 1e-3, &ControllerInputs { target_x: 0.2, x: 0.04, v: 1.0, p1: 5e5, p2: 5e5 }).unwrap();
     assert_eq!(c.position(), Some(0.04));
 }

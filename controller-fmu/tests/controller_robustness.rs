@@ -13,13 +13,7 @@ fn running_controller() -> Controller {
     let mut c = Controller::new(ControllerParams::default(), 0.0).unwrap();
     for n in 0..50 {
         let t = n as f64 * 1e-3;
-        let u = ControllerInputs {
-            target_x: 0.13,
-            x: 0.03 + 0.3 * t,
-            v: 0.3,
-            p1: 5e5,
-            p2: 4e5,
-        };
+        let u = ControllerInputs { target_x: 0.13, x: 0.03 + 0.3 * t, v: 0.3, p1: 5e5, p2: 4e5 };
         c.step(t, 1e-3, &u).unwrap();
     }
     c
@@ -27,58 +21,15 @@ fn running_controller() -> Controller {
 
 #[test]
 fn non_finite_inputs_are_refused_and_state_is_unchanged() {
-    let good = ControllerInputs {
-        target_x: 0.13,
-        x: 0.05,
-        v: 0.3,
-        p1: 5e5,
-        p2: 4e5,
-    };
+    let good = ControllerInputs { target_x: 0.13, x: 0.05, v: 0.3, p1: 5e5, p2: 4e5 };
     let cases: [(&str, ControllerInputs); 6] = [
-        (
-            "target.x",
-            ControllerInputs {
-                target_x: f64::NAN,
-                ..good
-            },
-        ),
-        (
-            "piston.x",
-            ControllerInputs {
-                x: f64::INFINITY,
-                ..good
-            },
-        ),
-        (
-            "piston.v",
-            ControllerInputs {
-                v: f64::NAN,
-                ..good
-            },
-        ),
-        (
-            "chamber1.p",
-            ControllerInputs {
-                p1: f64::NEG_INFINITY,
-                ..good
-            },
-        ),
-        (
-            "chamber2.p",
-            ControllerInputs {
-                p2: f64::NAN,
-                ..good
-            },
-        ),
+        ("target.x", ControllerInputs { target_x: f64::NAN, ..good }),
+        ("piston.x", ControllerInputs { x: f64::INFINITY, ..good }),
+        ("piston.v", ControllerInputs { v: f64::NAN, ..good }),
+        ("chamber1.p", ControllerInputs { p1: f64::NEG_INFINITY, ..good }),
+        ("chamber2.p", ControllerInputs { p2: f64::NAN, ..good }),
         // first offending input in the order target, x, v, p1, p2
-        (
-            "piston.x",
-            ControllerInputs {
-                x: f64::NAN,
-                p2: f64::NAN,
-                ..good
-            },
-        ),
+        ("piston.x", ControllerInputs { x: f64::NAN, p2: f64::NAN, ..good }),
     ];
     for (name, bad) in cases {
         let mut c = running_controller();
@@ -99,21 +50,10 @@ fn non_finite_inputs_are_refused_and_state_is_unchanged() {
     }
     // also with the integrated-velocity source, where piston.x is not used after the
     // start: still refused (a non-finite input never produces a command)
-    let params = ControllerParams {
-        position_source: PositionSource::IntegratedVelocity,
-        ..ControllerParams::default()
-    };
+    let params =
+        ControllerParams { position_source: PositionSource::IntegratedVelocity, ..ControllerParams::default() };
     let mut c = Controller::new(params, 0.0).unwrap();
-    let err = c
-        .step(
-            0.0,
-            1e-3,
-            &ControllerInputs {
-                x: f64::NAN,
-                ..good
-            },
-        )
-        .unwrap_err();
+    let err = c.step(0.0, 1e-3, &ControllerInputs { x: f64::NAN, ..good }).unwrap_err();
     assert_eq!(err.name, "piston.x");
     assert_eq!(c.outputs(), ControllerOutputs::IDLE);
     assert_eq!(c.position(), None);
@@ -121,13 +61,7 @@ fn non_finite_inputs_are_refused_and_state_is_unchanged() {
 
 #[test]
 fn bad_time_and_step_are_refused() {
-    let u = ControllerInputs {
-        target_x: 0.13,
-        x: 0.05,
-        v: 0.3,
-        p1: 5e5,
-        p2: 4e5,
-    };
+    let u = ControllerInputs { target_x: 0.13, x: 0.05, v: 0.3, p1: 5e5, p2: 4e5 };
     let mut c = running_controller();
     let before = snapshot(&c);
     let e = c.step(f64::NAN, 1e-3, &u).unwrap_err();
@@ -151,85 +85,19 @@ fn parameter_validation_names_the_variable() {
     let d = ControllerParams::default;
     let cases: Vec<(&str, ControllerParams)> = vec![
         ("Ksw", ControllerParams { k_sw: -0.1, ..d() }),
-        (
-            "Ksw",
-            ControllerParams {
-                k_sw: f64::NAN,
-                ..d()
-            },
-        ),
+        ("Ksw", ControllerParams { k_sw: f64::NAN, ..d() }),
         ("tau_c", ControllerParams { tau_c: -1.0, ..d() }),
         ("Kp", ControllerParams { k_p: -1e-9, ..d() }),
-        (
-            "Kp",
-            ControllerParams {
-                k_p: f64::INFINITY,
-                ..d()
-            },
-        ),
-        (
-            "mode1.rate",
-            ControllerParams {
-                mode1_rate: 0.0,
-                ..d()
-            },
-        ),
-        (
-            "mode1.rate",
-            ControllerParams {
-                mode1_rate: f64::INFINITY,
-                ..d()
-            },
-        ),
-        (
-            "mode2.rate",
-            ControllerParams {
-                mode2_rate: -1000.0,
-                ..d()
-            },
-        ),
-        (
-            "mode2.rate",
-            ControllerParams {
-                mode2_rate: 1e7,
-                ..d()
-            },
-        ),
-        (
-            "inPosition.xTolerance",
-            ControllerParams {
-                x_tolerance: 0.0,
-                ..d()
-            },
-        ),
-        (
-            "inPosition.vTolerance",
-            ControllerParams {
-                v_tolerance: -5e-3,
-                ..d()
-            },
-        ),
-        (
-            "inPosition.holdTime",
-            ControllerParams {
-                hold_time: -0.1,
-                ..d()
-            },
-        ),
-        (
-            "inPosition.holdTime",
-            ControllerParams {
-                hold_time: f64::NAN,
-                ..d()
-            },
-        ),
-        (
-            "target.tolerance",
-            ControllerParams {
-                target_tolerance: 0.0,
-                ..d()
-            },
-        ),
+        ("Kp", ControllerParams { k_p: f64::INFINITY, ..d() }),
+        ("mode1.rate", ControllerParams { mode1_rate: 0.0, ..d() }),
+        ("mode1.rate", ControllerParams { mode1_rate: f64::INFINITY, ..d() }),
+        ("mode2.rate", ControllerParams { mode2_rate: -1000.0, ..d() }),
+        ("mode2.rate", ControllerParams { mode2_rate: 1e7, ..d() }),
+        ("inPosition.xTolerance", ControllerParams { x_tolerance: 0.0, ..d() }),
+        ("inPosition.vTolerance", ControllerParams { v_tolerance: -5e-3, ..d() }),
+        ("inPosition.holdTime", ControllerParams { hold_time: -0.1, ..d() }),
+        ("inPosition.holdTime", ControllerParams { hold_time: f64::NAN, ..d() }),
+        ("target.tolerance", ControllerParams { target_tolerance: 0.0, ..d() }),
     ];
     for (name, p) in cases {
         let e = p.validate().unwrap_err();
@@ -238,53 +106,24 @@ fn parameter_validation_names_the_variable() {
         let e2 = Controller::new(p, 0.0).unwrap_err();
         assert_eq!(e2.name, name);
     }
-    let e = ControllerParams { tau_c: -1.0, ..d() }
-        .validate()
-        .unwrap_err();
+    let e = ControllerParams { tau_c: -1.0, ..d() }.validate().unwrap_err();
     assert_eq!(e.to_string(), "tau_c = -1: allowed range [0, inf)");
-    let e = ControllerParams {
-        k_p: -9.2e-8,
-        ..d()
-    }
-    .validate()
-    .unwrap_err();
+    let e = ControllerParams { k_p: -9.2e-8, ..d() }.validate().unwrap_err();
     assert_eq!(e.to_string(), "Kp = -9.2e-8: allowed range [0, inf)");
-    let e = ControllerParams {
-        x_tolerance: 0.0,
-        ..d()
-    }
-    .validate()
-    .unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        "inPosition.xTolerance = 0: allowed range (0, inf)"
-    );
+    let e = ControllerParams { x_tolerance: 0.0, ..d() }.validate().unwrap_err();
+    assert_eq!(e.to_string(), "inPosition.xTolerance = 0: allowed range (0, inf)");
     // zero gains are legal (scheme 1 is tau_c = K_p = 0; K_sw = 0 means "mode 1 to the target")
-    assert!(ControllerParams {
-        k_sw: 0.0,
-        tau_c: 0.0,
-        k_p: 0.0,
-        hold_time: 0.0,
-        ..d()
-    }
-    .validate()
-    .is_ok());
+    assert!(ControllerParams { k_sw: 0.0, tau_c: 0.0, k_p: 0.0, hold_time: 0.0, ..d() }.validate().is_ok());
     assert!(d().validate().is_ok());
 }
 
 #[test]
 fn enum_integers() {
     assert_eq!(ControllerParams::scheme_from_int(1), Some(Scheme::Position));
-    assert_eq!(
-        ControllerParams::scheme_from_int(3),
-        Some(Scheme::PositionVelocityPressure)
-    );
+    assert_eq!(ControllerParams::scheme_from_int(3), Some(Scheme::PositionVelocityPressure));
     assert_eq!(ControllerParams::scheme_from_int(0), None);
     assert_eq!(ControllerParams::scheme_from_int(4), None);
-    assert_eq!(
-        ControllerParams::position_source_from_int(1),
-        Some(PositionSource::IntegratedVelocity)
-    );
+    assert_eq!(ControllerParams::position_source_from_int(1), Some(PositionSource::IntegratedVelocity));
     assert_eq!(ControllerParams::position_source_from_int(2), None);
     let e = Scheme::try_from(4).unwrap_err();
     assert_eq!(e.to_string(), "scheme = 4: allowed values {1, 2, 3}");
@@ -300,10 +139,7 @@ fn defaults_are_exp12() {
     assert_eq!(p.scheme, Scheme::PositionVelocityPressure);
     assert_eq!((p.k_sw, p.tau_c, p.k_p), (0.16, 0.032, 92e-9));
     assert_eq!((p.mode1_rate, p.mode2_rate), (200.0, 1000.0));
-    assert_eq!(
-        (p.x_tolerance, p.v_tolerance, p.hold_time),
-        (1e-3, 5e-3, 0.1)
-    );
+    assert_eq!((p.x_tolerance, p.v_tolerance, p.hold_time), (1e-3, 5e-3, 0.1));
     assert!(!p.hold_on_arrival);
     assert_eq!(p.position_source, PositionSource::Measured);
     assert_eq!(p.target_tolerance, 1e-6);
@@ -334,35 +170,22 @@ fn params() -> impl Strategy<Value = ControllerParams> {
         0.0f64..1e-6,
         10.0f64..2000.0,
         10.0f64..5000.0,
-        (
-            1e-5f64..1e-2,
-            1e-4f64..1e-1,
-            0.0f64..0.3,
-            any::<bool>(),
-            any::<bool>(),
-            1e-9f64..1e-2,
-        ),
+        (1e-5f64..1e-2, 1e-4f64..1e-1, 0.0f64..0.3, any::<bool>(), any::<bool>(), 1e-9f64..1e-2),
     )
-        .prop_map(
-            |(s, k_sw, tau_c, k_p, r1, r2, (xt, vt, ht, hold, integ, tt))| ControllerParams {
-                scheme: Scheme::try_from(s).unwrap(),
-                k_sw,
-                tau_c,
-                k_p,
-                mode1_rate: r1,
-                mode2_rate: r2,
-                x_tolerance: xt,
-                v_tolerance: vt,
-                hold_time: ht,
-                hold_on_arrival: hold,
-                position_source: if integ {
-                    PositionSource::IntegratedVelocity
-                } else {
-                    PositionSource::Measured
-                },
-                target_tolerance: tt,
-            },
-        )
+        .prop_map(|(s, k_sw, tau_c, k_p, r1, r2, (xt, vt, ht, hold, integ, tt))| ControllerParams {
+            scheme: Scheme::try_from(s).unwrap(),
+            k_sw,
+            tau_c,
+            k_p,
+            mode1_rate: r1,
+            mode2_rate: r2,
+            x_tolerance: xt,
+            v_tolerance: vt,
+            hold_time: ht,
+            hold_on_arrival: hold,
+            position_source: if integ { PositionSource::IntegratedVelocity } else { PositionSource::Measured },
+            target_tolerance: tt,
+        })
 }
 
 proptest! {

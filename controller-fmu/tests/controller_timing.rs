@@ -1,8 +1,6 @@
 //! The controller's sample clock is independent of how the caller chops time.
 
-use controller_fmu::controller::{
-    Controller, ControllerInputs, ControllerOutputs, ControllerParams,
-};
+use controller_fmu::controller::{Controller, ControllerInputs, ControllerOutputs, ControllerParams};
 
 /// A synthetic, open-loop trajectory given as a function of time: a damped approach from
 /// 30 mm to 130 mm that overshoots and oscillates, with a differential pressure that
@@ -16,13 +14,7 @@ fn trajectory(t: f64) -> ControllerInputs {
     let v = 0.1 * a * (3.0 * (8.0 * t).cos() + 8.0 * (8.0 * t).sin())
         + r * (40.0 * (40.0 * t).cos() - 1.5 * (40.0 * t).sin());
     let dp = 1.5e5 * a * (8.0 * t + 1.0).cos();
-    ControllerInputs {
-        target_x: 0.13,
-        x,
-        v,
-        p1: 4.0e5 + dp,
-        p2: 4.0e5,
-    }
+    ControllerInputs { target_x: 0.13, x, v, p1: 4.0e5 + dp, p2: 4.0e5 }
 }
 
 /// Drive with step `h` (t = i * h, no accumulation) for `t_end`; record the outputs after
@@ -42,18 +34,13 @@ fn run(params: &ControllerParams, h: f64, t_end: f64) -> (Vec<ControllerOutputs>
 }
 
 fn command_changes(outs: &[ControllerOutputs]) -> usize {
-    outs.windows(2)
-        .filter(|w| w[0].command != w[1].command)
-        .count()
+    outs.windows(2).filter(|w| w[0].command != w[1].command).count()
 }
 
 #[test]
 fn one_ms_and_quarter_ms_steps_give_identical_sequences() {
     for hold in [false, true] {
-        let params = ControllerParams {
-            hold_on_arrival: hold,
-            ..ControllerParams::default()
-        };
+        let params = ControllerParams { hold_on_arrival: hold, ..ControllerParams::default() };
         let (o1, s1) = run(&params, 1e-3, 3.0);
         let (o4, s4) = run(&params, 0.25e-3, 3.0);
         assert!(s1.iter().all(|&s| s <= 1));
@@ -93,20 +80,8 @@ fn five_ms_steps_agree_where_they_must_and_report_multiple_samples() {
     for (j, o) in o5.iter().enumerate() {
         let r = o1[5 * j];
         assert_eq!(
-            (
-                o.command,
-                o.mode,
-                o.valve1_to_exhaust,
-                o.valve2_to_exhaust,
-                o.error
-            ),
-            (
-                r.command,
-                r.mode,
-                r.valve1_to_exhaust,
-                r.valve2_to_exhaust,
-                r.error
-            ),
+            (o.command, o.mode, o.valve1_to_exhaust, o.valve2_to_exhaust, o.error),
+            (r.command, r.mode, r.valve1_to_exhaust, r.valve2_to_exhaust, r.error),
             "t = {} ms",
             5 * j
         );
@@ -120,9 +95,7 @@ fn five_ms_steps_agree_where_they_must_and_report_multiple_samples() {
     }
     assert!(multi > 100);
     // ... but the 1 ms run does react between the 5 ms points
-    let between = (0..o5.len())
-        .filter(|&j| (1..5).any(|k| o1[5 * j + k].command != o1[5 * j].command))
-        .count();
+    let between = (0..o5.len()).filter(|&j| (1..5).any(|k| o1[5 * j + k].command != o1[5 * j].command)).count();
     assert!(between > 0);
 }
 
@@ -131,13 +104,7 @@ fn accumulated_caller_time_does_not_shift_samples() {
     // t += 1e-4 (not representable) for 20 s: exactly one sample every 10 calls, in the
     // same calls as with t = i * 1e-4
     let params = ControllerParams::default();
-    let u = ControllerInputs {
-        target_x: 0.1,
-        x: 0.1,
-        v: 0.0,
-        p1: 4e5,
-        p2: 4e5,
-    };
+    let u = ControllerInputs { target_x: 0.1, x: 0.1, v: 0.0, p1: 4e5, p2: 4e5 };
     let mut a = Controller::new(params.clone(), 0.0).unwrap();
     let mut b = Controller::new(params, 0.0).unwrap();
     let mut t = 0.0f64;
@@ -157,13 +124,7 @@ fn accumulated_caller_time_does_not_shift_samples() {
 #[test]
 fn long_accumulated_run_at_one_ms() {
     let params = ControllerParams::default();
-    let u = ControllerInputs {
-        target_x: 0.1,
-        x: 0.1,
-        v: 0.0,
-        p1: 4e5,
-        p2: 4e5,
-    };
+    let u = ControllerInputs { target_x: 0.1, x: 0.1, v: 0.0, p1: 4e5, p2: 4e5 };
     let mut c = Controller::new(params, 0.0).unwrap();
     let mut t = 0.0f64;
     for i in 0..1_000_000u32 {
@@ -178,13 +139,7 @@ fn long_accumulated_run_at_one_ms() {
 fn grid_is_anchored_at_the_start_time() {
     let start = 0.0123;
     let mut c = Controller::new(ControllerParams::default(), start).unwrap();
-    let u = ControllerInputs {
-        target_x: 0.13,
-        x: 0.03,
-        v: 0.0,
-        p1: 5e5,
-        p2: 5e5,
-    };
+    let u = ControllerInputs { target_x: 0.13, x: 0.03, v: 0.0, p1: 5e5, p2: 5e5 };
     // caller steps of 0.7 ms from the start time
     let mut hits = Vec::new();
     for i in 0..30 {
@@ -201,13 +156,7 @@ fn grid_is_anchored_at_the_start_time() {
 #[test]
 fn a_jump_in_caller_time_drops_missed_samples() {
     let mut c = Controller::new(ControllerParams::default(), 0.0).unwrap();
-    let u = ControllerInputs {
-        target_x: 0.1,
-        x: 0.1,
-        v: 0.0,
-        p1: 4e5,
-        p2: 4e5,
-    };
+    let u = ControllerInputs { target_x: 0.1, x: 0.1, v: 0.0, p1: 4e5, p2: 4e5 };
     c.step(0.0, 1e-3, &u).unwrap();
     // the caller skips to 0.5003 s: instants 1..500 ms are dropped, 500 ms (0.3 ms late,
     // less than half a period) is processed now, 501 ms is in the next call
@@ -220,13 +169,7 @@ fn a_jump_in_caller_time_drops_missed_samples() {
 #[test]
 fn one_second_step_processes_every_instant() {
     let mut c = Controller::new(ControllerParams::default(), 0.0).unwrap();
-    let u = ControllerInputs {
-        target_x: 0.1,
-        x: 0.1,
-        v: 0.0,
-        p1: 4e5,
-        p2: 4e5,
-    };
+    let u = ControllerInputs { target_x: 0.1, x: 0.1, v: 0.0, p1: 4e5, p2: 4e5 };
     let r = c.step(0.0, 1.0, &u).unwrap();
     assert_eq!(r.samples, 1000);
     assert!(c.outputs().in_position);

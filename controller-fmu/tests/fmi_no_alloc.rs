@@ -31,43 +31,23 @@ fn exp12_step_loop_does_not_allocate() {
                 fmi2Status::fmi2OK
             );
             let vrs = [vr::COMMAND, vr::MODE];
-            assert_eq!(
-                controller_fmu::fmi2GetInteger(ctrl.c, vrs.as_ptr(), 2, ints.as_mut_ptr()),
-                fmi2Status::fmi2OK
-            );
-            assert_eq!(
-                controller_fmu::fmi2GetReal(ctrl.c, &vr::ERROR, 1, &mut error),
-                fmi2Status::fmi2OK
-            );
+            assert_eq!(controller_fmu::fmi2GetInteger(ctrl.c, vrs.as_ptr(), 2, ints.as_mut_ptr()), fmi2Status::fmi2OK);
+            assert_eq!(controller_fmu::fmi2GetReal(ctrl.c, &vr::ERROR, 1, &mut error), fmi2Status::fmi2OK);
             assert_eq!(
                 controller_fmu::fmi2GetBoolean(ctrl.c, &vr::IN_POSITION, 1, &mut in_position),
                 fmi2Status::fmi2OK
             );
         });
-        assert_eq!(
-            count,
-            0,
-            "step {k} (t = {} s, mode {}) allocated {count} times",
-            k as f64 * H,
-            ints[1]
-        );
-        assert_eq!(
-            [valves[0] != 0, valves[1] != 0],
-            s.valves,
-            "replay differs at step {k}"
-        );
+        assert_eq!(count, 0, "step {k} (t = {} s, mode {}) allocated {count} times", k as f64 * H, ints[1]);
+        assert_eq!([valves[0] != 0, valves[1] != 0], s.valves, "replay differs at step {k}");
         modes.push(ints[1]);
     }
     // The replay went through the mode changes whose log messages must not allocate.
-    assert!(
-        modes.contains(&1) && modes.contains(&2),
-        "modes seen: {:?}",
-        {
-            let mut m = modes.clone();
-            m.dedup();
-            m
-        }
-    );
+    assert!(modes.contains(&1) && modes.contains(&2), "modes seen: {:?}", {
+        let mut m = modes.clone();
+        m.dedup();
+        m
+    });
 }
 
 #[test]

@@ -9,13 +9,19 @@ use fmu::testing::{random, Harness, Script};
 /// A synthetic plant response: the piston runs toward the target and stops near it, so
 /// the run passes through modes 1 and 2.
 fn inputs(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
-    let (xd, x, v, p1, p2) = (h.vr("target.x"), h.vr("piston.x"), h.vr("piston.v"), h.vr("chamber1.p"), h.vr("chamber2.p"));
+    let (xd, x, v, p1, p2) =
+        (h.vr("target.x"), h.vr("piston.x"), h.vr("piston.v"), h.vr("chamber1.p"), h.vr("chamber2.p"));
     move |k| {
         let t = k as f64 * 1e-3;
         let s = (t / 0.12).min(1.0);
         let pos = 0.03 + 0.1 * (3.0 * s * s - 2.0 * s * s * s);
         let vel = if s < 1.0 { 0.1 * 6.0 * s * (1.0 - s) / 0.12 } else { 0.0 };
-        let mut u = vec![(x, Value::Real(pos)), (v, Value::Real(vel)), (p1, Value::Real(5.0e5 - 1e6 * t)), (p2, Value::Real(3.0e5 + 1e6 * t))];
+        let mut u = vec![
+            (x, Value::Real(pos)),
+            (v, Value::Real(vel)),
+            (p1, Value::Real(5.0e5 - 1e6 * t)),
+            (p2, Value::Real(3.0e5 + 1e6 * t)),
+        ];
         if k == 0 {
             u.push((xd, Value::Real(0.13)));
         }

@@ -11,14 +11,20 @@ const STEPS: usize = 600;
 /// A synthetic plant: the piston runs from 30 mm toward the 130 mm target in 0.3 s and
 /// then oscillates slightly around it.
 fn script_inputs(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
-    let (xd, x, v, p1, p2) = (h.vr("target.x"), h.vr("piston.x"), h.vr("piston.v"), h.vr("chamber1.p"), h.vr("chamber2.p"));
+    let (xd, x, v, p1, p2) =
+        (h.vr("target.x"), h.vr("piston.x"), h.vr("piston.v"), h.vr("chamber1.p"), h.vr("chamber2.p"));
     move |k| {
         let t = k as f64 * 1e-3;
         let s = (t / 0.3).min(1.0);
         let wobble = if s >= 1.0 { 5e-4 * (40.0 * t).sin() } else { 0.0 };
         let pos = 0.03 + 0.1 * (3.0 * s * s - 2.0 * s * s * s) + wobble;
         let vel = if s < 1.0 { 0.1 * 6.0 * s * (1.0 - s) / 0.3 } else { 0.02 * (40.0 * t).cos() };
-        let mut u = vec![(x, Value::Real(pos)), (v, Value::Real(vel)), (p1, Value::Real(4.5e5 + 2e5 * (7.0 * t).sin())), (p2, Value::Real(4.0e5))];
+        let mut u = vec![
+            (x, Value::Real(pos)),
+            (v, Value::Real(vel)),
+            (p1, Value::Real(4.5e5 + 2e5 * (7.0 * t).sin())),
+            (p2, Value::Real(4.0e5)),
+        ];
         if k == 0 {
             u.push((xd, Value::Real(0.13)));
         }

@@ -134,7 +134,11 @@ unsafe fn with_instance<M: FmuModel>(
             fmi2Status::fmi2Error
         }
         Ok(Err(Failure::Discard(message))) => {
-            instance.logger.log(fmi2Status::fmi2Discard, "logStatusDiscard", &format!("{}: {message}", function.name()));
+            instance.logger.log(
+                fmi2Status::fmi2Discard,
+                "logStatusDiscard",
+                &format!("{}: {message}", function.name()),
+            );
             fmi2Status::fmi2Discard
         }
         Err(payload) => {
@@ -241,7 +245,11 @@ impl<M: FmuModel> Instance<M> {
         let number = match value {
             Value::Real(x) => {
                 if !x.is_finite() {
-                    return refused(format!("{} = {x} is not a finite number; allowed range {}", variable.name, variable.range_text()));
+                    return refused(format!(
+                        "{} = {x} is not a finite number; allowed range {}",
+                        variable.name,
+                        variable.range_text()
+                    ));
                 }
                 *x
             }
@@ -249,13 +257,22 @@ impl<M: FmuModel> Instance<M> {
             _ => return Ok(()),
         };
         if variable.min.is_some_and(|m| number < m) || variable.max.is_some_and(|m| number > m) {
-            return refused(format!("{} = {number} is outside the allowed range {}", variable.name, variable.range_text()));
+            return refused(format!(
+                "{} = {number} is outside the allowed range {}",
+                variable.name,
+                variable.range_text()
+            ));
         }
         Ok(())
     }
 
     /// Checks the whole batch first so a refused call changes nothing.
-    fn set_values(&mut self, vrs: &[fmi2ValueReference], values: impl Fn(usize) -> Value, expected: ValueType) -> CallResult {
+    fn set_values(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        values: impl Fn(usize) -> Value,
+        expected: ValueType,
+    ) -> CallResult {
         for (i, &vr) in vrs.iter().enumerate() {
             let variable = self.variable(vr, expected)?;
             self.check_settable(variable)?;
@@ -287,7 +304,8 @@ impl<M: FmuModel> Instance<M> {
         let mut needs_outputs = false;
         for &vr in vrs {
             let variable = self.variable(vr, expected)?;
-            needs_outputs |= matches!(variable.causality, Causality::Output | Causality::CalculatedParameter | Causality::Local);
+            needs_outputs |=
+                matches!(variable.causality, Causality::Output | Causality::CalculatedParameter | Causality::Local);
         }
         if needs_outputs {
             self.refresh_outputs()?;
@@ -359,7 +377,12 @@ pub unsafe fn instantiate<M: FmuModel>(
         }
         let functions = &*functions;
         let name = c_str(instance_name).unwrap_or("");
-        let logger = Logger::new(functions.logger, functions.componentEnvironment, if name.is_empty() { "?" } else { name }, logging_on != fmi2False);
+        let logger = Logger::new(
+            functions.logger,
+            functions.componentEnvironment,
+            if name.is_empty() { "?" } else { name },
+            logging_on != fmi2False,
+        );
         let fail = |message: String| {
             logger.error(&format!("fmi2Instantiate: {message}"));
             ptr::null_mut()
@@ -419,7 +442,12 @@ pub unsafe fn free_instance<M: FmuModel>(component: fmi2Component) {
 
 /// # Safety
 /// `categories` must hold `n` valid C strings (or be NULL when `n` is 0).
-pub unsafe fn set_debug_logging<M: FmuModel>(component: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_debug_logging<M: FmuModel>(
+    component: fmi2Component,
+    on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
     with_instance::<M>(component, Function::SetDebugLogging, |inst| {
         let raw = slice(categories, n, "categories")?;
         let mut names = Vec::with_capacity(n);
@@ -507,7 +535,12 @@ macro_rules! getter {
     ($name:ident, $c_type:ty, $value_type:expr, $function:expr, $extract:expr) => {
         /// # Safety
         /// The arrays must hold `n` elements (or be NULL when `n` is 0).
-        pub unsafe fn $name<M: FmuModel>(component: fmi2Component, vr: *const fmi2ValueReference, n: usize, out: *mut $c_type) -> fmi2Status {
+        pub unsafe fn $name<M: FmuModel>(
+            component: fmi2Component,
+            vr: *const fmi2ValueReference,
+            n: usize,
+            out: *mut $c_type,
+        ) -> fmi2Status {
             with_instance::<M>(component, $function, |inst| {
                 let vrs = slice(vr, n, "vr")?;
                 let out = slice_mut(out, n, "value")?;
@@ -523,11 +556,20 @@ macro_rules! getter {
 
 getter!(get_real, fmi2Real, ValueType::Real, Function::GetReal, |v: &Values, r| v.real(r));
 getter!(get_integer, fmi2Integer, ValueType::Integer, Function::GetInteger, |v: &Values, r| v.integer(r));
-getter!(get_boolean, fmi2Boolean, ValueType::Boolean, Function::GetBoolean, |v: &Values, r| if v.boolean(r) { fmi2True } else { fmi2False });
+getter!(get_boolean, fmi2Boolean, ValueType::Boolean, Function::GetBoolean, |v: &Values, r| if v.boolean(r) {
+    fmi2True
+} else {
+    fmi2False
+});
 
 /// # Safety
 /// The arrays must hold `n` elements (or be NULL when `n` is 0).
-pub unsafe fn get_string<M: FmuModel>(component: fmi2Component, vr: *const fmi2ValueReference, n: usize, out: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string<M: FmuModel>(
+    component: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    out: *mut fmi2String,
+) -> fmi2Status {
     with_instance::<M>(component, Function::GetString, |inst| {
         let vrs = slice(vr, n, "vr")?;
         let out = slice_mut(out, n, "value")?;
@@ -548,7 +590,12 @@ macro_rules! setter {
     ($name:ident, $c_type:ty, $value_type:expr, $function:expr, $wrap:expr) => {
         /// # Safety
         /// The arrays must hold `n` elements (or be NULL when `n` is 0).
-        pub unsafe fn $name<M: FmuModel>(component: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const $c_type) -> fmi2Status {
+        pub unsafe fn $name<M: FmuModel>(
+            component: fmi2Component,
+            vr: *const fmi2ValueReference,
+            n: usize,
+            value: *const $c_type,
+        ) -> fmi2Status {
             with_instance::<M>(component, $function, |inst| {
                 let vrs = slice(vr, n, "vr")?;
                 let values = slice(value, n, "value")?;
@@ -560,11 +607,18 @@ macro_rules! setter {
 
 setter!(set_real, fmi2Real, ValueType::Real, Function::SetReal, Value::Real);
 setter!(set_integer, fmi2Integer, ValueType::Integer, Function::SetInteger, Value::Integer);
-setter!(set_boolean, fmi2Boolean, ValueType::Boolean, Function::SetBoolean, |b: fmi2Boolean| Value::Boolean(b != fmi2False));
+setter!(set_boolean, fmi2Boolean, ValueType::Boolean, Function::SetBoolean, |b: fmi2Boolean| Value::Boolean(
+    b != fmi2False
+));
 
 /// # Safety
 /// The arrays must hold `n` elements (or be NULL when `n` is 0); strings valid or NULL.
-pub unsafe fn set_string<M: FmuModel>(component: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_string<M: FmuModel>(
+    component: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
     with_instance::<M>(component, Function::SetString, |inst| {
         let vrs = slice(vr, n, "vr")?;
         let raw = slice(value, n, "value")?;
@@ -634,7 +688,11 @@ pub unsafe fn free_fmu_state<M: FmuModel>(component: fmi2Component, state: *mut 
 
 /// # Safety
 /// `size` must be a valid pointer.
-pub unsafe fn serialized_fmu_state_size<M: FmuModel>(component: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
+    component: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     with_instance::<M>(component, Function::SerializedFMUstateSize, |inst| {
         if size.is_null() {
             return refused("size pointer is NULL");
@@ -652,7 +710,12 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(component: fmi2Component, s
 
 /// # Safety
 /// `bytes` must hold `size` writable bytes.
-pub unsafe fn serialize_fmu_state<M: FmuModel>(component: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status {
+pub unsafe fn serialize_fmu_state<M: FmuModel>(
+    component: fmi2Component,
+    state: fmi2FMUstate,
+    bytes: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     with_instance::<M>(component, Function::SerializeFMUstate, |inst| {
         if !inst.owns(state) {
             return refused("the FMUstate was not created by this instance (or was freed)");
@@ -665,7 +728,9 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(component: fmi2Component, state: 
         if size < serialized.len() {
             let needed = serialized.len();
             stored.serialized = Some(serialized);
-            return refused(format!("buffer of {size} bytes is too small, {needed} needed (fmi2SerializedFMUstateSize)"));
+            return refused(format!(
+                "buffer of {size} bytes is too small, {needed} needed (fmi2SerializedFMUstateSize)"
+            ));
         }
         let out = slice_mut(bytes.cast::<u8>(), serialized.len(), "serializedState")?;
         out.copy_from_slice(&serialized);
@@ -676,7 +741,12 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(component: fmi2Component, state: 
 
 /// # Safety
 /// `bytes` must hold `size` readable bytes, `state` be a valid pointer.
-pub unsafe fn deserialize_fmu_state<M: FmuModel>(component: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn deserialize_fmu_state<M: FmuModel>(
+    component: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     with_instance::<M>(component, Function::DeSerializeFMUstate, |inst| {
         if state.is_null() {
             return refused("FMUstate pointer is NULL");
@@ -725,7 +795,12 @@ pub unsafe fn get_real_output_derivatives<M: FmuModel>(component: fmi2Component)
 
 /// # Safety
 /// `component` must be a live instance.
-pub unsafe fn do_step<M: FmuModel>(component: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
+pub unsafe fn do_step<M: FmuModel>(
+    component: fmi2Component,
+    t: fmi2Real,
+    h: fmi2Real,
+    _no_set_prior: fmi2Boolean,
+) -> fmi2Status {
     with_instance::<M>(component, Function::DoStep, |inst| {
         if !h.is_finite() || h <= 0.0 {
             return refused(format!("communicationStepSize = {h} must be a finite number > 0"));
@@ -809,13 +884,21 @@ pub unsafe fn get_real_status<M: FmuModel>(component: fmi2Component, kind: c_int
 
 /// # Safety
 /// `value` must be a valid pointer.
-pub unsafe fn get_integer_status<M: FmuModel>(component: fmi2Component, kind: c_int, _value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer_status<M: FmuModel>(
+    component: fmi2Component,
+    kind: c_int,
+    _value: *mut fmi2Integer,
+) -> fmi2Status {
     with_instance::<M>(component, Function::GetIntegerStatus, |_| no_such_status("fmi2GetIntegerStatus", kind))
 }
 
 /// # Safety
 /// `value` must be a valid pointer.
-pub unsafe fn get_boolean_status<M: FmuModel>(component: fmi2Component, kind: c_int, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean_status<M: FmuModel>(
+    component: fmi2Component,
+    kind: c_int,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     with_instance::<M>(component, Function::GetBooleanStatus, |_| {
         if kind != fmi2Terminated {
             return no_such_status("fmi2GetBooleanStatus", kind);
@@ -831,7 +914,11 @@ pub unsafe fn get_boolean_status<M: FmuModel>(component: fmi2Component, kind: c_
 
 /// # Safety
 /// `value` must be a valid pointer.
-pub unsafe fn get_string_status<M: FmuModel>(component: fmi2Component, kind: c_int, _value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string_status<M: FmuModel>(
+    component: fmi2Component,
+    kind: c_int,
+    _value: *mut fmi2String,
+) -> fmi2Status {
     with_instance::<M>(component, Function::GetStringStatus, |_| no_such_status("fmi2GetStringStatus", kind))
 }
 

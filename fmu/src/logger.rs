@@ -31,7 +31,12 @@ fn sanitize(text: &str) -> CString {
 }
 
 impl Logger {
-    pub fn new(callback: fmi2CallbackLogger, environment: fmi2ComponentEnvironment, instance_name: &str, debug_logging: bool) -> Self {
+    pub fn new(
+        callback: fmi2CallbackLogger,
+        environment: fmi2ComponentEnvironment,
+        instance_name: &str,
+        debug_logging: bool,
+    ) -> Self {
         Logger {
             callback,
             environment,
@@ -74,8 +79,7 @@ impl Logger {
             return true;
         }
         let all = category_bit("logAll").unwrap_or(0);
-        self.debug_logging
-            && category_bit(category).is_some_and(|bit| self.enabled_categories & (bit | all) != 0)
+        self.debug_logging && category_bit(category).is_some_and(|bit| self.enabled_categories & (bit | all) != 0)
     }
 
     pub fn log(&self, status: fmi2Status, category: &str, message: &str) {

@@ -103,12 +103,24 @@ mod tests {
             version: "1".into(),
             author: "t".into(),
             variables: vec![model_description::Variable::real(0, "x", "x").parameter().start_real(1.5)],
-            default_experiment: model_description::DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 },
+            default_experiment: model_description::DefaultExperiment {
+                start_time: 0.0,
+                stop_time: 1.0,
+                step_size: 1e-3,
+            },
             documentation: vec![],
         };
         let mut values = Values::from_start(&info);
         values.put(0, Value::Real(0.1 + 0.2));
-        Snapshot { state: State::StepComplete, values, model: Some((f64::MIN_POSITIVE, 7)), time: 0.123, start_time: 0.0, stop_time: None, outputs_fresh: true }
+        Snapshot {
+            state: State::StepComplete,
+            values,
+            model: Some((f64::MIN_POSITIVE, 7)),
+            time: 0.123,
+            start_time: 0.0,
+            stop_time: None,
+            outputs_fresh: true,
+        }
     }
 
     #[test]

@@ -165,7 +165,11 @@ impl Function {
         match self {
             SetDebugLogging => any_but_fatal,
             FreeInstance | Reset => not_stepping,
-            GetFMUstate | SetFMUstate | FreeFMUstate | SerializedFMUstateSize | SerializeFMUstate
+            GetFMUstate
+            | SetFMUstate
+            | FreeFMUstate
+            | SerializedFMUstateSize
+            | SerializeFMUstate
             | DeSerializeFMUstate => not_stepping,
             SetupExperiment | EnterInitializationMode => Instantiated.bit(),
             ExitInitializationMode => InitializationMode.bit(),

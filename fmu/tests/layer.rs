@@ -42,10 +42,20 @@ impl FmuModel for Toy {
             version: "1".into(),
             author: "tests".into(),
             variables: vec![
-                Variable::real(GAIN, "gain", "gain k").parameter().start_real(2.0).range(0.0, 10.0).quantity(Quantity::Ratio),
-                Variable::real(PANIC_AT, "panicAt", "panic when a step starts at or after this time (< 0: never)").parameter().start_real(-1.0),
-                Variable::real(FAIL_AT, "failAt", "fail when a step starts at or after this time (< 0: never)").parameter().start_real(-1.0),
-                Variable::string(LABEL, "label", "a string parameter").parameter().start(fmu::model_description::Value::String("toy".into())),
+                Variable::real(GAIN, "gain", "gain k")
+                    .parameter()
+                    .start_real(2.0)
+                    .range(0.0, 10.0)
+                    .quantity(Quantity::Ratio),
+                Variable::real(PANIC_AT, "panicAt", "panic when a step starts at or after this time (< 0: never)")
+                    .parameter()
+                    .start_real(-1.0),
+                Variable::real(FAIL_AT, "failAt", "fail when a step starts at or after this time (< 0: never)")
+                    .parameter()
+                    .start_real(-1.0),
+                Variable::string(LABEL, "label", "a string parameter")
+                    .parameter()
+                    .start(fmu::model_description::Value::String("toy".into())),
                 Variable::integer(COUNT, "count", "an integer parameter").parameter().start_integer(3).range(0.0, 10.0),
                 Variable::boolean(FLAG, "flag", "a boolean parameter").parameter().start_boolean(false),
                 Variable::real(U, "u", "input u").input().start_real(1.0),
@@ -63,7 +73,13 @@ impl FmuModel for Toy {
         if values.integer(COUNT) == 7 {
             return Err("count = 7: allowed range [0, 10] without 7".into());
         }
-        Ok(Toy { gain: values.real(GAIN), panic_at: values.real(PANIC_AT), fail_at: values.real(FAIL_AT), y: 0.0, steps: 0 })
+        Ok(Toy {
+            gain: values.real(GAIN),
+            panic_at: values.real(PANIC_AT),
+            fail_at: values.real(FAIL_AT),
+            y: 0.0,
+            steps: 0,
+        })
     }
 
     fn write_outputs(&self, values: &mut Values) {
@@ -193,13 +209,18 @@ fn every_function_in_every_reachable_state() {
             let Some(c) = (unsafe { instance_in(&host, state) }) else { continue };
             let status = unsafe { host.0.call_well_formed(c, f) };
             let messages = host.take();
-            let illegal = messages.iter().any(|r| r.message.contains("illegal call sequence") && r.message.contains(f.name()));
+            let illegal =
+                messages.iter().any(|r| r.message.contains("illegal call sequence") && r.message.contains(f.name()));
             if f.allowed_in(state) {
                 assert!(!illegal, "{} refused in {state:?}: {messages:?}", f.name());
             } else {
                 assert_eq!(status, fmi2Status::fmi2Error, "{} in {state:?}", f.name());
                 assert!(illegal, "{} in {state:?} logged {messages:?}", f.name());
-                assert_eq!(unsafe { fmu::api::state_of::<Toy>(c) }, Some(state), "an illegal call must not change the state");
+                assert_eq!(
+                    unsafe { fmu::api::state_of::<Toy>(c) },
+                    Some(state),
+                    "an illegal call must not change the state"
+                );
             }
             if f != Function::FreeInstance {
                 unsafe { fmi2FreeInstance(c) };
@@ -226,7 +247,8 @@ fn instantiate_refuses_bad_arguments_with_a_reason() {
     let c = unsafe { fmi2Instantiate(ptr::null(), fmi2CoSimulation, g.as_ptr(), ptr::null(), host.functions(), 0, 0) };
     assert!(c.is_null());
     assert!(host.logged("instance name"));
-    let c = unsafe { fmi2Instantiate(c"n".as_ptr(), fmi2CoSimulation, ptr::null(), ptr::null(), host.functions(), 0, 0) };
+    let c =
+        unsafe { fmi2Instantiate(c"n".as_ptr(), fmi2CoSimulation, ptr::null(), ptr::null(), host.functions(), 0, 0) };
     assert!(c.is_null());
     assert!(host.logged("GUID is NULL"));
     let c = unsafe { fmi2Instantiate(c"n".as_ptr(), fmi2CoSimulation, g.as_ptr(), ptr::null(), ptr::null(), 0, 0) };
@@ -374,7 +396,10 @@ fn logging_follows_set_debug_logging() {
         ok(fmi2SetDebugLogging(c, fmi2True, 1, [c"logEvents".as_ptr()].as_ptr()));
         ok(fmi2DoStep(c, 0.003, 0.001, fmi2True));
         let messages = host.take();
-        assert!(messages.iter().any(|r| r.status == fmi2Status::fmi2OK as c_int && r.category == "logEvents" && r.message == "stepped" && r.format == "%s"));
+        assert!(messages.iter().any(|r| r.status == fmi2Status::fmi2OK as c_int
+            && r.category == "logEvents"
+            && r.message == "stepped"
+            && r.format == "%s"));
         assert_eq!(fmi2SetDebugLogging(c, fmi2True, 1, [c"logNoSuchThing".as_ptr()].as_ptr()), fmi2Status::fmi2Error);
         assert!(host.logged("unknown log category \"logNoSuchThing\""));
         // errors always reach the logger, and a % in a message is not a format directive

@@ -81,11 +81,7 @@ impl Variable {
             name: name.to_string(),
             description: description.to_string(),
             causality: Causality::Local,
-            variability: if value_type == ValueType::Real {
-                Variability::Continuous
-            } else {
-                Variability::Discrete
-            },
+            variability: if value_type == ValueType::Real { Variability::Continuous } else { Variability::Discrete },
             start: None,
             value_type,
             quantity: None,
@@ -168,11 +164,9 @@ impl Variable {
             (Causality::Input, _) | (Causality::Independent, _) => None,
             (Causality::Parameter, _) => Some(Initial::Exact),
             (Causality::CalculatedParameter, _) => Some(Initial::Calculated),
-            (Causality::Output, _) | (Causality::Local, _) => Some(if self.start.is_some() {
-                Initial::Exact
-            } else {
-                Initial::Calculated
-            }),
+            (Causality::Output, _) | (Causality::Local, _) => {
+                Some(if self.start.is_some() { Initial::Exact } else { Initial::Calculated })
+            }
         }
     }
 

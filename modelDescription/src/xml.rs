@@ -412,9 +412,7 @@ fn render(description: &FmiModelDescription) -> String {
     let mut serializer = quick_xml::se::Serializer::with_root(&mut body, Some("fmiModelDescription"))
         .expect("the root name is a valid XML name");
     serializer.indent(' ', 2);
-    description
-        .serialize(serializer)
-        .expect("the model description consists of strings, numbers and booleans only");
+    description.serialize(serializer).expect("the model description consists of strings, numbers and booleans only");
     format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n")
 }
 

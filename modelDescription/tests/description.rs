@@ -13,7 +13,11 @@ fn sample() -> ModelInfo {
         version: "1".into(),
         author: "tests".into(),
         variables: vec![
-            Variable::real(0, "load.m", "mass m (Table 4.2)").parameter().start_real(37.0).quantity(Quantity::Mass).min(0.0),
+            Variable::real(0, "load.m", "mass m (Table 4.2)")
+                .parameter()
+                .start_real(37.0)
+                .quantity(Quantity::Mass)
+                .min(0.0),
             Variable::boolean(1, "valve1.toExhaust", "valve 1 command").input().discrete().start_boolean(false),
             Variable::real(2, "piston.x", "position x").output().quantity(Quantity::Position),
             Variable::integer(3, "mode", "controller mode").output(),
@@ -74,11 +78,30 @@ fn root_and_capabilities() {
         .iter()
         .map(|e| e.0.as_str())
         .filter(|n| {
-            ["CoSimulation", "UnitDefinitions", "TypeDefinitions", "LogCategories", "DefaultExperiment", "ModelVariables", "ModelStructure"]
-                .contains(n)
+            [
+                "CoSimulation",
+                "UnitDefinitions",
+                "TypeDefinitions",
+                "LogCategories",
+                "DefaultExperiment",
+                "ModelVariables",
+                "ModelStructure",
+            ]
+            .contains(n)
         })
         .collect();
-    assert_eq!(order, ["CoSimulation", "UnitDefinitions", "TypeDefinitions", "LogCategories", "DefaultExperiment", "ModelVariables", "ModelStructure"]);
+    assert_eq!(
+        order,
+        [
+            "CoSimulation",
+            "UnitDefinitions",
+            "TypeDefinitions",
+            "LogCategories",
+            "DefaultExperiment",
+            "ModelVariables",
+            "ModelStructure"
+        ]
+    );
     let de = els.iter().find(|e| e.0 == "DefaultExperiment").unwrap();
     assert_eq!(attr(de, "stepSize"), Some("0.001"));
 }
@@ -93,7 +116,10 @@ fn units_types_and_display_units() {
     }
     let pa = els.iter().position(|e| e.0 == "Unit" && attr(e, "name") == Some("Pa")).unwrap();
     assert_eq!(els[pa + 1].0, "BaseUnit");
-    assert_eq!((attr(&els[pa + 1], "kg"), attr(&els[pa + 1], "m"), attr(&els[pa + 1], "s")), (Some("1"), Some("-1"), Some("-2")));
+    assert_eq!(
+        (attr(&els[pa + 1], "kg"), attr(&els[pa + 1], "m"), attr(&els[pa + 1], "s")),
+        (Some("1"), Some("-1"), Some("-2"))
+    );
     assert_eq!(els[pa + 2].0, "DisplayUnit");
     assert_eq!(attr(&els[pa + 2], "name"), Some("bar"));
     assert_eq!(attr(&els[pa + 2], "factor").unwrap().parse::<f64>().unwrap(), 1e-5);

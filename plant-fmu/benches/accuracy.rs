@@ -32,8 +32,13 @@ use plant_fmu::model::{Plant, PlantParams};
 #[derive(Clone, Copy, PartialEq)]
 enum Method {
     /// `solver.method`, `solver.tolerance`.
-    Adaptive { method: i32, tolerance: f64 },
-    Rk4 { h: f64 },
+    Adaptive {
+        method: i32,
+        tolerance: f64,
+    },
+    Rk4 {
+        h: f64,
+    },
 }
 
 fn pair_name(method: i32) -> &'static str {
@@ -187,7 +192,8 @@ fn main() {
     println!("|---|---:|---:|---:|---|");
     let mut within: Vec<(Method, f64)> = Vec::new();
     for r0 in studies[0].rows.iter().filter(|r| matches!(r.method, Method::Adaptive { .. })) {
-        let others: Vec<&Row> = studies[1..].iter().filter_map(|s| s.rows.iter().find(|r| r.method == r0.method)).collect();
+        let others: Vec<&Row> =
+            studies[1..].iter().filter_map(|s| s.rows.iter().find(|r| r.method == r0.method)).collect();
         if others.len() != studies.len() - 1 {
             continue;
         }
@@ -237,7 +243,6 @@ fn main() {
 }
 
 fn study(chatter: bool, full: bool) -> Study {
-
     let mut cmds = if chatter { exp12_chatter() } else { exp12_recorded() };
     if !full {
         // Smoke run for `cargo test --benches`: 0.3 s, two tolerances, no timing.
@@ -275,11 +280,8 @@ fn study(chatter: bool, full: bool) -> Study {
         println!("reference check, RK4 0.5 us vs 1 us: max {:.2e} mm, final {:.2e} mm", m * 1e3, f * 1e3);
     }
 
-    let tolerances: Vec<f64> = if full {
-        vec![1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
-    } else {
-        vec![1e-4, default_tol]
-    };
+    let tolerances: Vec<f64> =
+        if full { vec![1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10] } else { vec![1e-4, default_tol] };
     let repeats = if full { 7 } else { 1 };
     let mut rows: Vec<Row> = [METHOD_DORMAND_PRINCE, METHOD_BOGACKI_SHAMPINE]
         .iter()
@@ -315,7 +317,10 @@ fn study(chatter: bool, full: bool) -> Study {
         );
         let ref_row = rows.iter().find(|r| matches!(r.method, Method::Rk4 { h } if h == h_ref));
         if let Some(r) = ref_row {
-            println!("default vs the 1 us RK4 reference: {:.0}x cheaper (medians)", r.cost_per_sim_s / d.cost_per_sim_s);
+            println!(
+                "default vs the 1 us RK4 reference: {:.0}x cheaper (medians)",
+                r.cost_per_sim_s / d.cost_per_sim_s
+            );
         }
     }
     if let (Some(a), Some(r)) = (cheapest(true), cheapest(false)) {

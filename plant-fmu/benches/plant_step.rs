@@ -27,7 +27,13 @@ fn replay(c: &mut Criterion, group: &str, cmds: &[[bool; 2]], phases: &[(&str, u
 }
 
 /// `method`: (solver.method, solver.tolerance), None for the defaults.
-fn replay_with(c: &mut Criterion, group: &str, cmds: &[[bool; 2]], phases: &[(&str, usize, usize)], method: Option<(i32, f64)>) {
+fn replay_with(
+    c: &mut Criterion,
+    group: &str,
+    cmds: &[[bool; 2]],
+    phases: &[(&str, usize, usize)],
+    method: Option<(i32, f64)>,
+) {
     let mut g = c.benchmark_group(group);
     g.sample_size(30).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(6));
     for &(name, from, to) in phases {
@@ -60,7 +66,12 @@ fn replay_with(c: &mut Criterion, group: &str, cmds: &[[bool; 2]], phases: &[(&s
 fn plant_exp12(c: &mut Criterion) {
     let rec = exp12_recorded();
     assert_eq!(rec.len(), 3000);
-    replay(c, "plant_exp12_recorded", &rec, &[("full_0-3s", 0, 3000), ("move_0-0.6s", 0, 600), ("limit_cycle_0.6-3s", 600, 3000)]);
+    replay(
+        c,
+        "plant_exp12_recorded",
+        &rec,
+        &[("full_0-3s", 0, 3000), ("move_0-0.6s", 0, 600), ("limit_cycle_0.6-3s", 600, 3000)],
+    );
     let chat = exp12_chatter();
     replay(c, "plant_exp12_chatter_1kHz", &chat, &[("full_0-3s", 0, 3000), ("chatter_0.6-3s", 600, 3000)]);
 }

@@ -112,7 +112,10 @@ fn variables() -> Vec<Variable> {
     let defaults = PlantParams::default();
     for (i, (name, quantity, min, max, description)) in PARAMETERS.iter().enumerate() {
         let default = defaults.value(name).expect("every parameter name is a PlantParams field");
-        let mut v = Variable::real(vr::FIRST_PARAMETER + i as u32, name, description).parameter().start_real(default).quantity(*quantity);
+        let mut v = Variable::real(vr::FIRST_PARAMETER + i as u32, name, description)
+            .parameter()
+            .start_real(default)
+            .quantity(*quantity);
         v.min = *min;
         v.max = *max;
         table.push(v);
@@ -207,7 +210,9 @@ impl FmuModel for PneumaticActuator {
         }
         self.plant.command_valves(values.boolean(vr::VALVE1_TO_EXHAUST), values.boolean(vr::VALVE2_TO_EXHAUST));
         self.plant.set_external_force(values.real(vr::LOAD_F));
-        self.plant.advance_to(end).map_err(|e| StepError::Failed(format!("integration from t = {t} to {end} failed: {e}")))
+        self.plant
+            .advance_to(end)
+            .map_err(|e| StepError::Failed(format!("integration from t = {t} to {end} failed: {e}")))
     }
 }
 

@@ -38,29 +38,13 @@ fn master_step(p: &mut FmiPlant, k: usize, cmd: [bool; 2], force: f64) -> f64 {
     let mut values = [0.0; REAL_OUTPUTS.len()];
     let mut stuck = fmi2False;
     let count = allocations_in(|| unsafe {
-        assert_eq!(
-            plant_fmu::fmi2SetReal(p.c, &vr::LOAD_F, 1, &force),
-            fmi2Status::fmi2OK
-        );
+        assert_eq!(plant_fmu::fmi2SetReal(p.c, &vr::LOAD_F, 1, &force), fmi2Status::fmi2OK);
         p.step(k, cmd);
-        let s = plant_fmu::fmi2GetReal(
-            p.c,
-            REAL_OUTPUTS.as_ptr(),
-            REAL_OUTPUTS.len(),
-            values.as_mut_ptr(),
-        );
+        let s = plant_fmu::fmi2GetReal(p.c, REAL_OUTPUTS.as_ptr(), REAL_OUTPUTS.len(), values.as_mut_ptr());
         assert_eq!(s, fmi2Status::fmi2OK);
-        assert_eq!(
-            plant_fmu::fmi2GetBoolean(p.c, &vr::PISTON_STUCK, 1, &mut stuck),
-            fmi2Status::fmi2OK
-        );
+        assert_eq!(plant_fmu::fmi2GetBoolean(p.c, &vr::PISTON_STUCK, 1, &mut stuck), fmi2Status::fmi2OK);
     });
-    assert_eq!(
-        count,
-        0,
-        "step {k} (t = {} s) allocated {count} times",
-        k as f64 * common::H
-    );
+    assert_eq!(count, 0, "step {k} (t = {} s) allocated {count} times", k as f64 * common::H);
     values[0]
 }
 

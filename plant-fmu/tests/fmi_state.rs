@@ -39,7 +39,12 @@ fn harness() -> Harness {
 fn profile(h: &Harness, script: &Script) -> Vec<(f64, f64, bool, f64)> {
     let i = h.instantiate("profile");
     let trace = i.run(script);
-    let (x, v, s, m2) = (h.vr("piston.x") as usize, h.vr("piston.v") as usize, h.vr("piston.stuck") as usize, h.vr("valve2.mdot") as usize);
+    let (x, v, s, m2) = (
+        h.vr("piston.x") as usize,
+        h.vr("piston.v") as usize,
+        h.vr("piston.stuck") as usize,
+        h.vr("valve2.mdot") as usize,
+    );
     trace.0.iter().map(|b| (f64::from_bits(b[x]), f64::from_bits(b[v]), b[s] != 0, f64::from_bits(b[m2]))).collect()
 }
 
@@ -75,7 +80,8 @@ fn state_while_stuck_after_moving_and_before_the_first_reversal() {
     // Braked by closed mode from 200 ms it creeps on; with chamber 1 exhausted at 450 ms
     // it stops and sticks until the pressure difference breaks it away toward -x: the
     // first reversal of motion, which switches C_FV to its reversed value.
-    let at = (200..STEPS).find(|&k| p[k].2 && p[k].0 > x0 + 0.01).expect("the piston sticks after moving more than 10 mm");
+    let at =
+        (200..STEPS).find(|&k| p[k].2 && p[k].0 > x0 + 0.01).expect("the piston sticks after moving more than 10 mm");
     assert!(p[..at].iter().all(|q| q.1 >= 0.0), "no reversal before the state is taken");
     assert!((at..STEPS).any(|k| p[k].1 < -1e-3), "it breaks away and moves back after the state is taken");
     let stuck = h.vr("piston.stuck");

@@ -20,7 +20,13 @@ fn eight_instances_on_eight_threads_match_sequential_runs() {
             }
             u
         };
-        let script = Script { start: 0.0, step: 1e-3, steps: 1500, parameters: vec![(m, Value::Real(10.0 + 12.0 * i as f64))], inputs: &inputs };
+        let script = Script {
+            start: 0.0,
+            step: 1e-3,
+            steps: 1500,
+            parameters: vec![(m, Value::Real(10.0 + 12.0 * i as f64))],
+            inputs: &inputs,
+        };
         h.instantiate(&format!("t{i}")).run(&script)
     });
     let errors: Vec<_> = h.host.take().into_iter().filter(|r| r.is_error()).collect();

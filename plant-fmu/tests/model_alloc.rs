@@ -8,11 +8,7 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn stepping_does_not_allocate() {
-    let params = PlantParams {
-        brake_static: 300.0,
-        brake_coulomb: 250.0,
-        ..PlantParams::default()
-    };
+    let params = PlantParams { brake_static: 300.0, brake_coulomb: 250.0, ..PlantParams::default() };
     let mut plant = Plant::new(params, 0.0).unwrap();
     let mut sum = 0.0;
     let allocations = allocations_in(|| {
@@ -27,9 +23,7 @@ fn stepping_does_not_allocate() {
             }
             plant.set_external_force(if i % 500 < 250 { 50.0 } else { -50.0 });
             plant.advance_to(i as f64 * 1e-3).unwrap();
-            sum += plant.outputs().p1
-                + plant.chamber_gas_masses()[0]
-                + plant.integrated_valve_mass()[1];
+            sum += plant.outputs().p1 + plant.chamber_gas_masses()[0] + plant.integrated_valve_mass()[1];
         }
     });
     assert!(sum.is_finite());

@@ -13,7 +13,9 @@ fn stroke_cost(dt: f64) {
     let (mut acc, mut rej, mut ev) = (0, 0, 0);
     for i in 1..=n {
         let s = plant.advance_with_stats(i as f64 * dt).unwrap();
-        acc += s.accepted; rej += s.rejected; ev += s.events;
+        acc += s.accepted;
+        rej += s.rejected;
+        ev += s.events;
         std::hint::black_box(plant.outputs());
     }
     println!("dt {dt}: 1.5 s simulated in {:?} ({acc} steps, {rej} rejected, {ev} events)", t0.elapsed());
@@ -32,8 +34,11 @@ fn relay(brake: f64, tau: f64, kp: f64) {
         let c = e > 0.0;
         plant.command_valves(!c, c);
         let s = plant.advance_with_stats((i + 1) as f64 * 1e-3).unwrap();
-        acc += s.accepted; ev += s.events;
-        if plant.outputs().stuck { stuck_ms += 1; }
+        acc += s.accepted;
+        ev += s.events;
+        if plant.outputs().stuck {
+            stuck_ms += 1;
+        }
         xs.push(plant.outputs().x);
     }
     let tail = &xs[2000..];

@@ -112,7 +112,8 @@ fn bogacki_shampine_does_not_depend_on_call_splitting() {
 
     // SIM5 stroke: 1 ms calls vs 0.1 ms calls vs one 1 s call.
     let run = |dt: f64| {
-        let mut plant = Plant::new(PlantParams { method: METHOD_BOGACKI_SHAMPINE, ..PlantParams::sim5() }, 0.0).unwrap();
+        let mut plant =
+            Plant::new(PlantParams { method: METHOD_BOGACKI_SHAMPINE, ..PlantParams::sim5() }, 0.0).unwrap();
         plant.command_valves(false, true);
         let n = (1.0 / dt).round() as usize;
         let mut out = Vec::new();
@@ -127,7 +128,9 @@ fn bogacki_shampine_does_not_depend_on_call_splitting() {
     let one = run(1.0);
     let (dx, dp) = (max_dx(&coarse, &fine), max_dp(&coarse, &fine));
     let (dx1, dp1) = (max_dx(&one, &coarse[999..]), max_dp(&one, &coarse[999..]));
-    println!("BS3 splitting, SIM5: 1 ms vs 0.1 ms dx {dx:e} m, dp {dp:e} Pa; 1 s call vs 1 ms dx {dx1:e} m, dp {dp1:e} Pa");
+    println!(
+        "BS3 splitting, SIM5: 1 ms vs 0.1 ms dx {dx:e} m, dp {dp:e} Pa; 1 s call vs 1 ms dx {dx1:e} m, dp {dp1:e} Pa"
+    );
     assert!(dx <= limit_x && dp <= limit_p, "{dx} {dp}");
     assert!(dx1 <= limit_x && dp1 <= limit_p, "{dx1} {dp1}");
 }

@@ -184,7 +184,8 @@ fn heavier_mass_accelerates_more_slowly() {
 #[test]
 fn lower_supply_pressure_moves_more_slowly() {
     // SIM9: supply and initial chamber pressures 4.80 bar instead of 6.4.
-    let low = PlantParams { supply_pressure: 4.8 * BAR, p1_initial: 4.8 * BAR, p2_initial: 4.8 * BAR, ..PlantParams::sim5() };
+    let low =
+        PlantParams { supply_pressure: 4.8 * BAR, p1_initial: 4.8 * BAR, p2_initial: 4.8 * BAR, ..PlantParams::sim5() };
     let (l, n) = (start_measures(low), start_measures(PlantParams::sim5()));
     println!("supply 4.8/6.4 bar: t(20 mm) {:.3}/{:.3} s, full stroke {:.3}/{:.3} s", l.0, n.0, l.2, n.2);
     assert!(l.0 > n.0);
@@ -210,7 +211,8 @@ fn start_from_50_mm_is_more_oscillatory() {
     let (_, r50) = open_loop(from50.clone(), 1e-3, 2.0);
     let (o0, o50) = (velocity_oscillation(&r0, from0.stroke), velocity_oscillation(&r50, from50.stroke));
     // Average slope over 100 mm once moving: from the 10 mm to the 110 mm point of each run.
-    let slope = |r: &[Sample], x0: f64| 0.1 / (time_to_reach(r, x0 + 0.11).unwrap() - time_to_reach(r, x0 + 0.01).unwrap());
+    let slope =
+        |r: &[Sample], x0: f64| 0.1 / (time_to_reach(r, x0 + 0.11).unwrap() - time_to_reach(r, x0 + 0.01).unwrap());
     let (s0, s50) = (slope(&r0, 0.0), slope(&r50, 0.05));
     println!("velocity oscillation x0=0: {o0:.4} m/s, x0=50 mm: {o50:.4} m/s; mean slope {s0:.3} vs {s50:.3} m/s");
     assert!(o50 > 0.05, "start from 50 mm oscillates ({o50})");
@@ -381,7 +383,13 @@ fn end_stop_is_inelastic_and_holds() {
 #[test]
 fn reversal_right_at_the_stop_stays_inside() {
     // Found by the proptest: break away from the bump stop and reverse the force at once.
-    let p = PlantParams { x0: 0.0, polytropic_exponent: 1.0, first_actuation_delay: 0.0, switching_delay: 0.0, ..PlantParams::default() };
+    let p = PlantParams {
+        x0: 0.0,
+        polytropic_exponent: 1.0,
+        first_actuation_delay: 0.0,
+        switching_delay: 0.0,
+        ..PlantParams::default()
+    };
     let mut plant = Plant::new(p, 0.0).unwrap();
     plant.set_external_force(-1636.9);
     plant.advance_to(0.7).unwrap();

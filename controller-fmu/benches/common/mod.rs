@@ -2,7 +2,6 @@
 //! FMI driver over the controller's exported `fmi2*` functions.
 #![allow(dead_code)]
 
-
 use controller_fmu::vr;
 use fmu::ffi::*;
 
@@ -24,10 +23,7 @@ pub fn exp12_inputs() -> Vec<Sample> {
         .map(|l| {
             let f: Vec<&str> = l.split_whitespace().collect();
             let num = |i: usize| f[i].parse::<f64>().unwrap();
-            Sample {
-                inputs: [num(0), num(1), num(2), num(3)],
-                valves: [f[4] == "1", f[5] == "1"],
-            }
+            Sample { inputs: [num(0), num(1), num(2), num(3)], valves: [f[4] == "1", f[5] == "1"] }
         })
         .collect()
 }
@@ -40,15 +36,8 @@ pub struct FmiController {
 impl FmiController {
     /// Instantiate with the default parameters (those of EXP12, target 130 mm), initialise at 0.
     pub fn new() -> FmiController {
-        let instance = fmu::testing::QuietInstance::new(
-            fmu::testing_exports!(controller_fmu),
-            "controller",
-            &[],
-        );
-        FmiController {
-            c: instance.c,
-            _instance: instance,
-        }
+        let instance = fmu::testing::QuietInstance::new(fmu::testing_exports!(controller_fmu), "controller", &[]);
+        FmiController { c: instance.c, _instance: instance }
     }
 
     /// Set the four measured inputs and do one step of `H` from k H.

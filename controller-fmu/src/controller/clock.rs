@@ -25,11 +25,7 @@ pub(crate) struct SampleClock {
 
 impl SampleClock {
     pub(crate) fn new(start: f64, period: f64) -> Self {
-        SampleClock {
-            anchor: start,
-            period,
-            next_k: 0,
-        }
+        SampleClock { anchor: start, period, next_k: 0 }
     }
 
     /// The next instant not yet processed.
@@ -115,18 +111,10 @@ mod tests {
     fn drop_missed_skips_to_first_instant_at_or_after_t() {
         let mut c = SampleClock::new(0.0, 1e-3);
         c.drop_missed(0.0107);
-        assert!(
-            (c.next_instant() - 0.011).abs() < 1e-12,
-            "{}",
-            c.next_instant()
-        );
+        assert!((c.next_instant() - 0.011).abs() < 1e-12, "{}", c.next_instant());
         let mut c = SampleClock::new(0.0, 1e-3);
         c.drop_missed(0.0103);
-        assert!(
-            (c.next_instant() - 0.010).abs() < 1e-12,
-            "{}",
-            c.next_instant()
-        );
+        assert!((c.next_instant() - 0.010).abs() < 1e-12, "{}", c.next_instant());
         // lag below half a period is kept
         let mut c = SampleClock::new(0.0, 1e-3);
         c.drop_missed(0.0004);

@@ -22,16 +22,7 @@ pub fn reached_target(remaining: f64, direction: f64) -> bool {
 /// scheme 1: `x_d - x`; scheme 2: `x_d - (x + tau_c v)`;
 /// scheme 3: `x_d - (x + tau_c v + K_p (p1 - p2))`, pressures in Pa.
 #[allow(clippy::too_many_arguments)]
-pub fn switching_function(
-    scheme: Scheme,
-    tau_c: f64,
-    k_p: f64,
-    x_d: f64,
-    x: f64,
-    v: f64,
-    p1: f64,
-    p2: f64,
-) -> f64 {
+pub fn switching_function(scheme: Scheme, tau_c: f64, k_p: f64, x_d: f64, x: f64, v: f64, p1: f64, p2: f64) -> f64 {
     match scheme {
         Scheme::Position => x_d - x,
         Scheme::PositionVelocity => x_d - (x + tau_c * v),

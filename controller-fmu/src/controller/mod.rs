@@ -60,7 +60,4 @@ mod state;
 
 pub use clock::REL_TOL;
 pub use params::{names, ControllerParams, ParamError, PositionSource, Scheme, MAX_RATE};
-pub use state::{
-    Controller, ControllerInputs, ControllerOutputs, InputError, Mode, StepReport,
-    MAX_SAMPLES_PER_STEP,
-};
+pub use state::{Controller, ControllerInputs, ControllerOutputs, InputError, Mode, StepReport, MAX_SAMPLES_PER_STEP};

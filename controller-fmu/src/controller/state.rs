@@ -100,22 +100,14 @@ impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let v = FmtValue(self.value);
         match self.name {
-            names::TIME if self.value.is_finite() => write!(
-                f,
-                "{} = {v}: too large for the controller's sample period to be resolved",
-                self.name
-            ),
-            names::STEP_SIZE if self.value.is_finite() && self.value >= 0.0 => write!(
-                f,
-                "{} = {v}: spans more than {} controller sample instants",
-                self.name, MAX_SAMPLES_PER_STEP
-            ),
+            names::TIME if self.value.is_finite() => {
+                write!(f, "{} = {v}: too large for the controller's sample period to be resolved", self.name)
+            }
+            names::STEP_SIZE if self.value.is_finite() && self.value >= 0.0 => {
+                write!(f, "{} = {v}: spans more than {} controller sample instants", self.name, MAX_SAMPLES_PER_STEP)
+            }
             names::STEP_SIZE => write!(f, "{} = {v}: must be finite and >= 0", self.name),
-            _ => write!(
-                f,
-                "{} = {v}: must be finite; no valve command issued",
-                self.name
-            ),
+            _ => write!(f, "{} = {v}: must be finite; no valve command issued", self.name),
         }
     }
 }
@@ -153,11 +145,7 @@ impl Controller {
     pub fn new(params: ControllerParams, start_time: f64) -> Result<Controller, ParamError> {
         params.validate()?;
         if !start_time.is_finite() {
-            return Err(ParamError {
-                name: "startTime",
-                allowed: "range (-inf, inf)".to_string(),
-                value: start_time,
-            });
+            return Err(ParamError { name: "startTime", allowed: "range (-inf, inf)".to_string(), value: start_time });
         }
         let period = params.mode2_period();
         Ok(Controller {
@@ -229,23 +217,12 @@ impl Controller {
     /// Refuses (state unchanged, no new command) any non-finite input, a non-finite `t`,
     /// a negative or non-finite `h`, or a call spanning more than
     /// [`MAX_SAMPLES_PER_STEP`] instants. `h == 0` processes nothing. No heap allocation.
-    pub fn step(
-        &mut self,
-        t: f64,
-        h: f64,
-        inputs: &ControllerInputs,
-    ) -> Result<StepReport, InputError> {
+    pub fn step(&mut self, t: f64, h: f64, inputs: &ControllerInputs) -> Result<StepReport, InputError> {
         if !t.is_finite() {
-            return Err(InputError {
-                name: names::TIME,
-                value: t,
-            });
+            return Err(InputError { name: names::TIME, value: t });
         }
         if !(h.is_finite() && h >= 0.0) {
-            return Err(InputError {
-                name: names::STEP_SIZE,
-                value: h,
-            });
+            return Err(InputError { name: names::STEP_SIZE, value: h });
         }
         let checks = [
             (names::TARGET_X, inputs.target_x),
@@ -262,19 +239,13 @@ impl Controller {
         let end = t + h;
         let min_period = self.params.mode1_period().min(self.params.mode2_period());
         if !end.is_finite() || end.abs().max(t.abs()) * 1e-10 > min_period {
-            return Err(InputError {
-                name: names::TIME,
-                value: t,
-            });
+            return Err(InputError { name: names::TIME, value: t });
         }
         let mut clock = self.clock.clone();
         clock.drop_missed(t);
         let fastest = self.params.mode1_rate.max(self.params.mode2_rate);
         if (end - clock.next_instant()) * fastest > MAX_SAMPLES_PER_STEP {
-            return Err(InputError {
-                name: names::STEP_SIZE,
-                value: h,
-            });
+            return Err(InputError { name: names::STEP_SIZE, value: h });
         }
         self.clock = clock;
 

@@ -36,30 +36,66 @@ pub struct Exports {
     pub get_types_platform: unsafe extern "C" fn() -> *const c_char,
     pub get_version: unsafe extern "C" fn() -> *const c_char,
     pub set_debug_logging: unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status,
-    pub instantiate: unsafe extern "C" fn(fmi2String, c_int, fmi2String, fmi2String, *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component,
+    pub instantiate: unsafe extern "C" fn(
+        fmi2String,
+        c_int,
+        fmi2String,
+        fmi2String,
+        *const fmi2CallbackFunctions,
+        fmi2Boolean,
+        fmi2Boolean,
+    ) -> fmi2Component,
     pub free_instance: unsafe extern "C" fn(fmi2Component),
-    pub setup_experiment: unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status,
+    pub setup_experiment:
+        unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status,
     pub enter_initialization_mode: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
     pub exit_initialization_mode: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
     pub terminate: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
     pub reset: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
     pub get_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status,
-    pub get_integer: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status,
-    pub get_boolean: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Boolean) -> fmi2Status,
-    pub get_string: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2String) -> fmi2Status,
+    pub get_integer:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status,
+    pub get_boolean:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Boolean) -> fmi2Status,
+    pub get_string:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2String) -> fmi2Status,
     pub set_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status,
-    pub set_integer: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status,
-    pub set_boolean: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status,
-    pub set_string: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> fmi2Status,
+    pub set_integer:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status,
+    pub set_boolean:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status,
+    pub set_string:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> fmi2Status,
     pub get_fmu_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
     pub set_fmu_state: unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status,
     pub free_fmu_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
     pub serialized_fmu_state_size: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status,
     pub serialize_fmu_state: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status,
-    pub deserialize_fmu_state: unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status,
-    pub get_directional_derivative: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2ValueReference, usize, *const fmi2Real, *mut fmi2Real) -> fmi2Status,
-    pub set_real_input_derivatives: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *const fmi2Real) -> fmi2Status,
-    pub get_real_output_derivatives: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *mut fmi2Real) -> fmi2Status,
+    pub deserialize_fmu_state:
+        unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status,
+    pub get_directional_derivative: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2Real,
+        *mut fmi2Real,
+    ) -> fmi2Status,
+    pub set_real_input_derivatives: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2Integer,
+        *const fmi2Real,
+    ) -> fmi2Status,
+    pub get_real_output_derivatives: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2Integer,
+        *mut fmi2Real,
+    ) -> fmi2Status,
     pub do_step: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status,
     pub cancel_step: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
     pub get_status: unsafe extern "C" fn(fmi2Component, c_int, *mut c_int) -> fmi2Status,
@@ -192,7 +228,14 @@ unsafe fn lossy(s: *const c_char) -> String {
 // variadic argument (the message for its "%s" format), which the x86_64 SysV ABI passes
 // like a sixth fixed pointer argument, so this non-variadic signature receives it. The
 // format is recorded and checked by the tests; it must always be "%s".
-unsafe extern "C" fn record(env: fmi2ComponentEnvironment, name: fmi2String, status: c_int, category: fmi2String, format: fmi2String, message: *const c_char) {
+unsafe extern "C" fn record(
+    env: fmi2ComponentEnvironment,
+    name: fmi2String,
+    status: c_int,
+    category: fmi2String,
+    format: fmi2String,
+    message: *const c_char,
+) {
     if env.is_null() {
         return;
     }
@@ -229,13 +272,32 @@ impl Host {
         let messages: Box<Messages> = Box::new(Mutex::new(Vec::new()));
         let logger: fmi2CallbackLogger = Some(unsafe {
             std::mem::transmute::<
-                unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, c_int, fmi2String, fmi2String, *const c_char),
+                unsafe extern "C" fn(
+                    fmi2ComponentEnvironment,
+                    fmi2String,
+                    c_int,
+                    fmi2String,
+                    fmi2String,
+                    *const c_char,
+                ),
                 unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
             >(record)
         });
         let env = &*messages as *const Messages as *mut c_void;
-        let functions = Box::new(fmi2CallbackFunctions { logger, allocateMemory: None, freeMemory: None, stepFinished: None, componentEnvironment: env });
-        let silent = Box::new(fmi2CallbackFunctions { logger: None, allocateMemory: None, freeMemory: None, stepFinished: None, componentEnvironment: env });
+        let functions = Box::new(fmi2CallbackFunctions {
+            logger,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: env,
+        });
+        let silent = Box::new(fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: env,
+        });
         Host { messages, functions, silent }
     }
 
@@ -289,7 +351,10 @@ impl Harness {
 
     /// Value reference of a variable by name (panics if there is none).
     pub fn vr(&self, name: &str) -> u32 {
-        self.info().variable_by_name(name).unwrap_or_else(|| panic!("{} has no variable {name}", self.info().model_name)).value_reference
+        self.info()
+            .variable_by_name(name)
+            .unwrap_or_else(|| panic!("{} has no variable {name}", self.info().model_name))
+            .value_reference
     }
 
     /// fmi2Instantiate with the given strings; NULL on refusal.
@@ -299,7 +364,15 @@ impl Harness {
     pub unsafe fn instantiate_raw(&self, name: &str, fmu_type: c_int, guid: &str, logging_on: bool) -> fmi2Component {
         let name = CString::new(name).unwrap();
         let guid = CString::new(guid).unwrap();
-        (self.x.instantiate)(name.as_ptr(), fmu_type, guid.as_ptr(), ptr::null(), self.host.functions(), fmi2False, logging_on as fmi2Boolean)
+        (self.x.instantiate)(
+            name.as_ptr(),
+            fmu_type,
+            guid.as_ptr(),
+            ptr::null(),
+            self.host.functions(),
+            fmi2False,
+            logging_on as fmi2Boolean,
+        )
     }
 
     /// A new Co-Simulation instance with logging on (panics on refusal).
@@ -369,7 +442,8 @@ impl Harness {
                 (x.get_string)(c, v.as_ptr(), n, string.as_mut_ptr())
             }
             Function::SetReal => {
-                let input = self.info().variables.iter().find(|v| v.value_type == ValueType::Real && v.settable_in_step_mode());
+                let input =
+                    self.info().variables.iter().find(|v| v.value_type == ValueType::Real && v.settable_in_step_mode());
                 match input.and_then(|v| v.start.clone()) {
                     Some(Value::Real(s)) => (x.set_real)(c, &input.unwrap().value_reference, 1, &s),
                     _ => (x.set_real)(c, ptr::null(), 0, ptr::null()),
@@ -390,9 +464,15 @@ impl Harness {
             Function::SerializedFMUstateSize => (x.serialized_fmu_state_size)(c, ptr::null_mut(), &mut size),
             Function::SerializeFMUstate => (x.serialize_fmu_state)(c, ptr::null_mut(), ptr::null_mut(), 0),
             Function::DeSerializeFMUstate => (x.deserialize_fmu_state)(c, ptr::null(), 0, &mut state),
-            Function::GetDirectionalDerivative => (x.get_directional_derivative)(c, ptr::null(), 0, ptr::null(), 0, ptr::null(), ptr::null_mut()),
-            Function::SetRealInputDerivatives => (x.set_real_input_derivatives)(c, ptr::null(), 0, ptr::null(), ptr::null()),
-            Function::GetRealOutputDerivatives => (x.get_real_output_derivatives)(c, ptr::null(), 0, ptr::null(), ptr::null_mut()),
+            Function::GetDirectionalDerivative => {
+                (x.get_directional_derivative)(c, ptr::null(), 0, ptr::null(), 0, ptr::null(), ptr::null_mut())
+            }
+            Function::SetRealInputDerivatives => {
+                (x.set_real_input_derivatives)(c, ptr::null(), 0, ptr::null(), ptr::null())
+            }
+            Function::GetRealOutputDerivatives => {
+                (x.get_real_output_derivatives)(c, ptr::null(), 0, ptr::null(), ptr::null_mut())
+            }
             Function::DoStep => (x.do_step)(c, 0.0, 1e-3, fmi2True),
             Function::CancelStep => (x.cancel_step)(c),
             Function::GetStatus => (x.get_status)(c, fmi2DoStepStatus, int.as_mut_ptr()),
@@ -439,7 +519,16 @@ impl<'h> Instance<'h> {
     }
 
     pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
-        unsafe { (self.h.x.setup_experiment)(self.c, fmi2False, 0.0, start, stop.is_some() as fmi2Boolean, stop.unwrap_or(0.0)) }
+        unsafe {
+            (self.h.x.setup_experiment)(
+                self.c,
+                fmi2False,
+                0.0,
+                start,
+                stop.is_some() as fmi2Boolean,
+                stop.unwrap_or(0.0),
+            )
+        }
     }
 
     pub fn enter(&self) -> fmi2Status {
@@ -641,7 +730,13 @@ impl Instance<'_> {
         for k in from..to {
             for (vr, v) in (script.inputs)(k) {
                 let s = self.set_value(vr, &v);
-                assert_eq!(s, fmi2Status::fmi2OK, "step {k}: setting {} = {v:?}: {:?}", self.name_of(vr), self.h.host.take());
+                assert_eq!(
+                    s,
+                    fmi2Status::fmi2OK,
+                    "step {k}: setting {} = {v:?}: {:?}",
+                    self.name_of(vr),
+                    self.h.host.take()
+                );
             }
             let s = self.do_step(script.time(k), script.step);
             assert_eq!(s, fmi2Status::fmi2OK, "step {k} at t = {}: {:?}", script.time(k), self.h.host.take());
@@ -658,7 +753,13 @@ pub fn assert_same_trace(info: &ModelInfo, expected: &Trace, actual: &Trace, wha
         if e != a {
             let i = e.iter().zip(a).position(|(x, y)| x != y).unwrap_or(0);
             let v = &info.variables[i];
-            let show = |b: u64| if v.value_type == ValueType::Real { format!("{:e}", f64::from_bits(b)) } else { b.to_string() };
+            let show = |b: u64| {
+                if v.value_type == ValueType::Real {
+                    format!("{:e}", f64::from_bits(b))
+                } else {
+                    b.to_string()
+                }
+            };
             panic!("{what}: first difference at entry {k}, {} expected {} got {}", v.name, show(e[i]), show(a[i]));
         }
     }
@@ -687,7 +788,9 @@ pub fn standard_table(f: Function) -> [u8; 9] {
         GetRealOutputDerivatives => [0, 0, 1, 0, 1, 1, 1, 1, 0],
         DoStep => [0, 0, 1, 0, 0, 0, 0, 0, 0],
         CancelStep => [0, 0, 0, 1, 0, 0, 0, 0, 0],
-        GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => [0, 0, 1, 1, 1, 0, 1, 0, 0],
+        GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => {
+            [0, 0, 1, 1, 1, 0, 1, 0, 0]
+        }
     }
 }
 
@@ -768,7 +871,11 @@ pub fn check_fmu_state(
 
     let other = Script { start: script.start, step: script.step, steps: 0, parameters: vec![], inputs: perturbation };
     let perturbed = a.continue_run(&other, at, at + perturb_steps);
-    assert_ne!(perturbed.0, reference.0[at + 1..at + 1 + perturb_steps].to_vec(), "the perturbation must change the trajectory");
+    assert_ne!(
+        perturbed.0,
+        reference.0[at + 1..at + 1 + perturb_steps].to_vec(),
+        "the perturbation must change the trajectory"
+    );
 
     for round in 0..2 {
         ok(a.set_fmu_state(state));
@@ -810,7 +917,10 @@ pub fn check_buffer_refusals(h: &Harness, bytes: &[u8]) -> usize {
         let result = i.deserialize(buffer);
         assert_eq!(result, Err(fmi2Status::fmi2Error), "{what} accepted");
         let log = h.host.take();
-        assert!(log.iter().any(|r| r.is_error() && r.message.starts_with("fmi2DeSerializeFMUstate")), "{what}: no log line: {log:?}");
+        assert!(
+            log.iter().any(|r| r.is_error() && r.message.starts_with("fmi2DeSerializeFMUstate")),
+            "{what}: no log line: {log:?}"
+        );
         assert_eq!(i.state(), Some(State::StepComplete), "{what}: state changed");
         tried += 1;
     };
@@ -858,7 +968,15 @@ impl QuietInstance {
         let name = CString::new(name).unwrap();
         let guid = CString::new(x.description.guid.as_str()).unwrap();
         unsafe {
-            let c = (x.instantiate)(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), ptr::null(), &*callbacks, fmi2False, fmi2False);
+            let c = (x.instantiate)(
+                name.as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                ptr::null(),
+                &*callbacks,
+                fmi2False,
+                fmi2False,
+            );
             assert!(!c.is_null(), "fmi2Instantiate refused");
             for &(vr, value) in reals {
                 ok((x.set_real)(c, &vr, 1, &value));

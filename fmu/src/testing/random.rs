@@ -61,7 +61,11 @@ fn start_watchdog() {
                 let guard = IN_PROGRESS.lock().unwrap_or_else(|p| p.into_inner());
                 if let Some((since, what, history)) = guard.as_ref() {
                     if since.elapsed() > HANG_LIMIT {
-                        eprintln!("random call sequences: a call has not returned after {:?}: {what}\nsequence so far:\n{}", since.elapsed(), history.join("\n"));
+                        eprintln!(
+                            "random call sequences: a call has not returned after {:?}: {what}\nsequence so far:\n{}",
+                            since.elapsed(),
+                            history.join("\n")
+                        );
                         std::process::exit(101);
                     }
                 }
@@ -151,23 +155,104 @@ pub enum Callbacks {
 
 #[derive(Clone, Debug)]
 pub enum Op {
-    Instantiate { slot: u8, name: Option<String>, fmu_type: c_int, guid: GuidArg, callbacks: Callbacks, logging_on: bool },
-    Simple { target: Target, f: Function },
-    SetDebugLogging { slot: u8, on: bool, categories: Option<Vec<Option<String>>>, n: usize },
-    Setup { slot: u8, tol_defined: bool, tol: f64, start: f64, stop: Option<f64> },
-    Get { slot: u8, ty: ValueType, vrs: Vec<VrArg>, null_vrs: bool, null_out: bool },
-    SetReal { slot: u8, vrs: Vec<VrArg>, values: Vec<RealArg>, null_vrs: bool, null_values: bool },
-    SetInteger { slot: u8, vrs: Vec<VrArg>, values: Vec<i32>, null_values: bool },
-    SetBoolean { slot: u8, vrs: Vec<VrArg>, values: Vec<i32>, null_values: bool },
-    SetString { slot: u8, vrs: Vec<VrArg>, values: Vec<Option<String>> },
-    GetState { slot: u8, target: StateRef, null_pointer: bool },
-    SetState { slot: u8, which: StateRef },
-    FreeState { slot: u8, which: StateRef, null_pointer: bool },
-    StateSize { slot: u8, which: StateRef, null_size: bool },
-    Serialize { slot: u8, which: StateRef, size_delta: i64, null_buffer: bool },
-    Deserialize { slot: u8, buffer: BufArg, null_state: bool },
-    DoStep { slot: u8, t: TimeArg, h: f64, no_set_prior: bool },
-    Status { slot: u8, f: Function, kind: c_int, null_value: bool },
+    Instantiate {
+        slot: u8,
+        name: Option<String>,
+        fmu_type: c_int,
+        guid: GuidArg,
+        callbacks: Callbacks,
+        logging_on: bool,
+    },
+    Simple {
+        target: Target,
+        f: Function,
+    },
+    SetDebugLogging {
+        slot: u8,
+        on: bool,
+        categories: Option<Vec<Option<String>>>,
+        n: usize,
+    },
+    Setup {
+        slot: u8,
+        tol_defined: bool,
+        tol: f64,
+        start: f64,
+        stop: Option<f64>,
+    },
+    Get {
+        slot: u8,
+        ty: ValueType,
+        vrs: Vec<VrArg>,
+        null_vrs: bool,
+        null_out: bool,
+    },
+    SetReal {
+        slot: u8,
+        vrs: Vec<VrArg>,
+        values: Vec<RealArg>,
+        null_vrs: bool,
+        null_values: bool,
+    },
+    SetInteger {
+        slot: u8,
+        vrs: Vec<VrArg>,
+        values: Vec<i32>,
+        null_values: bool,
+    },
+    SetBoolean {
+        slot: u8,
+        vrs: Vec<VrArg>,
+        values: Vec<i32>,
+        null_values: bool,
+    },
+    SetString {
+        slot: u8,
+        vrs: Vec<VrArg>,
+        values: Vec<Option<String>>,
+    },
+    GetState {
+        slot: u8,
+        target: StateRef,
+        null_pointer: bool,
+    },
+    SetState {
+        slot: u8,
+        which: StateRef,
+    },
+    FreeState {
+        slot: u8,
+        which: StateRef,
+        null_pointer: bool,
+    },
+    StateSize {
+        slot: u8,
+        which: StateRef,
+        null_size: bool,
+    },
+    Serialize {
+        slot: u8,
+        which: StateRef,
+        size_delta: i64,
+        null_buffer: bool,
+    },
+    Deserialize {
+        slot: u8,
+        buffer: BufArg,
+        null_state: bool,
+    },
+    DoStep {
+        slot: u8,
+        t: TimeArg,
+        h: f64,
+        no_set_prior: bool,
+    },
+    Status {
+        slot: u8,
+        f: Function,
+        kind: c_int,
+        null_value: bool,
+    },
     PlatformAndVersion,
 }
 
@@ -281,7 +366,13 @@ fn start_time() -> impl Strategy<Value = f64> {
 }
 
 fn text() -> impl Strategy<Value = String> {
-    prop_oneof![Just("x".to_string()), Just(String::new()), Just("100% %s %n %d".to_string()), Just("äöü ✓".to_string()), "[a-z]{0,40}"]
+    prop_oneof![
+        Just("x".to_string()),
+        Just(String::new()),
+        Just("100% %s %n %d".to_string()),
+        Just("äöü ✓".to_string()),
+        "[a-z]{0,40}"
+    ]
 }
 
 fn category() -> impl Strategy<Value = Option<String>> {
@@ -305,7 +396,13 @@ const SIMPLE: [Function; 9] = [
     Function::GetRealOutputDerivatives,
 ];
 
-const STATUS: [Function; 5] = [Function::GetStatus, Function::GetRealStatus, Function::GetIntegerStatus, Function::GetBooleanStatus, Function::GetStringStatus];
+const STATUS: [Function; 5] = [
+    Function::GetStatus,
+    Function::GetRealStatus,
+    Function::GetIntegerStatus,
+    Function::GetBooleanStatus,
+    Function::GetStringStatus,
+];
 
 /// One random call.
 pub fn op() -> impl Strategy<Value = Op> {
@@ -353,7 +450,14 @@ pub fn op() -> impl Strategy<Value = Op> {
 }
 
 fn valid_instantiate(slot: u8) -> Op {
-    Op::Instantiate { slot, name: Some("i".into()), fmu_type: fmi2CoSimulation, guid: GuidArg::Right, callbacks: Callbacks::Logger, logging_on: true }
+    Op::Instantiate {
+        slot,
+        name: Some("i".into()),
+        fmu_type: fmi2CoSimulation,
+        guid: GuidArg::Right,
+        callbacks: Callbacks::Logger,
+        logging_on: true,
+    }
 }
 
 /// A random sequence of up to `max_len` calls. Most start from one or two live
@@ -479,13 +583,20 @@ impl<'a> Run<'a> {
             .variables
             .iter()
             .filter(|v| v.value_type == ty)
-            .filter(|v| !settable || matches!(v.causality, model_description::Causality::Parameter | model_description::Causality::Input))
+            .filter(|v| {
+                !settable
+                    || matches!(
+                        v.causality,
+                        model_description::Causality::Parameter | model_description::Causality::Input
+                    )
+            })
             .collect()
     }
 
     fn resolve_vr(&self, ty: ValueType, a: &VrArg) -> u32 {
         let n = self.h.info().variables.len() as u32;
-        let pick = |list: Vec<&Variable>, i: usize| if list.is_empty() { n + 7 } else { list[i % list.len()].value_reference };
+        let pick =
+            |list: Vec<&Variable>, i: usize| if list.is_empty() { n + 7 } else { list[i % list.len()].value_reference };
         match a {
             VrArg::OfType(i) => pick(self.vars_of(ty, false), *i),
             VrArg::Settable(i) => pick(self.vars_of(ty, true), *i),
@@ -537,7 +648,14 @@ impl<'a> Run<'a> {
     }
 
     /// Checks a status against the expectation and the log; returns the status.
-    fn verify(&mut self, slot: Option<usize>, f: Function, expect: Expect, status: fmi2Status, what: &str) -> Result<fmi2Status, TestCaseError> {
+    fn verify(
+        &mut self,
+        slot: Option<usize>,
+        f: Function,
+        expect: Expect,
+        status: fmi2Status,
+        what: &str,
+    ) -> Result<fmi2Status, TestCaseError> {
         let records = self.h.host.take();
         self.last_log = records.clone();
         for r in &records {
@@ -553,7 +671,9 @@ impl<'a> Run<'a> {
             None => (String::new(), false),
         };
         let mine: Vec<_> = records.iter().filter(|r| r.instance == name).collect();
-        let error_line = |needle: &str| mine.iter().any(|r| r.is_error() && r.message.starts_with(f.name()) && r.message.contains(needle));
+        let error_line = |needle: &str| {
+            mine.iter().any(|r| r.is_error() && r.message.starts_with(f.name()) && r.message.contains(needle))
+        };
         match expect {
             Expect::Ok => {
                 if status != fmi2Status::fmi2OK {
@@ -569,7 +689,10 @@ impl<'a> Run<'a> {
                     return self.fail(format!("{what}: expected fmi2Error, got {status:?}; log {records:?}"));
                 }
                 if logs && !error_line(needle) {
-                    return self.fail(format!("{what}: fmi2Error without a log line naming {} {needle:?}: {records:?}", f.name()));
+                    return self.fail(format!(
+                        "{what}: fmi2Error without a log line naming {} {needle:?}: {records:?}",
+                        f.name()
+                    ));
                 }
                 if needle.contains("illegal") {
                     self.stats.illegal_sequence += 1;
@@ -587,11 +710,14 @@ impl<'a> Run<'a> {
                 fmi2Status::fmi2OK => self.stats.ok += 1,
                 fmi2Status::fmi2Error => {
                     if logs && !error_line("") {
-                        return self.fail(format!("{what}: fmi2Error without a log line naming {}: {records:?}", f.name()));
+                        return self
+                            .fail(format!("{what}: fmi2Error without a log line naming {}: {records:?}", f.name()));
                     }
                     self.stats.model_refusals += 1;
                 }
-                other => return self.fail(format!("{what}: expected fmi2OK or fmi2Error, got {other:?}; log {records:?}")),
+                other => {
+                    return self.fail(format!("{what}: expected fmi2OK or fmi2Error, got {other:?}; log {records:?}"))
+                }
             },
         }
         Ok(status)
@@ -660,7 +786,9 @@ impl<'a> Run<'a> {
                     return Ok(());
                 }
                 self.names += 1;
-                let unique = name.as_ref().map(|n| if n.is_empty() { String::new() } else { format!("s{i}.{}.{n}", self.names) });
+                let unique =
+                    name.as_ref()
+                        .map(|n| if n.is_empty() { String::new() } else { format!("s{i}.{}.{n}", self.names) });
                 let name_c = unique.as_ref().map(|n| CString::new(n.as_str()).unwrap());
                 let guid_c = match guid {
                     GuidArg::Right => Some(CString::new(self.h.guid()).unwrap()),
@@ -689,16 +817,27 @@ impl<'a> Run<'a> {
                 })?;
                 let records = self.h.host.take();
                 if valid == c.is_null() {
-                    return self.fail(format!("{what}: fmi2Instantiate returned {c:?}, expected {}: {records:?}", if valid { "an instance" } else { "NULL" }));
+                    return self.fail(format!(
+                        "{what}: fmi2Instantiate returned {c:?}, expected {}: {records:?}",
+                        if valid { "an instance" } else { "NULL" }
+                    ));
                 }
                 if c.is_null() {
-                    if matches!(callbacks, Callbacks::Logger) && !records.iter().any(|r| r.is_error() && r.message.starts_with("fmi2Instantiate")) {
+                    if matches!(callbacks, Callbacks::Logger)
+                        && !records.iter().any(|r| r.is_error() && r.message.starts_with("fmi2Instantiate"))
+                    {
                         return self.fail(format!("{what}: refused without a log line: {records:?}"));
                     }
                     self.stats.refused += 1;
                 } else {
                     self.stats.ok += 1;
-                    self.slots[i] = Some(Slot { c, name: unique.unwrap(), logs: matches!(callbacks, Callbacks::Logger), pred: Pred::fresh(), states: Vec::new() });
+                    self.slots[i] = Some(Slot {
+                        c,
+                        name: unique.unwrap(),
+                        logs: matches!(callbacks, Callbacks::Logger),
+                        pred: Pred::fresh(),
+                        states: Vec::new(),
+                    });
                 }
             }
             Op::Simple { target, f } => {
@@ -723,7 +862,10 @@ impl<'a> Run<'a> {
                 }
                 let c = self.slots[i].as_ref().unwrap().c;
                 let expect = self.legality(i, *f).unwrap_or(match f {
-                    Function::FreeInstance | Function::EnterInitializationMode | Function::Terminate | Function::Reset => Expect::Ok,
+                    Function::FreeInstance
+                    | Function::EnterInitializationMode
+                    | Function::Terminate
+                    | Function::Reset => Expect::Ok,
                     Function::ExitInitializationMode => Expect::OkOrRefused,
                     _ => Expect::Error(""),
                 });
@@ -759,13 +901,20 @@ impl<'a> Run<'a> {
                 let i = *slot as usize;
                 let Some(s) = &self.slots[i] else { return Ok(()) };
                 let c = s.c;
-                let owned: Vec<Option<CString>> = categories.iter().flatten().map(|c| c.as_ref().map(|c| CString::new(c.as_str()).unwrap())).collect();
-                let ptrs: Vec<fmi2String> = owned.iter().map(|c| c.as_ref().map_or(ptr::null(), |c| c.as_ptr())).collect();
+                let owned: Vec<Option<CString>> = categories
+                    .iter()
+                    .flatten()
+                    .map(|c| c.as_ref().map(|c| CString::new(c.as_str()).unwrap()))
+                    .collect();
+                let ptrs: Vec<fmi2String> =
+                    owned.iter().map(|c| c.as_ref().map_or(ptr::null(), |c| c.as_ptr())).collect();
                 let (p, count) = match categories {
                     Some(_) => (ptrs.as_ptr(), ptrs.len()),
                     None => (ptr::null(), *n),
                 };
-                let known = |c: &Option<String>| c.as_ref().is_some_and(|c| model_description::LOG_CATEGORIES.iter().any(|(n, _)| n == c));
+                let known = |c: &Option<String>| {
+                    c.as_ref().is_some_and(|c| model_description::LOG_CATEGORIES.iter().any(|(n, _)| n == c))
+                };
                 let expect = self.legality(i, Function::SetDebugLogging).unwrap_or(match categories {
                     None if count > 0 => Expect::Error("NULL"),
                     Some(list) if !list.iter().all(known) => Expect::Error(""),
@@ -787,7 +936,14 @@ impl<'a> Run<'a> {
                     }
                 });
                 let status = self.call(&what, || unsafe {
-                    (x.setup_experiment)(c, *tol_defined as fmi2Boolean, *tol, *start, stop.is_some() as fmi2Boolean, stop.unwrap_or(f64::NAN))
+                    (x.setup_experiment)(
+                        c,
+                        *tol_defined as fmi2Boolean,
+                        *tol,
+                        *start,
+                        stop.is_some() as fmi2Boolean,
+                        stop.unwrap_or(f64::NAN),
+                    )
                 })?;
                 if self.verify(Some(i), Function::SetupExperiment, expect, status, &what)? == fmi2Status::fmi2OK {
                     let s = self.slots[i].as_mut().unwrap();
@@ -812,7 +968,12 @@ impl<'a> Run<'a> {
                 let table_ok = refs.iter().all(|vr| self.h.info().variable(*vr).is_some_and(|v| v.value_type == *ty));
                 let computed = refs.iter().any(|vr| {
                     self.h.info().variable(*vr).is_some_and(|v| {
-                        matches!(v.causality, model_description::Causality::Output | model_description::Causality::CalculatedParameter | model_description::Causality::Local)
+                        matches!(
+                            v.causality,
+                            model_description::Causality::Output
+                                | model_description::Causality::CalculatedParameter
+                                | model_description::Causality::Local
+                        )
                     })
                 });
                 let init_mode = s.pred.state == State::InitializationMode && computed;
@@ -831,15 +992,26 @@ impl<'a> Run<'a> {
                 let mut strings: Vec<fmi2String> = vec![ptr::null(); n];
                 let status = self.call(&what, || unsafe {
                     match ty {
-                        ValueType::Real => (x.get_real)(c, vp, n, if *null_out { ptr::null_mut() } else { reals.as_mut_ptr() }),
-                        ValueType::Integer => (x.get_integer)(c, vp, n, if *null_out { ptr::null_mut() } else { ints.as_mut_ptr() }),
-                        ValueType::Boolean => (x.get_boolean)(c, vp, n, if *null_out { ptr::null_mut() } else { ints.as_mut_ptr() }),
-                        ValueType::String => (x.get_string)(c, vp, n, if *null_out { ptr::null_mut() } else { strings.as_mut_ptr() }),
+                        ValueType::Real => {
+                            (x.get_real)(c, vp, n, if *null_out { ptr::null_mut() } else { reals.as_mut_ptr() })
+                        }
+                        ValueType::Integer => {
+                            (x.get_integer)(c, vp, n, if *null_out { ptr::null_mut() } else { ints.as_mut_ptr() })
+                        }
+                        ValueType::Boolean => {
+                            (x.get_boolean)(c, vp, n, if *null_out { ptr::null_mut() } else { ints.as_mut_ptr() })
+                        }
+                        ValueType::String => {
+                            (x.get_string)(c, vp, n, if *null_out { ptr::null_mut() } else { strings.as_mut_ptr() })
+                        }
                     }
                 })?;
                 if self.verify(Some(i), f, expect, status, &what)? == fmi2Status::fmi2OK {
                     if let Some((k, v)) = reals.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                        return self.fail(format!("{what}: fmi2GetReal returned {v} for {}", self.h.info().variables[refs[k] as usize].name));
+                        return self.fail(format!(
+                            "{what}: fmi2GetReal returned {v} for {}",
+                            self.h.info().variables[refs[k] as usize].name
+                        ));
                     }
                     if *ty == ValueType::Boolean && ints.iter().any(|b| *b != fmi2True && *b != fmi2False) {
                         return self.fail(format!("{what}: fmi2GetBoolean returned {ints:?}"));
@@ -856,9 +1028,15 @@ impl<'a> Run<'a> {
                 let (c, pred) = (s.c, s.pred);
                 let refs: Vec<u32> = vrs.iter().map(|a| self.resolve_vr(ValueType::Real, a)).collect();
                 let n = refs.len();
-                let vals: Vec<f64> = refs.iter().enumerate().map(|(k, vr)| Self::resolve_real(self.h.info().variable(*vr), &values[k % values.len()])).collect();
+                let vals: Vec<f64> = refs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, vr)| Self::resolve_real(self.h.info().variable(*vr), &values[k % values.len()]))
+                    .collect();
                 let accepted = refs.iter().zip(&vals).all(|(vr, x)| {
-                    self.h.info().variable(*vr).is_some_and(|v| v.value_type == ValueType::Real && self.settable(&pred, v) && variable_ok_real(v, *x))
+                    self.h.info().variable(*vr).is_some_and(|v| {
+                        v.value_type == ValueType::Real && self.settable(&pred, v) && variable_ok_real(v, *x)
+                    })
                 });
                 let expect = self.legality(i, Function::SetReal).unwrap_or(if n > 0 && (*null_vrs || *null_values) {
                     Expect::Error("NULL")
@@ -868,14 +1046,23 @@ impl<'a> Run<'a> {
                     Expect::Error("")
                 });
                 let status = self.call(&what, || unsafe {
-                    (x.set_real)(c, if *null_vrs { ptr::null() } else { refs.as_ptr() }, n, if *null_values { ptr::null() } else { vals.as_ptr() })
+                    (x.set_real)(
+                        c,
+                        if *null_vrs { ptr::null() } else { refs.as_ptr() },
+                        n,
+                        if *null_values { ptr::null() } else { vals.as_ptr() },
+                    )
                 })?;
                 self.verify(Some(i), Function::SetReal, expect, status, &format!("{what} -> {refs:?} = {vals:?}"))?;
                 self.check_state(i, &what)?;
             }
             Op::SetInteger { slot, vrs, values, null_values } | Op::SetBoolean { slot, vrs, values, null_values } => {
                 let boolean = matches!(op, Op::SetBoolean { .. });
-                let (ty, f) = if boolean { (ValueType::Boolean, Function::SetBoolean) } else { (ValueType::Integer, Function::SetInteger) };
+                let (ty, f) = if boolean {
+                    (ValueType::Boolean, Function::SetBoolean)
+                } else {
+                    (ValueType::Integer, Function::SetInteger)
+                };
                 let i = *slot as usize;
                 let Some(s) = &self.slots[i] else { return Ok(()) };
                 let (c, pred) = (s.c, s.pred);
@@ -911,11 +1098,23 @@ impl<'a> Run<'a> {
                 let (c, pred) = (s.c, s.pred);
                 let refs: Vec<u32> = vrs.iter().map(|a| self.resolve_vr(ValueType::String, a)).collect();
                 let n = refs.len();
-                let owned: Vec<Option<CString>> = (0..n).map(|k| values[k % values.len()].as_ref().map(|t| CString::new(t.as_str()).unwrap())).collect();
-                let ptrs: Vec<fmi2String> = owned.iter().map(|o| o.as_ref().map_or(ptr::null(), |c| c.as_ptr())).collect();
+                let owned: Vec<Option<CString>> = (0..n)
+                    .map(|k| values[k % values.len()].as_ref().map(|t| CString::new(t.as_str()).unwrap()))
+                    .collect();
+                let ptrs: Vec<fmi2String> =
+                    owned.iter().map(|o| o.as_ref().map_or(ptr::null(), |c| c.as_ptr())).collect();
                 let accepted = owned.iter().all(|o| o.is_some())
-                    && refs.iter().all(|vr| self.h.info().variable(*vr).is_some_and(|v| v.value_type == ValueType::String && self.settable(&pred, v)));
-                let expect = self.legality(i, Function::SetString).unwrap_or(if accepted { Expect::Ok } else { Expect::Error("") });
+                    && refs.iter().all(|vr| {
+                        self.h
+                            .info()
+                            .variable(*vr)
+                            .is_some_and(|v| v.value_type == ValueType::String && self.settable(&pred, v))
+                    });
+                let expect = self.legality(i, Function::SetString).unwrap_or(if accepted {
+                    Expect::Ok
+                } else {
+                    Expect::Error("")
+                });
                 let status = self.call(&what, || unsafe { (x.set_string)(c, refs.as_ptr(), n, ptrs.as_ptr()) })?;
                 self.verify(Some(i), Function::SetString, expect, status, &what)?;
                 self.check_state(i, &what)?;
@@ -926,8 +1125,14 @@ impl<'a> Run<'a> {
                 let (c, pred) = (s.c, s.pred);
                 let mut p = self.resolve_state(i, target);
                 let in_place = self.owned(i, p);
-                let expect = self.legality(i, Function::GetFMUstate).unwrap_or(if *null_pointer { Expect::Error("NULL") } else { Expect::Ok });
-                let status = self.call(&what, || unsafe { (x.get_fmu_state)(c, if *null_pointer { ptr::null_mut() } else { &mut p }) })?;
+                let expect = self.legality(i, Function::GetFMUstate).unwrap_or(if *null_pointer {
+                    Expect::Error("NULL")
+                } else {
+                    Expect::Ok
+                });
+                let status = self.call(&what, || unsafe {
+                    (x.get_fmu_state)(c, if *null_pointer { ptr::null_mut() } else { &mut p })
+                })?;
                 if self.verify(Some(i), Function::GetFMUstate, expect, status, &what)? == fmi2Status::fmi2OK {
                     let s = self.slots[i].as_mut().unwrap();
                     match in_place {
@@ -954,7 +1159,11 @@ impl<'a> Run<'a> {
                 let c = s.c;
                 let p = self.resolve_state(i, which);
                 let own = self.owned(i, p);
-                let expect = self.legality(i, Function::SetFMUstate).unwrap_or(if own.is_some() { Expect::Ok } else { Expect::Error("") });
+                let expect = self.legality(i, Function::SetFMUstate).unwrap_or(if own.is_some() {
+                    Expect::Ok
+                } else {
+                    Expect::Error("")
+                });
                 let status = self.call(&what, || unsafe { (x.set_fmu_state)(c, p) })?;
                 if self.verify(Some(i), Function::SetFMUstate, expect, status, &what)? == fmi2Status::fmi2OK {
                     let s = self.slots[i].as_mut().unwrap();
@@ -968,14 +1177,16 @@ impl<'a> Run<'a> {
                 let c = s.c;
                 let mut p = self.resolve_state(i, which);
                 let own = self.owned(i, p);
-                let expect = self.legality(i, Function::FreeFMUstate).unwrap_or(if *null_pointer || p.is_null() || own.is_some() {
-                    Expect::Ok
-                } else {
-                    Expect::Error("")
-                });
+                let expect = self.legality(i, Function::FreeFMUstate).unwrap_or(
+                    if *null_pointer || p.is_null() || own.is_some() { Expect::Ok } else { Expect::Error("") },
+                );
                 let freed = p;
-                let status = self.call(&what, || unsafe { (x.free_fmu_state)(c, if *null_pointer { ptr::null_mut() } else { &mut p }) })?;
-                if self.verify(Some(i), Function::FreeFMUstate, expect, status, &what)? == fmi2Status::fmi2OK && !*null_pointer {
+                let status = self.call(&what, || unsafe {
+                    (x.free_fmu_state)(c, if *null_pointer { ptr::null_mut() } else { &mut p })
+                })?;
+                if self.verify(Some(i), Function::FreeFMUstate, expect, status, &what)? == fmi2Status::fmi2OK
+                    && !*null_pointer
+                {
                     if let Some(k) = own {
                         if !p.is_null() {
                             return self.fail(format!("{what}: fmi2FreeFMUstate must set the state to NULL"));
@@ -992,10 +1203,16 @@ impl<'a> Run<'a> {
                 let c = s.c;
                 let p = self.resolve_state(i, which);
                 let own = self.owned(i, p);
-                let expect = self.legality(i, Function::SerializedFMUstateSize).unwrap_or(if !*null_size && own.is_some() { Expect::Ok } else { Expect::Error("") });
+                let expect = self
+                    .legality(i, Function::SerializedFMUstateSize)
+                    .unwrap_or(if !*null_size && own.is_some() { Expect::Ok } else { Expect::Error("") });
                 let mut size = 0usize;
-                let status = self.call(&what, || unsafe { (x.serialized_fmu_state_size)(c, p, if *null_size { ptr::null_mut() } else { &mut size }) })?;
-                if self.verify(Some(i), Function::SerializedFMUstateSize, expect, status, &what)? == fmi2Status::fmi2OK && size == 0 {
+                let status = self.call(&what, || unsafe {
+                    (x.serialized_fmu_state_size)(c, p, if *null_size { ptr::null_mut() } else { &mut size })
+                })?;
+                if self.verify(Some(i), Function::SerializedFMUstateSize, expect, status, &what)? == fmi2Status::fmi2OK
+                    && size == 0
+                {
                     return self.fail(format!("{what}: serialized size 0"));
                 }
                 self.check_state(i, &what)?;
@@ -1013,11 +1230,9 @@ impl<'a> Run<'a> {
                 }
                 let size = (needed as i64 + size_delta).max(0) as usize;
                 let mut buffer = vec![0u8; size.max(needed)];
-                let expect = self.legality(i, Function::SerializeFMUstate).unwrap_or(if own.is_some() && size >= needed && !*null_buffer {
-                    Expect::Ok
-                } else {
-                    Expect::Error("")
-                });
+                let expect = self.legality(i, Function::SerializeFMUstate).unwrap_or(
+                    if own.is_some() && size >= needed && !*null_buffer { Expect::Ok } else { Expect::Error("") },
+                );
                 let bp = if *null_buffer { ptr::null_mut() } else { buffer.as_mut_ptr().cast() };
                 let status = self.call(&what, || unsafe { (x.serialize_fmu_state)(c, p, bp, size) })?;
                 if self.verify(Some(i), Function::SerializeFMUstate, expect, status, &what)? == fmi2Status::fmi2OK {
@@ -1033,7 +1248,13 @@ impl<'a> Run<'a> {
                 let i = *slot as usize;
                 let Some(s) = &self.slots[i] else { return Ok(()) };
                 let c = s.c;
-                let pick = |k: &usize| if self.buffers.is_empty() { None } else { Some(self.buffers[k % self.buffers.len()].clone()) };
+                let pick = |k: &usize| {
+                    if self.buffers.is_empty() {
+                        None
+                    } else {
+                        Some(self.buffers[k % self.buffers.len()].clone())
+                    }
+                };
                 let (bytes, valid_pred, null_bytes): (Vec<u8>, Option<Pred>, bool) = match buffer {
                     BufArg::Valid(k) => match pick(k) {
                         Some((b, p)) => (b, Some(p), false),
@@ -1066,14 +1287,20 @@ impl<'a> Run<'a> {
                     BufArg::Empty => (Vec::new(), None, false),
                     BufArg::Null(n) => (vec![0; *n], None, true),
                 };
-                let expect = self.legality(i, Function::DeSerializeFMUstate).unwrap_or(if valid_pred.is_some() && !*null_state {
-                    Expect::Ok
-                } else {
-                    Expect::Error("")
-                });
+                let expect = self
+                    .legality(i, Function::DeSerializeFMUstate)
+                    .unwrap_or(if valid_pred.is_some() && !*null_state { Expect::Ok } else { Expect::Error("") });
                 let mut p: fmi2FMUstate = ptr::null_mut();
-                let bp = if null_bytes { ptr::null() } else if bytes.is_empty() { [0u8; 1].as_ptr().cast() } else { bytes.as_ptr().cast() };
-                let status = self.call(&what, || unsafe { (x.deserialize_fmu_state)(c, bp, bytes.len(), if *null_state { ptr::null_mut() } else { &mut p }) })?;
+                let bp = if null_bytes {
+                    ptr::null()
+                } else if bytes.is_empty() {
+                    [0u8; 1].as_ptr().cast()
+                } else {
+                    bytes.as_ptr().cast()
+                };
+                let status = self.call(&what, || unsafe {
+                    (x.deserialize_fmu_state)(c, bp, bytes.len(), if *null_state { ptr::null_mut() } else { &mut p })
+                })?;
                 if self.verify(Some(i), Function::DeSerializeFMUstate, expect, status, &what)? == fmi2Status::fmi2OK {
                     if p.is_null() {
                         return self.fail(format!("{what}: fmi2OK but no state"));
@@ -1098,7 +1325,8 @@ impl<'a> Run<'a> {
                 let h = *h;
                 let end = t + h;
                 let expect = self.legality(i, Function::DoStep).unwrap_or(
-                    if !h.is_finite() || h <= 0.0 || !t.is_finite() || (t - pred.time).abs() > time_tolerance(pred.time) {
+                    if !h.is_finite() || h <= 0.0 || !t.is_finite() || (t - pred.time).abs() > time_tolerance(pred.time)
+                    {
                         Expect::Error("")
                     } else if pred.stop.is_some_and(|stop| end > stop + time_tolerance(stop)) {
                         Expect::Error("stopTime")
@@ -1106,8 +1334,11 @@ impl<'a> Run<'a> {
                         Expect::OkOrRefused
                     },
                 );
-                let status = self.call(&format!("{what} (t = {t}, h = {h})"), || unsafe { (x.do_step)(c, t, h, *no_set_prior as fmi2Boolean) })?;
-                let status = self.verify(Some(i), Function::DoStep, expect, status, &format!("{what} (t = {t}, h = {h})"))?;
+                let status = self.call(&format!("{what} (t = {t}, h = {h})"), || unsafe {
+                    (x.do_step)(c, t, h, *no_set_prior as fmi2Boolean)
+                })?;
+                let status =
+                    self.verify(Some(i), Function::DoStep, expect, status, &format!("{what} (t = {t}, h = {h})"))?;
                 let actual = unsafe { (x.state_of)(c) };
                 if expect == Expect::OkOrRefused {
                     if status == fmi2Status::fmi2OK {
@@ -1119,7 +1350,10 @@ impl<'a> Run<'a> {
                                 let mut y = 0.0;
                                 let s = unsafe { (x.get_real)(c, &v.value_reference, 1, &mut y) };
                                 if s != fmi2Status::fmi2OK || !y.is_finite() {
-                                    return self.fail(format!("{what} (t = {t}, h = {h}): afterwards {} = {y} ({s:?})", v.name));
+                                    return self.fail(format!(
+                                        "{what} (t = {t}, h = {h}): afterwards {} = {y} ({s:?})",
+                                        v.name
+                                    ));
                                 }
                             }
                         }
@@ -1143,7 +1377,8 @@ impl<'a> Run<'a> {
                 let i = *slot as usize;
                 let Some(s) = &self.slots[i] else { return Ok(()) };
                 let c = s.c;
-                let answers = (*f == Function::GetRealStatus && *kind == fmi2LastSuccessfulTime) || (*f == Function::GetBooleanStatus && *kind == fmi2Terminated);
+                let answers = (*f == Function::GetRealStatus && *kind == fmi2LastSuccessfulTime)
+                    || (*f == Function::GetBooleanStatus && *kind == fmi2Terminated);
                 let expect = self.legality(i, *f).unwrap_or(if !answers {
                     Expect::Discard
                 } else if *null_value {
@@ -1156,10 +1391,18 @@ impl<'a> Run<'a> {
                 let mut string: fmi2String = ptr::null();
                 let status = self.call(&what, || unsafe {
                     match f {
-                        Function::GetStatus => (x.get_status)(c, *kind, if *null_value { ptr::null_mut() } else { &mut int }),
-                        Function::GetRealStatus => (x.get_real_status)(c, *kind, if *null_value { ptr::null_mut() } else { &mut real }),
-                        Function::GetIntegerStatus => (x.get_integer_status)(c, *kind, if *null_value { ptr::null_mut() } else { &mut int }),
-                        Function::GetBooleanStatus => (x.get_boolean_status)(c, *kind, if *null_value { ptr::null_mut() } else { &mut int }),
+                        Function::GetStatus => {
+                            (x.get_status)(c, *kind, if *null_value { ptr::null_mut() } else { &mut int })
+                        }
+                        Function::GetRealStatus => {
+                            (x.get_real_status)(c, *kind, if *null_value { ptr::null_mut() } else { &mut real })
+                        }
+                        Function::GetIntegerStatus => {
+                            (x.get_integer_status)(c, *kind, if *null_value { ptr::null_mut() } else { &mut int })
+                        }
+                        Function::GetBooleanStatus => {
+                            (x.get_boolean_status)(c, *kind, if *null_value { ptr::null_mut() } else { &mut int })
+                        }
                         _ => (x.get_string_status)(c, *kind, if *null_value { ptr::null_mut() } else { &mut string }),
                     }
                 })?;
@@ -1192,7 +1435,10 @@ impl<'a> Run<'a> {
             let trace = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| instance.run(script)));
             let trace = match trace {
                 Ok(t) => t,
-                Err(_) => return self.fail(format!("slot {i}: the legal run after fmi2Reset failed: {:?}", panics_since(before))),
+                Err(_) => {
+                    return self
+                        .fail(format!("slot {i}: the legal run after fmi2Reset failed: {:?}", panics_since(before)))
+                }
             };
             self.stats.resets_checked += 1;
             if &trace != reference {
@@ -1245,7 +1491,13 @@ pub fn foreign_guid(bytes: &[u8]) -> Vec<u8> {
 /// instead of failing the test; everything else is still checked, including that the
 /// instance then refuses everything but the calls allowed in the Error state and that
 /// fmi2Reset recovers it.
-pub fn check_random_sequences(h: &Harness, script: &Script, cases: u32, max_len: usize, allow_model_failures: bool) -> Stats {
+pub fn check_random_sequences(
+    h: &Harness,
+    script: &Script,
+    cases: u32,
+    max_len: usize,
+    allow_model_failures: bool,
+) -> Stats {
     super::install_panic_recorder();
     start_watchdog();
     let reference = h.instantiate("reference").run(script);

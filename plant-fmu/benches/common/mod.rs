@@ -3,7 +3,6 @@
 //! co-simulation master would.
 #![allow(dead_code)]
 
-
 use fmu::ffi::*;
 use plant_fmu::model::params::PARAMETER_NAMES;
 use plant_fmu::vr;
@@ -45,11 +44,7 @@ pub fn exp12_chatter() -> Vec<[bool; 2]> {
 }
 
 pub fn parameter_vr(name: &str) -> u32 {
-    vr::FIRST_PARAMETER
-        + PARAMETER_NAMES
-            .iter()
-            .position(|n| *n == name)
-            .expect("known parameter") as u32
+    vr::FIRST_PARAMETER + PARAMETER_NAMES.iter().position(|n| *n == name).expect("known parameter") as u32
 }
 
 /// An instantiated and initialised plant instance (as `fmu::testing::QuietInstance`, which
@@ -73,7 +68,15 @@ impl Instance {
         let name = std::ffi::CString::new("plant").unwrap();
         let guid = std::ffi::CString::new(x.description.guid.as_str()).unwrap();
         unsafe {
-            let c = (x.instantiate)(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &*callbacks, fmi2False, fmi2False);
+            let c = (x.instantiate)(
+                name.as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &*callbacks,
+                fmi2False,
+                fmi2False,
+            );
             assert!(!c.is_null(), "fmi2Instantiate refused");
             for &(vr, value) in reals {
                 fmu::testing::ok((x.set_real)(c, &vr, 1, &value));
@@ -123,17 +126,10 @@ impl FmiPlant {
 
     /// As [`FmiPlant::with_parameters`], also setting `solver.method` (None: the default).
     pub fn with_method(parameters: &[(&str, f64)], method: Option<i32>) -> FmiPlant {
-        let reals: Vec<(u32, f64)> = parameters
-            .iter()
-            .map(|&(name, value)| (parameter_vr(name), value))
-            .collect();
+        let reals: Vec<(u32, f64)> = parameters.iter().map(|&(name, value)| (parameter_vr(name), value)).collect();
         let integers: Vec<(u32, i32)> = method.map(|m| (vr::SOLVER_METHOD, m)).into_iter().collect();
         let instance = Instance::new(&reals, &integers);
-        FmiPlant {
-            c: instance.c,
-            t: 0.0,
-            _instance: instance,
-        }
+        FmiPlant { c: instance.c, t: 0.0, _instance: instance }
     }
 
     /// Set both valve inputs and do one communication step of `H`.

@@ -78,9 +78,7 @@ impl FrictionCoefficients {
 
     /// Break-away force magnitude at rest, N.
     pub fn breakaway(&self, dp: f64) -> f64 {
-        self.static_friction.max(self.coulomb)
-            + self.brake_static.max(self.brake_coulomb)
-            + self.pressure * dp.abs()
+        self.static_friction.max(self.coulomb) + self.brake_static.max(self.brake_coulomb) + self.pressure * dp.abs()
     }
 
     /// Acceleration and signed friction force while sliding in `dir` (+1 / -1) with

@@ -108,7 +108,9 @@ impl<const N: usize> Stage<N> {
     /// Was this derivative evaluated at exactly (t, y) with discrete state `key`?
     #[inline]
     pub fn matches(&self, t: f64, y: &[f64; N], key: [u64; 2]) -> bool {
-        self.key == key && self.t.to_bits() == t.to_bits() && self.y.iter().zip(y).all(|(a, b)| a.to_bits() == b.to_bits())
+        self.key == key
+            && self.t.to_bits() == t.to_bits()
+            && self.y.iter().zip(y).all(|(a, b)| a.to_bits() == b.to_bits())
     }
 }
 
@@ -153,7 +155,13 @@ pub trait EmbeddedPair {
     /// The propagated (higher-order) solution of one step of size `h` from (`t`, `y`)
     /// with `k1` = rhs(t, y), without the FSAL stage (used alone by event location).
     /// `Stages` carries what [`EmbeddedPair::error`] needs.
-    fn solution<S: HybridSystem<N>, const N: usize>(sys: &S, t: f64, y: &[f64; N], k1: &[f64; N], h: f64) -> ([f64; N], Self::Stages<N>);
+    fn solution<S: HybridSystem<N>, const N: usize>(
+        sys: &S,
+        t: f64,
+        y: &[f64; N],
+        k1: &[f64; N],
+        h: f64,
+    ) -> ([f64; N], Self::Stages<N>);
     /// Intermediate stages kept for the error estimate.
     type Stages<const N: usize>;
     /// Error estimate (higher minus lower order solution) from the stages and the FSAL
@@ -187,15 +195,8 @@ const A: [[f64; 6]; 7] = [
     [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
 ];
 /// 5th-order minus 4th-order weights.
-const E: [f64; 7] = [
-    71.0 / 57600.0,
-    0.0,
-    -71.0 / 16695.0,
-    71.0 / 1920.0,
-    -17253.0 / 339200.0,
-    22.0 / 525.0,
-    -1.0 / 40.0,
-];
+const E: [f64; 7] =
+    [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0];
 
 impl EmbeddedPair for DormandPrince54 {
     const NAME: &'static str = "DP5(4)";
@@ -207,7 +208,13 @@ impl EmbeddedPair for DormandPrince54 {
 
     /// Five right-hand sides; the seventh (FSAL) stage is only needed for the error estimate.
     #[inline(always)]
-    fn solution<S: HybridSystem<N>, const N: usize>(sys: &S, t: f64, y: &[f64; N], k1: &[f64; N], h: f64) -> ([f64; N], [[f64; N]; 4]) {
+    fn solution<S: HybridSystem<N>, const N: usize>(
+        sys: &S,
+        t: f64,
+        y: &[f64; N],
+        k1: &[f64; N],
+        h: f64,
+    ) -> ([f64; N], [[f64; N]; 4]) {
         let k2 = sys.rhs(t + C[1] * h, &shifted(y, h, |i| A[1][0] * k1[i]));
         let k3 = sys.rhs(t + C[2] * h, &shifted(y, h, |i| A[2][0] * k1[i] + A[2][1] * k2[i]));
         let k4 = sys.rhs(t + C[3] * h, &shifted(y, h, |i| A[3][0] * k1[i] + A[3][1] * k2[i] + A[3][2] * k3[i]));
@@ -221,7 +228,8 @@ impl EmbeddedPair for DormandPrince54 {
         );
         // Row 7 of A holds the 5th-order weights (A[6][1] = 0); stage 7 is evaluated there
         // (the FSAL point).
-        let y5 = shifted(y, h, |i| A[6][0] * k1[i] + A[6][2] * k3[i] + A[6][3] * k4[i] + A[6][4] * k5[i] + A[6][5] * k6[i]);
+        let y5 =
+            shifted(y, h, |i| A[6][0] * k1[i] + A[6][2] * k3[i] + A[6][3] * k4[i] + A[6][4] * k5[i] + A[6][5] * k6[i]);
         (y5, [k3, k4, k5, k6])
     }
 
@@ -257,7 +265,13 @@ impl EmbeddedPair for BogackiShampine32 {
 
     /// Two right-hand sides; the fourth (FSAL) stage is only needed for the error estimate.
     #[inline(always)]
-    fn solution<S: HybridSystem<N>, const N: usize>(sys: &S, t: f64, y: &[f64; N], k1: &[f64; N], h: f64) -> ([f64; N], [[f64; N]; 2]) {
+    fn solution<S: HybridSystem<N>, const N: usize>(
+        sys: &S,
+        t: f64,
+        y: &[f64; N],
+        k1: &[f64; N],
+        h: f64,
+    ) -> ([f64; N], [[f64; N]; 2]) {
         let k2 = sys.rhs(t + BS_C[0] * h, &shifted(y, h, |i| 0.5 * k1[i]));
         let k3 = sys.rhs(t + BS_C[1] * h, &shifted(y, h, |i| 0.75 * k2[i]));
         let y3 = shifted(y, h, |i| BS_B[0] * k1[i] + BS_B[1] * k2[i] + BS_B[2] * k3[i]);
@@ -410,7 +424,8 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
         if norm <= 1.0 {
             stats.accepted += 1;
             // Below GROW_LIMIT_NORM the clamp gives 5 anyway; skip the powf (same result).
-            let grow = if norm < M::GROW_LIMIT_NORM { 5.0 } else { (0.9 * norm.powf(-M::ERROR_EXPONENT)).clamp(0.2, 5.0) };
+            let grow =
+                if norm < M::GROW_LIMIT_NORM { 5.0 } else { (0.9 * norm.powf(-M::ERROR_EXPONENT)).clamp(0.2, 5.0) };
             let h_next = (h * grow).min(settings.max_step);
             // A step shortened to land on a breakpoint says little about the step size the
             // solution allows; keep the previous proposal unless the error asks for less.
@@ -497,11 +512,7 @@ fn locate_event<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
         // Keep trial points off the bracket ends, so that either outcome shrinks it.
         let margin = (0.25 * EVENT_TIME_TOLERANCE / h).min(0.25 * width);
         let secant = lo + width * g_lo / (g_lo - g_hi);
-        let mid = if halved && secant.is_finite() {
-            secant.clamp(lo + margin, hi - margin)
-        } else {
-            0.5 * (lo + hi)
-        };
+        let mid = if halved && secant.is_finite() { secant.clamp(lo + margin, hi - margin) } else { 0.5 * (lo + hi) };
         let tm = t0 + mid * h;
         // The trial's error estimate is not used: the solution alone (5 right-hand sides
         // with DP5(4), 2 with BS3(2)).

@@ -98,8 +98,9 @@ impl Constants {
             gas_constant: p.gas_constant,
             temperature: p.temperature,
         };
-        let supply_clamp_time = supply::clamp_elapsed_time(p.supply_pressure, p.supply_pressure_rate, p.exhaust_pressure)
-            .map_or(f64::INFINITY, |dt| start_time + dt);
+        let supply_clamp_time =
+            supply::clamp_elapsed_time(p.supply_pressure, p.supply_pressure_rate, p.exhaust_pressure)
+                .map_or(f64::INFINITY, |dt| start_time + dt);
         let p_ref = p.supply_pressure.max(p.p1_initial).max(p.p2_initial).max(p.exhaust_pressure);
         let v_total = p.dead_volume1 + p.dead_volume2 + p.piston_area * p.stroke;
         let m_ref = chamber::gas_mass(p_ref, v_total, p.gas_constant, p.temperature);
@@ -422,11 +423,23 @@ impl Plant {
         let (mut t, mut y, mut memory) = (self.time, self.state, self.solver);
         let settings = self.core.settings();
         let result = match self.core.params.method {
-            params::METHOD_BOGACKI_SHAMPINE => {
-                integrator::advance::<integrator::BogackiShampine32, _, N_STATES>(&mut self.core, &mut t, &mut y, &mut memory, &settings, t_end)
-            }
+            params::METHOD_BOGACKI_SHAMPINE => integrator::advance::<integrator::BogackiShampine32, _, N_STATES>(
+                &mut self.core,
+                &mut t,
+                &mut y,
+                &mut memory,
+                &settings,
+                t_end,
+            ),
             // validate() admits only the two methods.
-            _ => integrator::advance::<integrator::DormandPrince54, _, N_STATES>(&mut self.core, &mut t, &mut y, &mut memory, &settings, t_end),
+            _ => integrator::advance::<integrator::DormandPrince54, _, N_STATES>(
+                &mut self.core,
+                &mut t,
+                &mut y,
+                &mut memory,
+                &settings,
+                t_end,
+            ),
         };
         match result {
             Ok(stats) => {

@@ -264,7 +264,7 @@ impl PlantParams {
     /// Refuse values outside their physical/numerical domain. The first offending
     /// parameter (in the order of [`PARAMETER_NAMES`]) is reported.
     pub fn validate(&self) -> Result<(), ParamError> {
-                check("load.m", self.mass, Bound::Open(0.0), Bound::Unbounded)?;
+        check("load.m", self.mass, Bound::Open(0.0), Bound::Unbounded)?;
         check("piston.A", self.piston_area, Bound::Open(0.0), Bound::Unbounded)?;
         check("cylinder.L", self.stroke, Bound::Open(0.0), Bound::Unbounded)?;
         check("valve.A_supply", self.supply_orifice_area, Bound::Closed(0.0), Bound::Unbounded)?;

@@ -75,11 +75,7 @@ pub struct OrificeGas {
 pub fn mass_flow_into_chamber(p_port: f64, p_chamber: f64, area: f64, gas: &OrificeGas) -> f64 {
     let p_port = p_port.max(0.0);
     let p_chamber = p_chamber.max(0.0);
-    let (up, down, sign) = if p_port >= p_chamber {
-        (p_port, p_chamber, 1.0)
-    } else {
-        (p_chamber, p_port, -1.0)
-    };
+    let (up, down, sign) = if p_port >= p_chamber { (p_port, p_chamber, 1.0) } else { (p_chamber, p_port, -1.0) };
     if up <= 0.0 || area <= 0.0 {
         return 0.0;
     }
@@ -120,11 +116,7 @@ impl Orifice {
     pub fn mass_flow_into_chamber(&self, p_port: f64, p_chamber: f64) -> f64 {
         let p_port = p_port.max(0.0);
         let p_chamber = p_chamber.max(0.0);
-        let (up, down, sign) = if p_port >= p_chamber {
-            (p_port, p_chamber, 1.0)
-        } else {
-            (p_chamber, p_port, -1.0)
-        };
+        let (up, down, sign) = if p_port >= p_chamber { (p_port, p_chamber, 1.0) } else { (p_chamber, p_port, -1.0) };
         if up <= 0.0 || self.gain <= 0.0 {
             return 0.0;
         }
