@@ -861,25 +861,43 @@ fn no_such_status(function: &str, kind: c_int) -> CallResult {
     )))
 }
 
+/// A status query: `reports` is the one kind this function answers (if any) and how; every
+/// other kind is "not available" (fmi2Discard), as synchronous stepping has nothing pending.
+unsafe fn status_query<M: FmuModel, T>(
+    component: fmi2Component,
+    function: Function,
+    kind: c_int,
+    value: *mut T,
+    reports: Option<(c_int, fn(&Instance<M>) -> T)>,
+) -> fmi2Status {
+    with_instance::<M>(component, function, |inst| match reports {
+        Some((reported, answer)) if kind == reported => {
+            if value.is_null() {
+                return refused("value pointer is NULL");
+            }
+            *value = answer(inst);
+            Ok(fmi2Status::fmi2OK)
+        }
+        _ => no_such_status(function.name(), kind),
+    })
+}
+
 /// # Safety
 /// `value` must be a valid pointer.
-pub unsafe fn get_status<M: FmuModel>(component: fmi2Component, kind: c_int, _value: *mut c_int) -> fmi2Status {
-    with_instance::<M>(component, Function::GetStatus, |_| no_such_status("fmi2GetStatus", kind))
+pub unsafe fn get_status<M: FmuModel>(component: fmi2Component, kind: c_int, value: *mut c_int) -> fmi2Status {
+    status_query::<M, c_int>(component, Function::GetStatus, kind, value, None)
 }
 
 /// # Safety
 /// `value` must be a valid pointer.
 pub unsafe fn get_real_status<M: FmuModel>(component: fmi2Component, kind: c_int, value: *mut fmi2Real) -> fmi2Status {
-    with_instance::<M>(component, Function::GetRealStatus, |inst| {
-        if kind != fmi2LastSuccessfulTime {
-            return no_such_status("fmi2GetRealStatus", kind);
-        }
-        if value.is_null() {
-            return refused("value pointer is NULL");
-        }
-        *value = inst.time;
-        Ok(fmi2Status::fmi2OK)
-    })
+    status_query::<M, fmi2Real>(
+        component,
+        Function::GetRealStatus,
+        kind,
+        value,
+        Some((fmi2LastSuccessfulTime, |i| i.time)),
+    )
 }
 
 /// # Safety
@@ -887,9 +905,9 @@ pub unsafe fn get_real_status<M: FmuModel>(component: fmi2Component, kind: c_int
 pub unsafe fn get_integer_status<M: FmuModel>(
     component: fmi2Component,
     kind: c_int,
-    _value: *mut fmi2Integer,
+    value: *mut fmi2Integer,
 ) -> fmi2Status {
-    with_instance::<M>(component, Function::GetIntegerStatus, |_| no_such_status("fmi2GetIntegerStatus", kind))
+    status_query::<M, fmi2Integer>(component, Function::GetIntegerStatus, kind, value, None)
 }
 
 /// # Safety
@@ -899,17 +917,14 @@ pub unsafe fn get_boolean_status<M: FmuModel>(
     kind: c_int,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    with_instance::<M>(component, Function::GetBooleanStatus, |_| {
-        if kind != fmi2Terminated {
-            return no_such_status("fmi2GetBooleanStatus", kind);
-        }
-        if value.is_null() {
-            return refused("value pointer is NULL");
-        }
-        // The models never ask the master to end the simulation.
-        *value = fmi2False;
-        Ok(fmi2Status::fmi2OK)
-    })
+    // The models never ask the master to end the simulation.
+    status_query::<M, fmi2Boolean>(
+        component,
+        Function::GetBooleanStatus,
+        kind,
+        value,
+        Some((fmi2Terminated, |_| fmi2False)),
+    )
 }
 
 /// # Safety
@@ -917,9 +932,9 @@ pub unsafe fn get_boolean_status<M: FmuModel>(
 pub unsafe fn get_string_status<M: FmuModel>(
     component: fmi2Component,
     kind: c_int,
-    _value: *mut fmi2String,
+    value: *mut fmi2String,
 ) -> fmi2Status {
-    with_instance::<M>(component, Function::GetStringStatus, |_| no_such_status("fmi2GetStringStatus", kind))
+    status_query::<M, fmi2String>(component, Function::GetStringStatus, kind, value, None)
 }
 
 /// The instance's current state, for tests of the state machine.
