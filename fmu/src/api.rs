@@ -335,6 +335,23 @@ impl<M: FmuModel> Instance<M> {
         self.outputs_fresh = snapshot.outputs_fresh;
     }
 
+    /// Puts `snapshot` into `*state`: a non-NULL state of ours is updated in place (FMI 2.0
+    /// section 2.1.8), anything else gets a new state owned by this instance.
+    ///
+    /// # Safety
+    /// `state` must be a valid pointer to an `fmi2FMUstate` slot.
+    unsafe fn store(&mut self, state: *mut fmi2FMUstate, snapshot: Snapshot<M>) {
+        if self.owns(*state) {
+            let stored = &mut *(*state as *mut StoredState<M>);
+            stored.snapshot = snapshot;
+            stored.serialized = None;
+        } else {
+            let stored = Box::into_raw(Box::new(StoredState { snapshot, serialized: None }));
+            self.stored_states.push(stored);
+            *state = stored as fmi2FMUstate;
+        }
+    }
+
     fn owns(&self, state: fmi2FMUstate) -> bool {
         !state.is_null() && self.stored_states.contains(&(state as *mut StoredState<M>))
     }
@@ -641,16 +658,7 @@ pub unsafe fn get_fmu_state<M: FmuModel>(component: fmi2Component, state: *mut f
             return refused("FMUstate pointer is NULL");
         }
         let snapshot = inst.snapshot();
-        if inst.owns(*state) {
-            // A non-NULL state of ours is updated in place (FMI 2.0 section 2.1.8).
-            let stored = &mut *(*state as *mut StoredState<M>);
-            stored.snapshot = snapshot;
-            stored.serialized = None;
-        } else {
-            let stored = Box::into_raw(Box::new(StoredState { snapshot, serialized: None }));
-            inst.stored_states.push(stored);
-            *state = stored as fmi2FMUstate;
-        }
+        inst.store(state, snapshot);
         Ok(fmi2Status::fmi2OK)
     })
 }
@@ -756,15 +764,7 @@ pub unsafe fn deserialize_fmu_state<M: FmuModel>(
         if snapshot.values.len() != inst.values.len() {
             return refused("serialized FMU state does not match this FMU's variable table");
         }
-        if inst.owns(*state) {
-            let stored = &mut *(*state as *mut StoredState<M>);
-            stored.snapshot = snapshot;
-            stored.serialized = None;
-        } else {
-            let stored = Box::into_raw(Box::new(StoredState { snapshot, serialized: None }));
-            inst.stored_states.push(stored);
-            *state = stored as fmi2FMUstate;
-        }
+        inst.store(state, snapshot);
         Ok(fmi2Status::fmi2OK)
     })
 }

@@ -1,6 +1,8 @@
 //! Plant-level tests of the physics model (no FMI): mass balance, call splitting,
 //! the open-loop strokes of Tables 3.2-3.4, stick/slip, end stops and the delay line.
 
+mod common;
+use common::reversal_and_hold;
 use plant_fmu::model::params::BAR;
 use plant_fmu::model::{Plant, PlantOutputs, PlantParams};
 
@@ -105,24 +107,7 @@ fn result_does_not_depend_on_call_splitting() {
 #[test]
 fn splitting_with_reversal_and_hold() {
     // Commands at fixed times (motion, reversal, hold), sampled at 1 ms and 0.1 ms.
-    let run = |dt: f64| {
-        let mut plant = Plant::new(PlantParams::default(), 0.0).unwrap();
-        let mut out = Vec::new();
-        let n = (1.2 / dt).round() as usize;
-        for i in 0..n {
-            let t = i as f64 * dt;
-            if (0.4 - 1e-12..0.8 - 1e-12).contains(&t) {
-                plant.command_valves(true, false);
-            } else if t >= 0.8 - 1e-12 {
-                plant.command_valves(false, false);
-            } else {
-                plant.command_valves(false, true);
-            }
-            plant.advance_to((i + 1) as f64 * dt).unwrap();
-            out.push(plant.outputs());
-        }
-        (plant, out)
-    };
+    let run = |dt: f64| reversal_and_hold(PlantParams::default(), dt);
     let (pc, coarse) = run(1e-3);
     let (pf, fine) = run(1e-4);
     for (i, c) in coarse.iter().enumerate() {
