@@ -42,9 +42,16 @@ impl Values {
         self.slots.get(vr as usize)
     }
 
+    /// Numbers are written into the slot's payload: replacing the whole enum costs a
+    /// 32-byte copy (and a drop check) per value on the path of every fmi2Set* call.
+    #[inline]
     pub(crate) fn put(&mut self, vr: u32, value: Value) {
-        if let Some(slot) = self.slots.get_mut(vr as usize) {
-            *slot = value;
+        match (self.slots.get_mut(vr as usize), value) {
+            (Some(Value::Real(slot)), Value::Real(x)) => *slot = x,
+            (Some(Value::Integer(slot)), Value::Integer(i)) => *slot = i,
+            (Some(Value::Boolean(slot)), Value::Boolean(b)) => *slot = b,
+            (Some(slot), value) => *slot = value,
+            (None, _) => {}
         }
     }
 

@@ -322,14 +322,17 @@ pub fn dp_step<S: HybridSystem<N>, const N: usize>(
     rk_step::<DormandPrince54, S, N>(sys, t, y, k1, h, t_end)
 }
 
-fn error_norm<const N: usize>(y0: &[f64; N], y1: &[f64; N], err: &[f64; N], scale: &[f64; N], tol: f64) -> f64 {
+/// Mean square of the scaled error, the square of the RMS norm the step control uses:
+/// the square root is taken only where its value matters (see [`advance`]), which keeps it
+/// off the common path of an accepted step that may grow.
+fn error_mean_square<const N: usize>(y0: &[f64; N], y1: &[f64; N], err: &[f64; N], scale: &[f64; N], tol: f64) -> f64 {
     let mut sum = 0.0;
     for i in 0..N {
         let sc = tol * (scale[i] + y0[i].abs().max(y1[i].abs()));
         let r = err[i] / sc;
         sum += r * r;
     }
-    (sum / N as f64).sqrt()
+    sum / N as f64
 }
 
 fn all_finite<const N: usize>(y: &[f64; N]) -> bool {
@@ -357,13 +360,15 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
         return fail("state is not finite".into(), *t);
     }
     let mut stats = Stats::default();
-    let spans = ((t_end - *t) / settings.max_step).ceil().min(1e12) as u64;
+    // Truncation + 1 rather than ceil: a bound, and ceil is a libm call on baseline x86-64.
+    let spans = ((t_end - *t) / settings.max_step).min(1e12) as u64 + 1;
     let budget = BASE_ITERATION_BUDGET.saturating_add(spans.saturating_mul(ITERATIONS_PER_MAX_STEP));
     let mut iterations: u64 = 0;
     let mut h_prop = if memory.step.is_finite() && memory.step > 0.0 { memory.step } else { INITIAL_STEP };
     let scale = sys.error_scale();
-    // The last derivative evaluated (at a step start or, FSAL, at a step end).
-    let mut last = memory.last_stage;
+    // The last derivative evaluated (at a step start or, FSAL, at a step end), kept in
+    // place: a Stage is 15 words, and copying it in and out shows in the cost of a call.
+    let last = &mut memory.last_stage;
 
     loop {
         let merge = MERGE_TOLERANCE * t.abs().max(1.0);
@@ -388,7 +393,6 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
         iterations += 1;
         if iterations > budget {
             memory.step = h_prop;
-            memory.last_stage = last;
             return fail(format!("iteration budget of {} exhausted", budget), *t);
         }
         if stale {
@@ -398,11 +402,11 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
         // First stage: reused if it was evaluated at exactly this state (the last stage of
         // the previous accepted step, or the first stage of a rejected attempt).
         let key = sys.rhs_key();
-        let k1 = match (&last, key) {
+        let k1 = match (&*last, key) {
             (Some(st), Some(k)) if st.matches(*t, y, k) => st.dy,
             _ => {
                 let dy = sys.rhs(*t, y);
-                last = key.map(|key| Stage { t: *t, y: *y, key, dy });
+                *last = key.map(|key| Stage { t: *t, y: *y, key, dy });
                 dy
             }
         };
@@ -415,17 +419,26 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
         let (h, clipped) = if *t + h_max >= t_bp - merge { (t_bp - *t, true) } else { (h_max, false) };
         let t_new = if clipped { t_bp } else { *t + h };
         let (y_new, err, k_end) = rk_step::<M, S, N>(sys, *t, y, &k1, h, t_new);
-        let norm = if all_finite(&y_new) && all_finite(&err) {
-            error_norm(y, &y_new, &err, &scale, settings.tolerance)
+        let mean_square = if all_finite(&y_new) && all_finite(&err) {
+            error_mean_square(y, &y_new, &err, &scale, settings.tolerance)
         } else {
             f64::INFINITY
         };
+        // The RMS error norm, sqrt(mean_square); accepted when it is <= 1. The root is
+        // skipped where the comparison cannot depend on it (mean_square <= 1 gives a root
+        // <= 1), so the decisions are exactly those taken on the root itself.
+        let norm = || mean_square.sqrt();
 
-        if norm <= 1.0 {
+        if mean_square <= 1.0 || norm() <= 1.0 {
             stats.accepted += 1;
             // Below GROW_LIMIT_NORM the clamp gives 5 anyway; skip the powf (same result).
-            let grow =
-                if norm < M::GROW_LIMIT_NORM { 5.0 } else { (0.9 * norm.powf(-M::ERROR_EXPONENT)).clamp(0.2, 5.0) };
+            // The limit sits below the exact bound with margin, so comparing the square with
+            // its square gives the same growth.
+            let grow = if mean_square < M::GROW_LIMIT_NORM * M::GROW_LIMIT_NORM {
+                5.0
+            } else {
+                (0.9 * norm().powf(-M::ERROR_EXPONENT)).clamp(0.2, 5.0)
+            };
             let h_next = (h * grow).min(settings.max_step);
             // A step shortened to land on a breakpoint says little about the step size the
             // solution allows; keep the previous proposal unless the error asks for less.
@@ -441,7 +454,7 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
             // the next first stage unless the projection, an event or a discrete change
             // alters the state or mode (then it no longer matches and is not used).
             if let Some(key) = key {
-                last = Some(Stage { t: t_new, y: y_new, key, dy: k_end });
+                *last = Some(Stage { t: t_new, y: y_new, key, dy: k_end });
             }
             let mut y_new = y_new;
             sys.project(&mut y_new);
@@ -459,23 +472,21 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
             }
             if !all_finite(y) {
                 memory.step = h_prop;
-                memory.last_stage = last;
-                return fail("state became non-finite".into(), *t);
+                    return fail("state became non-finite".into(), *t);
             }
         } else {
             stats.rejected += 1;
+            let norm = norm();
             let shrink = if norm.is_finite() { (0.9 * norm.powf(-M::ERROR_EXPONENT)).clamp(0.1, 0.9) } else { 0.25 };
             h_prop = h * shrink;
             let h_min = 1e-14 * t.abs().max(1.0);
             if h_prop < h_min {
                 memory.step = INITIAL_STEP;
-                memory.last_stage = last;
-                return fail(format!("step size collapsed below {} s (error norm {})", h_min, norm), *t);
+                    return fail(format!("step size collapsed below {} s (error norm {})", h_min, norm), *t);
             }
         }
     }
     memory.step = h_prop;
-    memory.last_stage = last;
     Ok(stats)
 }
 

@@ -156,7 +156,9 @@ impl Core {
         }
     }
 
-    #[inline]
+    /// Inlined into every stage: returned through memory, the 11 fields cost a
+    /// store-forwarding stall per stage that is larger than the call itself.
+    #[inline(always)]
     fn evaluate(&self, t: f64, y: &[f64; N_STATES]) -> Eval {
         let p = &self.params;
         let supply_p = self.supply_pressure(t);
@@ -207,6 +209,7 @@ impl Core {
 }
 
 impl HybridSystem<N_STATES> for Core {
+    #[inline(always)]
     fn rhs(&self, t: f64, y: &[f64; N_STATES]) -> [f64; N_STATES] {
         self.evaluate(t, y).deriv
     }
@@ -407,7 +410,8 @@ impl Plant {
     }
 
     /// Integrate from `self.time()` to `t_end` (t_end >= time; equal is a no-op). On error
-    /// the plant is left unchanged.
+    /// the plant is left unchanged, except that the integrator's derivative cache is
+    /// emptied (it only saves evaluations: the results do not depend on it).
     pub fn advance_to(&mut self, t_end: f64) -> Result<(), IntegrationError> {
         self.advance_with_stats(t_end).map(|_| ())
     }
@@ -419,15 +423,18 @@ impl Plant {
         }
         // Integrate in place; on error the discrete state advance() may change (mode,
         // friction latch, consumed valve changes) is restored.
-        let backup = (self.core.motion, self.core.friction, self.core.valves.mark());
-        let (mut t, mut y, mut memory) = (self.time, self.state, self.solver);
+        let backup = (self.core.motion, self.core.friction, self.core.valves.mark(), self.solver.step);
+        // The solver memory is updated in place (copying it costs more than the rest of
+        // the bookkeeping); on error its step proposal is restored and its cache dropped.
+        let (mut t, mut y) = (self.time, self.state);
+        let memory = &mut self.solver;
         let settings = self.core.settings();
         let result = match self.core.params.method {
             params::METHOD_BOGACKI_SHAMPINE => integrator::advance::<integrator::BogackiShampine32, _, N_STATES>(
                 &mut self.core,
                 &mut t,
                 &mut y,
-                &mut memory,
+                memory,
                 &settings,
                 t_end,
             ),
@@ -436,7 +443,7 @@ impl Plant {
                 &mut self.core,
                 &mut t,
                 &mut y,
-                &mut memory,
+                memory,
                 &settings,
                 t_end,
             ),
@@ -445,12 +452,13 @@ impl Plant {
             Ok(stats) => {
                 self.time = t;
                 self.state = y;
-                self.solver = memory;
                 Ok(stats)
             }
             Err(e) => {
                 (self.core.motion, self.core.friction) = (backup.0, backup.1);
                 self.core.valves.rewind(backup.2);
+                self.solver.step = backup.3;
+                self.solver.last_stage = None;
                 Err(e)
             }
         }

@@ -90,7 +90,8 @@ pub fn mass_flow_into_chamber(p_port: f64, p_chamber: f64, area: f64, gas: &Orif
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Orifice {
     b: f64,
-    one_minus_b: f64,
+    /// 1 / (1 - b), so the flow's dependency chain has no division.
+    inv_one_minus_b: f64,
     r_lam: f64,
     /// f(1 - band) / band: the laminar line is f = slope (1 - r).
     laminar_slope: f64,
@@ -105,7 +106,7 @@ impl Orifice {
         let r_lam = 1.0 - band;
         let s = (r_lam - b) / (1.0 - b);
         let gain = if area > 0.0 { flow_constant(gas.gas_constant) / gas.temperature.sqrt() * area } else { 0.0 };
-        Orifice { b, one_minus_b: 1.0 - b, r_lam, laminar_slope: (1.0 - s * s).max(0.0).sqrt() / band, gain }
+        Orifice { b, inv_one_minus_b: 1.0 / (1.0 - b), r_lam, laminar_slope: (1.0 - s * s).max(0.0).sqrt() / band, gain }
     }
 
     /// As [`mass_flow_into_chamber`] (equal to rounding): f(r) p_up is evaluated as
@@ -124,7 +125,7 @@ impl Orifice {
         let f_up = if down <= self.b * up {
             up
         } else if down < self.r_lam * up {
-            let q = (down - self.b * up) * (1.0 / self.one_minus_b);
+            let q = (down - self.b * up) * self.inv_one_minus_b;
             (up * up - q * q).max(0.0).sqrt()
         } else {
             self.laminar_slope * (up - down)
