@@ -9,6 +9,14 @@ libcosim, stepping only
     libcosim's fixed-step algorithm, the FMUs connected as scripts/cosim does (Jacobi,
     sensor feedback), no observer: ``execution.step(1)`` (which initialises) untimed,
     then the remaining 2999 steps timed in one ``execution.step(2999)`` call.
+libcosim, stepping only, pinned to one core
+    the same, in a child process restricted to one CPU: libcosim still starts its worker
+    thread (it sizes the pool from the CPUs online), but hand-offs stay on one core.
+libcosim, stepping only, no worker threads
+    the same child, with ``affinity-nprocs`` preloaded (LD_PRELOAD), so that libcosim sizes
+    its pool from the one CPU the child may use: zero worker threads, each slave steps in
+    the calling thread. The child checks that creating an execution started no thread.
+    libcosim's C++ API takes this thread count directly; libcosimc/libcosimpy do not.
 libcosim, cosim master
     ``cosim.master_libcosim.run_closed_loop`` (scripts/cosim): the same system, but
     stepping one step per Python call and reading every output through an observer.
@@ -93,6 +101,36 @@ def libcosim_lean(scn, plant_info, ctrl_info, observe=False):
         x = observer.last_real_values(ip, [plant_info.var("piston.x").vr])[0]
     del observer, execution
     return wall, cpu, x
+
+
+def libcosim_worker_threads() -> int:
+    """Threads an execution starts (its fixed-step algorithm's worker pool)."""
+    from libcosimpy.CosimExecution import CosimExecution
+
+    before = len(os.listdir("/proc/self/task"))
+    execution = CosimExecution.from_step_size(step_size=H_NS)
+    started = len(os.listdir("/proc/self/task")) - before
+    del execution
+    return started
+
+
+def affinity_shim() -> Path:
+    """The affinity-nprocs preload library (built on demand)."""
+    import subprocess
+
+    lib = REPO / "target" / "release" / "libaffinity_nprocs.so"
+    subprocess.run(["cargo", "build", "--release", "--locked", "-p", "affinity-nprocs"], cwd=REPO, check=True,
+                   capture_output=True)
+    return lib
+
+
+def libcosim_child(env: dict | None, repeats: int) -> dict:
+    """libcosim stepping only, timed in a child process pinned to one CPU."""
+    import subprocess
+
+    out = subprocess.run([sys.executable, __file__, "--libcosim-only", "--pin", "--repeats", str(repeats)],
+                         capture_output=True, text=True, check=True, env=env).stdout
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def libcosim_master(scn):
@@ -268,23 +306,29 @@ def main() -> None:
         ]
     results = {}
     if args.libcosim_only:
+        workers = libcosim_worker_threads()
+        _, _, x = libcosim_lean(scn, plant_info, ctrl_info, observe=True)
         wall, cpu, lo, hi, _ = _timed(lambda: libcosim_lean(scn, plant_info, ctrl_info), args.repeats)
-        print(json.dumps({"wall": wall, "cpu": cpu, "lo": lo, "hi": hi}))
+        print(json.dumps({"wall": wall, "cpu": cpu, "lo": lo, "hi": hi, "workers": workers, "x": x}))
         return
-    pinned = None
+    children = []
     if hasattr(os, "sched_setaffinity"):
-        import subprocess
-
-        out = subprocess.run([sys.executable, __file__, "--libcosim-only", "--pin", "--repeats", str(args.repeats)],
-                             capture_output=True, text=True, check=True).stdout
-        pinned = json.loads(out.strip().splitlines()[-1])
+        pinned = libcosim_child(None, args.repeats)
+        children.append((f"libcosim, stepping only, pinned to one core ({pinned['workers']} worker thread)", pinned))
+        env = dict(os.environ, LD_PRELOAD=str(affinity_shim()))
+        inline = libcosim_child(env, args.repeats)
+        if inline["workers"] != 0:
+            sys.exit(f"affinity-nprocs did not take effect: libcosim started {inline['workers']} worker threads")
+        if not pinned["x"] == inline["x"] == x:
+            sys.exit(f"final piston.x differs between thread configurations: {x}, {pinned['x']}, {inline['x']}")
+        print("check: the same final piston.x, bit for bit, with and without libcosim's worker threads")
+        children.append(("libcosim, stepping only, no worker threads", inline))
     print()
     print("| run | wall ms (median) | min-max ms | CPU ms | us per step | x real time (wall) |")
     print("|---|---:|---:|---:|---:|---:|")
     measured = [(name, _timed(fn, args.repeats), steps) for name, fn, steps in rows]
-    if pinned is not None:
-        measured.insert(1, ("libcosim, stepping only, pinned to one core",
-                            (pinned["wall"], pinned["cpu"], pinned["lo"], pinned["hi"], None), N_STEPS - 1))
+    for k, (name, child) in enumerate(children):
+        measured.insert(1 + k, (name, (child["wall"], child["cpu"], child["lo"], child["hi"], None), N_STEPS - 1))
     for name, (wall, cpu, lo, hi, _), steps in measured:
         sim = steps * H
         results[name] = wall / steps
@@ -306,9 +350,8 @@ def main() -> None:
               f"= {inside * 1e6:.2f} us/step inside the FMUs: {inside / lean:.0%} of the fmpy lean loop, "
               f"{1 - inside / lean:.0%} master overhead (Python + fmpy/ctypes marshalling).")
         print(f"raw ctypes loop: {inside / raw_c:.0%} inside the FMUs, {1 - inside / raw_c:.0%} Python + ctypes.")
-        for name in ("libcosim, stepping only", "libcosim, stepping only, pinned to one core"):
-            lc = results.get(name)
-            if lc:
+        for name, lc in results.items():
+            if name.startswith("libcosim, stepping only"):
                 print(f"{name}: {lc * 1e6:.2f} us/step, {inside / lc:.0%} inside the FMUs, "
                       f"{1 - inside / lc:.0%} libcosim overhead.")
         if "fmpy, cosim master" in results:
