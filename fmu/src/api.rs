@@ -861,6 +861,9 @@ fn no_such_status(function: &str, kind: c_int) -> CallResult {
     )))
 }
 
+/// The one status kind a query function answers, and how it reads the answer.
+type StatusAnswer<M, T> = (c_int, fn(&Instance<M>) -> T);
+
 /// A status query: `reports` is the one kind this function answers (if any) and how; every
 /// other kind is "not available" (fmi2Discard), as synchronous stepping has nothing pending.
 unsafe fn status_query<M: FmuModel, T>(
@@ -868,7 +871,7 @@ unsafe fn status_query<M: FmuModel, T>(
     function: Function,
     kind: c_int,
     value: *mut T,
-    reports: Option<(c_int, fn(&Instance<M>) -> T)>,
+    reports: Option<StatusAnswer<M, T>>,
 ) -> fmi2Status {
     with_instance::<M>(component, function, |inst| match reports {
         Some((reported, answer)) if kind == reported => {

@@ -472,7 +472,7 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
             }
             if !all_finite(y) {
                 memory.step = h_prop;
-                    return fail("state became non-finite".into(), *t);
+                return fail("state became non-finite".into(), *t);
             }
         } else {
             stats.rejected += 1;
@@ -482,7 +482,7 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
             let h_min = 1e-14 * t.abs().max(1.0);
             if h_prop < h_min {
                 memory.step = INITIAL_STEP;
-                    return fail(format!("step size collapsed below {} s (error norm {})", h_min, norm), *t);
+                return fail(format!("step size collapsed below {} s (error norm {})", h_min, norm), *t);
             }
         }
     }

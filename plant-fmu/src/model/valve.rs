@@ -106,7 +106,13 @@ impl Orifice {
         let r_lam = 1.0 - band;
         let s = (r_lam - b) / (1.0 - b);
         let gain = if area > 0.0 { flow_constant(gas.gas_constant) / gas.temperature.sqrt() * area } else { 0.0 };
-        Orifice { b, inv_one_minus_b: 1.0 / (1.0 - b), r_lam, laminar_slope: (1.0 - s * s).max(0.0).sqrt() / band, gain }
+        Orifice {
+            b,
+            inv_one_minus_b: 1.0 / (1.0 - b),
+            r_lam,
+            laminar_slope: (1.0 - s * s).max(0.0).sqrt() / band,
+            gain,
+        }
     }
 
     /// As [`mass_flow_into_chamber`] (equal to rounding): f(r) p_up is evaluated as
