@@ -42,6 +42,7 @@ import os
 import statistics
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -161,7 +162,9 @@ class _Stub:
         return [False] * len(vr)
 
 
-def fmpy_lean(scn, plant_info, ctrl_info, stub=False):
+@contextmanager
+def _fmpy_pair(scn, plant_info, ctrl_info):
+    """Both FMUs loaded by fmpy, parameterised for `scn` and initialised; closed on exit."""
     from cosim.master_fmpy import Slave
 
     setup = build_setup(scn, plant_info, ctrl_info, "sensor")
@@ -173,6 +176,14 @@ def fmpy_lean(scn, plant_info, ctrl_info, stub=False):
             s.fmu.setupExperiment(startTime=0.0)
             s.fmu.enterInitializationMode()
             s.fmu.exitInitializationMode()
+        yield plant, ctrl
+    finally:
+        ctrl.close()
+        plant.close()
+
+
+def fmpy_lean(scn, plant_info, ctrl_info, stub=False):
+    with _fmpy_pair(scn, plant_info, ctrl_info) as (plant, ctrl):
         sensors = [plant_info.var(n).vr for n in ("sensor.x", "sensor.v", "sensor.p1", "sensor.p2")]
         ctrl_in = [ctrl_info.var(n).vr for n in ("piston.x", "piston.v", "chamber1.p", "chamber2.p")]
         valves_out = [ctrl_info.var(n).vr for n in ("valve1.toExhaust", "valve2.toExhaust")]
@@ -191,9 +202,6 @@ def fmpy_lean(scn, plant_info, ctrl_info, stub=False):
             cmd = c.getBoolean(valves_out)
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
         x = None if stub else plant.fmu.getReal([plant_info.var("piston.x").vr])[0]
-    finally:
-        ctrl.close()
-        plant.close()
     return wall, cpu, x
 
 
@@ -201,17 +209,8 @@ def ctypes_lean(scn, plant_info, ctrl_info):
     """The lean loop on the raw C functions of the two FMU libraries that fmpy loaded,
     with pre-built ctypes arrays: the least a Python master can cost per step."""
     from ctypes import c_double, c_int, c_uint, c_void_p
-    from cosim.master_fmpy import Slave
 
-    setup = build_setup(scn, plant_info, ctrl_info, "sensor")
-    plant, ctrl = Slave(plant_info, "plant"), Slave(ctrl_info, "controller")
-    try:
-        plant.io.set(setup.plant_params)
-        ctrl.io.set(setup.controller_params)
-        for s in (plant, ctrl):
-            s.fmu.setupExperiment(startTime=0.0)
-            s.fmu.enterInitializationMode()
-            s.fmu.exitInitializationMode()
+    with _fmpy_pair(scn, plant_info, ctrl_info) as (plant, ctrl):
 
         def raw(slave, name, args):
             f = getattr(slave.fmu.dll, name)
@@ -242,9 +241,6 @@ def ctypes_lean(scn, plant_info, ctrl_info):
             c_get_b(cc, valves_out, 2, cmd)
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
         x = plant.fmu.getReal([plant_info.var("piston.x").vr])[0]
-    finally:
-        ctrl.close()
-        plant.close()
     return wall, cpu, x
 
 
