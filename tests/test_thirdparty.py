@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from cosim import metrics
-from cosim.master_fmpy import run_closed_loop
+from cosim.master import run_closed_loop
 from cosim.scenarios import Scenario
 
 HERE = Path(__file__).parent

@@ -18,7 +18,7 @@ libcosim, stepping only, no worker threads
     the calling thread. The child checks that creating an execution started no thread.
     libcosim's C++ API takes this thread count directly; libcosimc/libcosimpy do not.
 libcosim, cosim master
-    ``cosim.master_libcosim.run_closed_loop`` (scripts/cosim): the same system, but
+    ``cosim.master.run_closed_loop`` on the libcosim master (scripts/cosim): the same system, but
     stepping one step per Python call and reading every output through an observer.
 fmpy, lean loop
     fmpy's FMU2Slave driven by the smallest Jacobi loop (set plant valves, plant doStep,
@@ -27,7 +27,7 @@ fmpy, lean loop, FMU calls stubbed
     the same loop with each FMU call replaced by a Python function that does nothing:
     what the master costs by itself (Python + call overhead without the ctypes calls).
 fmpy, cosim master
-    ``cosim.master_fmpy.run_closed_loop``: records all outputs of both FMUs each step.
+    ``cosim.master.run_closed_loop`` on the fmpy master: records all outputs of both FMUs each step.
 
 The FMU work per step comes from the Rust benches (cargo bench, target/criterion);
 when they have been run the script prints the share of the fmpy loop spent inside the
@@ -49,7 +49,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "scripts"))
 
 from cosim import paths  # noqa: E402
-from cosim.coupling import build_setup  # noqa: E402
+from cosim.coupling import ClosedLoop  # noqa: E402
 from cosim.fmu_model import FmuInfo  # noqa: E402
 from cosim.scenarios import get as get_scenario  # noqa: E402
 
@@ -70,25 +70,10 @@ def _timed(fn, repeats):
 
 # ---------------------------------------------------------------- libcosim
 def libcosim_lean(scn, plant_info, ctrl_info, observe=False):
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-    from cosim.master_libcosim import _set_initial
+    from cosim.master_libcosim import connected_execution
 
-    log_output_level(CosimLogLevel.WARNING)
-    setup = build_setup(scn, plant_info, ctrl_info, "sensor")
-    execution = CosimExecution.from_step_size(step_size=H_NS)
-    ip = execution.add_local_slave(CosimLocalSlave(fmu_path=str(plant_info.path), instance_name="plant"))
-    ic = execution.add_local_slave(CosimLocalSlave(fmu_path=str(ctrl_info.path), instance_name="controller"))
-    _set_initial(execution, ip, plant_info, setup.plant_params)
-    _set_initial(execution, ic, ctrl_info, setup.controller_params)
-    index = {"plant": ip, "controller": ic}
-    infos = {"plant": plant_info, "controller": ctrl_info}
-    for c in setup.connections:
-        sv, dv = infos[c.src].var(c.src_name), infos[c.dst].var(c.dst_name)
-        connect = {"Real": execution.connect_real_variables, "Boolean": execution.connect_boolean_variables}[sv.type]
-        assert connect(index[c.src], sv.vr, index[c.dst], dv.vr) == 0
+    execution, ip, _ = connected_execution(ClosedLoop.build(scn, plant_info, ctrl_info, step=H))
     observer = None
     if observe:
         observer = CosimObserver.create_last_value()
@@ -135,10 +120,10 @@ def libcosim_child(env: dict | None, repeats: int) -> dict:
 
 
 def libcosim_master(scn):
-    from cosim.master_libcosim import run_closed_loop
+    from cosim.master import run_closed_loop
 
     c0 = time.process_time()
-    res = run_closed_loop(scn, step=H)
+    res = run_closed_loop(scn, "libcosim", step=H)
     return res.meta["wall_time"], time.process_time() - c0, float(res.x[-1])
 
 
@@ -165,17 +150,15 @@ class _Stub:
 @contextmanager
 def _fmpy_pair(scn, plant_info, ctrl_info):
     """Both FMUs loaded by fmpy, parameterised for `scn` and initialised; closed on exit."""
-    from cosim.master_fmpy import Slave
+    from cosim.master_fmpy import FmpySlave
 
-    setup = build_setup(scn, plant_info, ctrl_info, "sensor")
-    plant, ctrl = Slave(plant_info, "plant"), Slave(ctrl_info, "controller")
+    setup = ClosedLoop.build(scn, plant_info, ctrl_info, step=H).setup
+    plant, ctrl = FmpySlave(plant_info, "plant"), FmpySlave(ctrl_info, "controller")
     try:
-        plant.io.set(setup.plant_params)
-        ctrl.io.set(setup.controller_params)
+        plant.setup(setup.plant_params)
+        ctrl.setup(setup.controller_params)
         for s in (plant, ctrl):
-            s.fmu.setupExperiment(startTime=0.0)
-            s.fmu.enterInitializationMode()
-            s.fmu.exitInitializationMode()
+            s.exit_initialization()
         yield plant, ctrl
     finally:
         ctrl.close()
@@ -245,10 +228,10 @@ def ctypes_lean(scn, plant_info, ctrl_info):
 
 
 def fmpy_master(scn):
-    from cosim.master_fmpy import run_closed_loop
+    from cosim.master import run_closed_loop
 
     c0 = time.process_time()
-    res = run_closed_loop(scn, step=H)
+    res = run_closed_loop(scn, "fmpy", step=H)
     return res.meta["wall_time"], time.process_time() - c0, float(res.x[-1])
 
 

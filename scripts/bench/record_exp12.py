@@ -31,7 +31,7 @@ CTRL_OUT = REPO / "controller-fmu" / "benches" / "data" / "exp12_inputs.txt"
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--master", default="fmpy", choices=runner.MASTERS)
+    ap.add_argument("--master", default="fmpy", choices=tuple(runner.MASTERS))
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args()
     paths.ensure_fmus()

@@ -5,8 +5,13 @@ this repository into ``dist/``; this package only drives them:
 
 * :mod:`cosim.scenarios`      - the thesis experiments/simulations as TOML data
 * :mod:`cosim.fmu_model`      - model-description lookup (names -> value references, types)
-* :mod:`cosim.master_fmpy`    - closed-loop master on fmpy's FMU2Slave (Jacobi coupling)
-* :mod:`cosim.master_libcosim`- the same closed loop on libcosimpy's fixed-step algorithm
+                                and the one per-type dispatch of FMU calls
+* :mod:`cosim.coupling`       - what is connected to what, the coupling order, the step
+* :mod:`cosim.master`         - the master protocol (init / step / read), the driver loop and
+                                the result builder
+* :mod:`cosim.master_fmpy`    - that protocol on fmpy's FMU2Slave (Jacobi or Gauss-Seidel,
+                                instances reset with fmi2Reset for the next run)
+* :mod:`cosim.master_libcosim`- the same on libcosimpy's fixed-step algorithm
 * :mod:`cosim.openloop`       - the plant alone with an open-loop valve schedule
 * :mod:`cosim.metrics`        - settle time, overshoot, final error, limit-cycle classification
 * :mod:`cosim.plot`, :mod:`cosim.report` - PNGs and docs/reproduction.md

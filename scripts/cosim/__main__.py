@@ -30,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("cases", nargs="*", help="scenario ids, e.g. EXP12 SIM16")
     ap.add_argument("--all", action="store_true", help="run every scenario")
     ap.add_argument("--list", action="store_true", help="list the scenarios and exit")
-    ap.add_argument("--master", choices=runner.MASTERS, default="fmpy",
+    ap.add_argument("--master", choices=tuple(runner.MASTERS), default="fmpy",
                     help="co-simulation master for closed-loop cases (open-loop cases use fmpy)")
     ap.add_argument("--step", type=float, default=None,
                     help="communication step, s (default: the scenario's, else 1e-3)")

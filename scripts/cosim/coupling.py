@@ -1,8 +1,8 @@
-"""What is connected to what, shared by both masters so they run the same system.
+"""What is connected to what, the same for every master so they all run the same system.
 
-Coupling order (both masters)
+Coupling order (every master)
 -----------------------------
-Both masters use libcosim's fixed-step (Jacobi) scheme, which the fmpy master reproduces
+Every master uses libcosim's fixed-step (Jacobi) scheme, which the fmpy master reproduces
 call for call:
 
 * Initialisation: start values are written in the *instantiated* state; both FMUs enter
@@ -43,9 +43,8 @@ used automatically for third-party plants without ``sensor.*``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
-
 from pathlib import Path
+from typing import Any
 
 from . import paths
 from .fmu_model import FmuInfo
@@ -191,28 +190,37 @@ def comm_time(k: int, h_ns: int) -> float:
 class ClosedLoop:
     """Everything a master needs before it loads the FMUs: models, wiring, step count."""
 
-    plant_path: Path
-    controller_path: Path
+    scenario: Scenario  # with the overrides applied
     plant: FmuInfo
     controller: FmuInfo
     setup: SystemSetup
+    feedback: str
     step: float
     h_ns: int
     n_steps: int
+
+    @classmethod
+    def build(cls, scn: Scenario, plant: FmuInfo, controller: FmuInfo, step: float | None = None,
+              feedback: str = "sensor", overrides: dict[str, Any] | None = None) -> "ClosedLoop":
+        """Applies overrides to ``scn``, wires the loop and fixes the step (no FMU is loaded)."""
+        if overrides:
+            po, co = split_overrides(overrides, plant, controller)
+            scn = scn.with_overrides(po, co)
+        setup = build_setup(scn, plant, controller, feedback)
+        h = step if step is not None else (scn.step or DEFAULT_STEP)
+        h_ns = step_ns(h)
+        return cls(scn, plant, controller, setup, feedback, h, h_ns, int(round(scn.duration * 1e9 / h_ns)))
+
+
+def load_pair(plant_path=None, controller_path=None) -> tuple[FmuInfo, FmuInfo]:
+    """Both model descriptions (default: the FMUs in dist/)."""
+    plant_path = Path(plant_path or paths.plant_fmu()).resolve()
+    controller_path = Path(controller_path or paths.controller_fmu()).resolve()
+    return FmuInfo.load(plant_path), FmuInfo.load(controller_path)
 
 
 def prepare_closed_loop(scn: Scenario, plant_path=None, controller_path=None, step: float | None = None,
                         feedback: str = "sensor", overrides: dict[str, Any] | None = None) -> ClosedLoop:
     """Reads both model descriptions, applies overrides, wires the loop and fixes the step."""
-    plant_path = Path(plant_path or paths.plant_fmu()).resolve()
-    controller_path = Path(controller_path or paths.controller_fmu()).resolve()
-    plant_info = FmuInfo.load(plant_path)
-    ctrl_info = FmuInfo.load(controller_path)
-    if overrides:
-        po, co = split_overrides(overrides, plant_info, ctrl_info)
-        scn = scn.with_overrides(po, co)
-    setup = build_setup(scn, plant_info, ctrl_info, feedback)
-    h = step if step is not None else (scn.step or DEFAULT_STEP)
-    h_ns = step_ns(h)
-    return ClosedLoop(plant_path, controller_path, plant_info, ctrl_info, setup, h, h_ns,
-                      int(round(scn.duration * 1e9 / h_ns)))
+    plant, controller = load_pair(plant_path, controller_path)
+    return ClosedLoop.build(scn, plant, controller, step, feedback, overrides)

@@ -2,20 +2,26 @@
 
 Variable names are read from the FMU's own modelDescription.xml at run time, so the
 scenario files and the masters never hard-code value references.
+
+Every master reaches the FMU through per-type functions (fmpy's ``getReal`` /
+``getBoolean``, libcosim's ``last_real_values`` / ``boolean_initial_value`` ...).
+:class:`TypedCalls` is the one place that picks the function for a variable's type;
+:func:`reader` and :func:`writer` batch a list of names into one call per type.
 """
 
 from __future__ import annotations
 
-import math
 import shutil
 import tempfile
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Sequence
 
 from fmpy import extract, read_model_description
 
-TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")
+# The FMI 2.0 get/set families; an Enumeration is read and written as an Integer.
+ACCESS_TYPES = ("Real", "Integer", "Boolean", "String")
 
 
 @dataclass(frozen=True)
@@ -24,20 +30,12 @@ class Var:
     vr: int
     type: str  # Real | Integer | Boolean | String | Enumeration
     causality: str
-    variability: str
-    initial: str | None
-    start: Any
-    unit: str | None
-    description: str | None
+    start: Any = None
 
     @property
-    def settable_before_init(self) -> bool:
-        """FMI 2.0 table: may be set in 'instantiated' state."""
-        if self.variability == "constant":
-            return False
-        return self.causality == "input" or (
-            self.causality == "parameter" or self.initial in ("exact", "approx")
-        )
+    def access_type(self) -> str:
+        """The FMI 2.0 get/set family of this variable."""
+        return "Integer" if self.type == "Enumeration" else self.type
 
     def coerce(self, value: Any) -> Any:
         """Convert a TOML / command-line value to this variable's Python type."""
@@ -90,23 +88,13 @@ class FmuInfo:
         md = read_model_description(str(path))
         info = cls(path=path, model_description=md)
         for v in md.modelVariables:
-            start = v.start
-            if start is not None:
+            var = Var(name=v.name, vr=int(v.valueReference), type=v.type, causality=v.causality)
+            if v.start is not None:
                 try:
-                    start = Var(v.name, 0, v.type, "", "", None, None, None, None).coerce(start)
-                except (ValueError, TypeError):
-                    pass
-            info.variables[v.name] = Var(
-                name=v.name,
-                vr=int(v.valueReference),
-                type=v.type,
-                causality=v.causality,
-                variability=v.variability,
-                initial=v.initial,
-                start=start,
-                unit=getattr(v, "unit", None) or (v.declaredType.unit if getattr(v, "declaredType", None) is not None else None),
-                description=v.description,
-            )
+                    var = Var(var.name, var.vr, var.type, var.causality, var.coerce(v.start))
+                except ValueError as e:
+                    raise ValueError(f"{path}: start value of {v.name}: {e}") from None
+            info.variables[v.name] = var
         return info
 
     # ------------------------------------------------------------------ queries
@@ -122,13 +110,6 @@ class FmuInfo:
     def model_name(self) -> str:
         return self.model_description.modelName
 
-    @property
-    def default_step(self) -> float | None:
-        de = self.model_description.defaultExperiment
-        if de is not None and de.stepSize is not None:
-            return float(de.stepSize)
-        return None
-
     def has(self, name: str) -> bool:
         return name in self.variables
 
@@ -138,17 +119,11 @@ class FmuInfo:
         except KeyError:
             raise KeyError(f"{self.model_name} has no variable {name!r}") from None
 
-    def by_causality(self, *causalities: str) -> list[Var]:
-        return [v for v in self.variables.values() if v.causality in causalities]
-
-    def parameters(self) -> list[Var]:
-        return self.by_causality("parameter")
-
     def outputs(self) -> list[Var]:
-        return self.by_causality("output")
+        return [v for v in self.variables.values() if v.causality == "output"]
 
     def inputs(self) -> list[Var]:
-        return self.by_causality("input")
+        return [v for v in self.variables.values() if v.causality == "input"]
 
     # ------------------------------------------------------------------ files
     def unzipdir(self) -> str:
@@ -162,90 +137,77 @@ class FmuInfo:
             self._unzipdir = None
 
 
-class TypedAccess:
-    """Grouped, pre-sorted getters/setters on an fmpy FMU2Slave.
+# ---------------------------------------------------------------------- typed access
+class TypedCalls:
+    """One function per FMI 2.0 access type, found on ``api`` by a name template.
 
-    ``getter(names)`` returns a callable that reads all named variables with one FMI call per
-    type and returns a tuple of Python values in the order of ``names``.
+    ``TypedCalls(fmu, "get{Type}")`` gives ``fmu.getReal``, ``fmu.getBoolean`` ...;
+    ``TypedCalls(observer, "last_{type}_values", index)`` gives
+    ``observer.last_real_values`` ... with ``index`` bound as the first argument.
     """
 
-    def __init__(self, fmu, info: FmuInfo):
-        self.fmu = fmu
-        self.info = info
+    def __init__(self, api: Any, template: str, *bound: Any):
+        self._api, self._template, self._bound = api, template, bound
+        self._calls: dict[str, Callable] = {}
 
-    def _group(self, names: Iterable[str]):
-        groups: dict[str, list[tuple[int, int]]] = {}
-        for i, n in enumerate(names):
-            v = self.info.var(n)
-            t = "Integer" if v.type == "Enumeration" else v.type
-            groups.setdefault(t, []).append((i, v.vr))
-        return groups
-
-    def getter(self, names: list[str]):
-        groups = self._group(names)
-        n = len(names)
-        fns = {
-            "Real": self.fmu.getReal,
-            "Integer": self.fmu.getInteger,
-            "Boolean": self.fmu.getBoolean,
-            "String": self.fmu.getString,
-        }
-        plan = [(fns[t], [i for i, _ in items], [vr for _, vr in items], t) for t, items in groups.items()]
-
-        def get() -> list:
-            out = [None] * n
-            for fn, idx, vrs, t in plan:
-                vals = fn(vrs)
-                if t == "Boolean":
-                    for i, val in zip(idx, vals):
-                        out[i] = bool(val)
-                else:
-                    for i, val in zip(idx, vals):
-                        out[i] = val
-            return out
-
-        return get
-
-    def setter(self, names: list[str]):
-        """Return ``set(values)`` writing ``values`` (ordered like ``names``) with one call per type."""
-        groups = self._group(names)
-        fns = {
-            "Real": self.fmu.setReal,
-            "Integer": self.fmu.setInteger,
-            "Boolean": self.fmu.setBoolean,
-            "String": self.fmu.setString,
-        }
-        plan = [(fns[t], [i for i, _ in items], [vr for _, vr in items], t) for t, items in groups.items()]
-
-        def set_(values) -> None:
-            for fn, idx, vrs, t in plan:
-                if t == "Boolean":
-                    fn(vrs, [1 if values[i] else 0 for i in idx])
-                else:
-                    fn(vrs, [values[i] for i in idx])
-
-        return set_
-
-    def set(self, values: dict[str, Any]) -> None:
-        if not values:
-            return
-        by_type: dict[str, tuple[list[int], list[Any]]] = {}
-        for name, value in values.items():
-            v = self.info.var(name)
-            t = "Integer" if v.type == "Enumeration" else v.type
-            vrs, vals = by_type.setdefault(t, ([], []))
-            vrs.append(v.vr)
-            vals.append(v.coerce(value))
-        for t, (vrs, vals) in by_type.items():
-            if t == "Real":
-                self.fmu.setReal(vrs, vals)
-            elif t == "Integer":
-                self.fmu.setInteger(vrs, vals)
-            elif t == "Boolean":
-                self.fmu.setBoolean(vrs, [1 if b else 0 for b in vals])
-            else:
-                self.fmu.setString(vrs, vals)
+    def __getitem__(self, access_type: str) -> Callable:
+        call = self._calls.get(access_type)
+        if call is None:
+            if access_type not in ACCESS_TYPES:
+                raise TypeError(f"no FMI 2.0 access type {access_type!r}")
+            name = self._template.format(Type=access_type, type=access_type.lower())
+            call = getattr(self._api, name)
+            if self._bound:
+                call = partial(call, *self._bound)
+            self._calls[access_type] = call
+        return call
 
 
-def is_finite_number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+def _batches(info: FmuInfo, names: Sequence[str]) -> list[tuple[str, list[int], list[int]]]:
+    """(access type, positions in ``names``, value references), one entry per type."""
+    groups: dict[str, tuple[list[int], list[int]]] = {}
+    for i, name in enumerate(names):
+        v = info.var(name)
+        positions, vrs = groups.setdefault(v.access_type, ([], []))
+        positions.append(i)
+        vrs.append(v.vr)
+    return [(t, positions, vrs) for t, (positions, vrs) in groups.items()]
+
+
+def reader(info: FmuInfo, names: Sequence[str], calls: TypedCalls) -> Callable[[], list]:
+    """``read()`` -> the values of ``names`` in that order, one ``calls[type](vrs)`` per type.
+
+    Booleans come back as Python ``bool`` whatever integer the API returns.
+    """
+    plan = [(calls[t], positions, vrs, t == "Boolean") for t, positions, vrs in _batches(info, names)]
+    n = len(names)
+
+    def read() -> list:
+        out: list[Any] = [None] * n
+        for call, positions, vrs, is_bool in plan:
+            values = call(vrs)
+            if is_bool:
+                values = [bool(v) for v in values]
+            for i, value in zip(positions, values):
+                out[i] = value
+        return out
+
+    return read
+
+
+def writer(info: FmuInfo, names: Sequence[str], calls: TypedCalls) -> Callable[[Sequence], None]:
+    """``write(values)`` with values ordered like ``names``, one ``calls[type](vrs, values)`` per type."""
+    plan = [(calls[t], positions, vrs) for t, positions, vrs in _batches(info, names)]
+
+    def write(values: Sequence) -> None:
+        for call, positions, vrs in plan:
+            call(vrs, [values[i] for i in positions])
+
+    return write
+
+
+def write_values(info: FmuInfo, values: dict[str, Any], calls: TypedCalls) -> None:
+    """Write a name -> value mapping, each value coerced to its variable's type."""
+    if values:
+        names = list(values)
+        writer(info, names, calls)([info.var(n).coerce(values[n]) for n in names])

@@ -1,19 +1,23 @@
-"""Closed-loop co-simulation master on fmpy's low-level FMU2Slave.
+"""The closed-loop master on fmpy's low-level FMU2Slave (protocol of :mod:`cosim.master`).
 
 The coupling order mirrors libcosim's fixed-step algorithm exactly (see
 :mod:`cosim.coupling` for the order and the one-step delay it adds), so this master and
-:mod:`cosim.master_libcosim` run the same discrete system.
+:mod:`cosim.master_libcosim` run the same discrete system. It also runs the Gauss-Seidel
+order (controller first), which libcosim cannot.
+
+The instances live as long as the master: a second ``init`` with the same FMU files resets
+them with ``fmi2Reset`` instead of loading the FMUs again, so a sweep pays the extraction
+and ``fmi2Instantiate`` once per worker.
 """
 
 from __future__ import annotations
 
 import sys
-import time as _time
 from ctypes import byref, c_void_p
-from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from fmpy import calloc, free
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -21,43 +25,44 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+from fmpy.logging import addLoggerProxy
 
-from .coupling import COUPLINGS, SystemSetup, comm_time, prepare_closed_loop
-from .fmu_model import FmuInfo, TypedAccess
-from .results import CONTROLLER_PREFIX, Recorder, Result
-from .scenarios import Scenario
+from .coupling import COUPLINGS, ClosedLoop, comm_time
+from .fmu_model import FmuInfo, TypedCalls, reader, write_values, writer
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+ERROR = 3
 # fmpy's native logger proxy (which formats the variadic message in C) keeps ONE global
 # Python logger: the last callbacks struct passed to addLoggerProxy receives the messages of
 # every instance. So all callbacks structs share one dispatcher, and each struct gets its own
 # componentEnvironment, which the FMU hands back with every message, to find its sink.
 _SINKS: dict[int, tuple[list, int]] = {}
-_UNROUTED: list = []
 _next_env = [1]
 
 
+def _status_label(status: int) -> str:
+    return STATUS[status] if 0 <= status < len(STATUS) else str(status)
+
+
 def _dispatch(env, instance_name, status, category, message):
-    try:
-        rec = (
-            (instance_name or b"").decode("utf-8", "replace"),
-            int(status),
-            (category or b"").decode("utf-8", "replace"),
-            (message or b"").decode("utf-8", "replace"),
-        )
-        sink, echo_level = _SINKS.get(int(env or 0), (_UNROUTED, 3))
+    # Runs inside an FMU call: ctypes prints (and does not propagate) anything raised here.
+    rec = (
+        (instance_name or b"").decode("utf-8", "replace"),
+        int(status),
+        (category or b"").decode("utf-8", "replace"),
+        (message or b"").decode("utf-8", "replace"),
+    )
+    sink, echo_level = _SINKS.get(int(env or 0), (None, 0))
+    if sink is not None:
         sink.append(rec)
-        if rec[1] >= echo_level:
-            label = STATUS[rec[1]] if 0 <= rec[1] < len(STATUS) else str(rec[1])
-            print(f"[{rec[0]}] {label} {rec[2]}: {rec[3]}", file=sys.stderr)
-    except Exception:  # never raise into the FMU
-        pass
+    if rec[1] >= echo_level:
+        print(f"[{rec[0]}] {_status_label(rec[1])} {rec[2]}: {rec[3]}", file=sys.stderr)
 
 
 _DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)
 
 
-def make_callbacks(sink: list, echo_level: int = 3):
+def make_callbacks(sink: list, echo_level: int = ERROR):
     """FMI 2.0 callbacks whose logger appends (instance, status, category, message) to sink.
 
     Messages with status >= echo_level are also printed to stderr.
@@ -70,174 +75,197 @@ def make_callbacks(sink: list, echo_level: int = 3):
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     cb.componentEnvironment = c_void_p(env)
-    try:  # formats the variadic message in C before it reaches Python
-        from fmpy.logging import addLoggerProxy
-
-        addLoggerProxy(byref(cb))
-    except Exception:
-        pass
+    addLoggerProxy(byref(cb))  # formats the variadic message in C before it reaches Python
     return cb
 
 
-class Slave:
-    """One instantiated FMU with typed, name-based access."""
+class FmuCallError(RuntimeError):
+    """An fmi2 call returned Error or Fatal; the message carries what the FMU logged."""
 
-    def __init__(self, info: FmuInfo, instance_name: str, log_sink: list | None = None,
-                 logging_on: bool = False, echo_level: int = 3):
+
+class FmpySlave:
+    """One instantiated FMU with typed, name-based access and its own log."""
+
+    def __init__(self, info: FmuInfo, instance_name: str, echo_level: int = ERROR):
         self.info = info
         self.name = instance_name
-        self.messages: list = log_sink if log_sink is not None else []
-        self.fmu = FMU2Slave(
-            guid=info.guid,
-            unzipDirectory=info.unzipdir(),
-            modelIdentifier=info.model_identifier,
-            instanceName=instance_name,
-        )
+        self.messages: list = []
+        self.fmu = FMU2Slave(guid=info.guid, unzipDirectory=info.unzipdir(),
+                             modelIdentifier=info.model_identifier, instanceName=instance_name)
         self.callbacks = make_callbacks(self.messages, echo_level)
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
-        self.io = TypedAccess(self.fmu, info)
-        self._open = True
+        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=False)
+        self._get = TypedCalls(self.fmu, "get{Type}")
+        self._set = TypedCalls(self.fmu, "set{Type}")
+        self.initialized = False
 
-    def close(self) -> None:
-        if not self._open:
+    def reader(self, names: list[str]):
+        return reader(self.info, names, self._get)
+
+    def writer(self, names: list[str]):
+        return writer(self.info, names, self._set)
+
+    def write(self, values: dict[str, Any]) -> None:
+        write_values(self.info, values, self._set)
+
+    def setup(self, params: dict[str, Any], start_time: float = 0.0) -> None:
+        """Parameters in the instantiated state, then into initialisation mode."""
+        self.write(params)
+        self.fmu.setupExperiment(startTime=start_time)
+        self.fmu.enterInitializationMode()
+
+    def exit_initialization(self) -> None:
+        self.fmu.exitInitializationMode()
+        self.initialized = True
+
+    def reset(self) -> None:
+        self.fmu.reset()
+        self.initialized = False
+        self.messages.clear()
+
+    def errors(self) -> list[str]:
+        return [f"[{n}] {_status_label(s)} {c}: {m}" for n, s, c, m in self.messages if s >= ERROR]
+
+    def close(self, terminate: bool = True) -> None:
+        """Free the instance; ``fmi2Terminate`` first only after a clean initialisation."""
+        if self.fmu is None:
             return
-        self._open = False
         try:
-            self.fmu.terminate()
-        except Exception:
-            pass
-        self.fmu.freeInstance()
-        _SINKS.pop(int(self.callbacks.componentEnvironment or 0), None)
+            if terminate and self.initialized:
+                self.fmu.terminate()
+        finally:
+            self.fmu.freeInstance()
+            self.fmu = None
+            _SINKS.pop(int(self.callbacks.componentEnvironment or 0), None)
 
 
-def _transfer(setup: SystemSetup, plant_out: dict, ctrl_out: dict,
-              plant_pending: dict, ctrl_pending: dict) -> None:
-    for c in setup.connections:
-        if c.src == "plant":
-            ctrl_pending[c.dst_name] = plant_out[c.src_name]
-        else:
-            plant_pending[c.dst_name] = ctrl_out[c.src_name]
+class FmpyMaster:
+    """Plant + controller on fmpy, Jacobi (libcosim's order) or Gauss-Seidel coupling."""
 
+    name = "fmpy"
+    observes_start = True
 
-def run_closed_loop(
-    scn: Scenario,
-    plant_path: str | Path | None = None,
-    controller_path: str | Path | None = None,
-    step: float | None = None,
-    coupling: str = "jacobi",
-    feedback: str = "sensor",
-    overrides: dict[str, Any] | None = None,
-    progress: Callable[[float], None] | None = None,
-) -> Result:
-    """Run one closed-loop scenario (plant + controller) and return the time series."""
-    if coupling not in COUPLINGS:
-        raise ValueError(f"coupling must be one of {COUPLINGS}")
-    loop = prepare_closed_loop(scn, plant_path, controller_path, step, feedback, overrides)
-    plant_info, ctrl_info, setup = loop.plant, loop.controller, loop.setup
-    h, h_ns, n_steps = loop.step, loop.h_ns, loop.n_steps
+    def __init__(self, coupling: str = "jacobi", echo_level: int = ERROR):
+        if coupling not in COUPLINGS:
+            raise ValueError(f"coupling must be one of {COUPLINGS}")
+        self.coupling = coupling
+        self.echo_level = echo_level
+        self.plant: FmpySlave | None = None
+        self.controller: FmpySlave | None = None
 
-    plant = ctrl = None
-    wall0 = _time.perf_counter()
-    try:
-        plant = Slave(plant_info, "plant")
-        ctrl = Slave(ctrl_info, "controller")
+    # ------------------------------------------------------------------ protocol
+    def init(self, loop: ClosedLoop) -> None:
+        try:
+            self._instances(loop)
+            self._wire(loop)
+            self._initialize(loop)
+        except FMICallException as e:
+            raise self._error(e) from e
 
-        # ---------------------------------------------------------- instantiated state
-        plant.io.set(setup.plant_params)
-        ctrl.io.set(setup.controller_params)
-        for s in (plant, ctrl):
-            s.fmu.setupExperiment(startTime=0.0)
-            s.fmu.enterInitializationMode()
+    def step(self, k: int) -> None:
+        t = comm_time(k, self._h_ns)
+        h = self._h
+        plant, ctrl = self.plant.fmu, self.controller.fmu
+        try:
+            if self.coupling == "jacobi":
+                self._push_plant()
+                plant.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                self._push_ctrl()
+                ctrl.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                self._p = self._get_p()
+                self._c = self._get_c()
+                self._transfer()
+            else:  # gauss-seidel: controller first, its outputs drive the plant in the same step
+                self._push_ctrl()
+                ctrl.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                self._c = self._get_c()
+                self._transfer()
+                self._push_plant()
+                plant.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                self._p = self._get_p()
+                self._transfer()
+        except FMICallException as e:
+            raise self._error(e) from e
 
-        p_names = setup.plant_record
-        c_names = setup.controller_record
-        get_p = plant.io.getter(p_names)
-        get_c = ctrl.io.getter(c_names)
-        p_in_names = sorted({c.dst_name for c in setup.connections if c.dst == "plant"})
-        c_in_names = sorted({c.dst_name for c in setup.connections if c.dst == "controller"})
-        set_p = plant.io.setter(p_in_names) if p_in_names else None
-        set_c = ctrl.io.setter(c_in_names) if c_in_names else None
-        plant_pending: dict[str, Any] = {}
-        ctrl_pending: dict[str, Any] = {}
+    def read(self) -> tuple[list, list]:
+        return self._p, self._c
 
-        def push(slave_setter, pending, names):
-            if slave_setter is not None and len(pending) == len(names):
-                slave_setter([pending[n] for n in names])
+    def close(self, terminate: bool = True) -> None:
+        for s in (self.controller, self.plant):
+            if s is not None:
+                try:
+                    s.close(terminate)
+                finally:
+                    s.info.cleanup()
+        self.plant = self.controller = None
 
-        def read_plant():
-            return dict(zip(p_names, get_p()))
+    def __enter__(self) -> "FmpyMaster":
+        return self
 
-        def read_ctrl():
-            return dict(zip(c_names, get_c()))
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(terminate=exc_type is None)
 
-        # ---------------------------------------------------------- initialisation mode
+    # ------------------------------------------------------------------ internals
+    def _instances(self, loop: ClosedLoop) -> None:
+        """Instantiate both FMUs, or reset the ones loaded for the same files."""
+        same = (self.plant is not None and self.plant.info.path == loop.plant.path
+                and self.controller.info.path == loop.controller.path)
+        if same:
+            self.plant.reset()
+            self.controller.reset()
+            return
+        self.close()
+        self.plant = FmpySlave(loop.plant, "plant", self.echo_level)
+        self.controller = FmpySlave(loop.controller, "controller", self.echo_level)
+
+    def _wire(self, loop: ClosedLoop) -> None:
+        setup = loop.setup
+        self._h, self._h_ns = loop.step, loop.h_ns
+        p_rec, c_rec = setup.plant_record, setup.controller_record
+        self._get_p = self.plant.reader(p_rec)
+        self._get_c = self.controller.reader(c_rec)
+        p_in = sorted({c.dst_name for c in setup.connections if c.dst == "plant"})
+        c_in = sorted({c.dst_name for c in setup.connections if c.dst == "controller"})
+        self._set_p = self.plant.writer(p_in) if p_in else None
+        self._set_c = self.controller.writer(c_in) if c_in else None
+        # pending input i of an FMU comes from position src[i] of the other FMU's outputs
+        src_of = {(c.dst, c.dst_name): c.src_name for c in setup.connections}
+        self._p_src = [c_rec.index(src_of["plant", n]) for n in p_in]
+        self._c_src = [p_rec.index(src_of["controller", n]) for n in c_in]
+        self._p_pending: list | None = None  # nothing to write before the first transfer
+        self._c_pending: list | None = None
+
+    def _initialize(self, loop: ClosedLoop) -> None:
+        plant, ctrl = self.plant, self.controller
+        plant.setup(loop.setup.plant_params)
+        ctrl.setup(loop.setup.controller_params)
         # libcosim: N = number of simulators iterations of (set, get), transfer after each.
         for _ in range(2):
-            push(set_p, plant_pending, p_in_names)
-            p_out = read_plant()
-            push(set_c, ctrl_pending, c_in_names)
-            c_out = read_ctrl()
-            _transfer(setup, p_out, c_out, plant_pending, ctrl_pending)
-        push(set_p, plant_pending, p_in_names)
-        plant.fmu.exitInitializationMode()
-        p_out = read_plant()
-        push(set_c, ctrl_pending, c_in_names)
-        ctrl.fmu.exitInitializationMode()
-        c_out = read_ctrl()
-        _transfer(setup, p_out, c_out, plant_pending, ctrl_pending)
+            self._push_plant()
+            self._p = self._get_p()
+            self._push_ctrl()
+            self._c = self._get_c()
+            self._transfer()
+        self._push_plant()
+        plant.exit_initialization()
+        self._p = self._get_p()
+        self._push_ctrl()
+        ctrl.exit_initialization()
+        self._c = self._get_c()
+        self._transfer()
 
-        # ---------------------------------------------------------- recording
-        in_cols = [n for n in setup.plant_inputs if n in p_in_names]
-        names = ["time", "target.x"] + p_names + in_cols + [CONTROLLER_PREFIX + n for n in c_names]
-        rec = Recorder(names)
-        target = scn.target
+    def _push_plant(self) -> None:
+        if self._set_p is not None and self._p_pending is not None:
+            self._set_p(self._p_pending)
 
-        def record(t):
-            rec.add([t, target] + [p_out[n] for n in p_names] + [plant_pending.get(n) for n in in_cols]
-                    + [c_out[n] for n in c_names])
+    def _push_ctrl(self) -> None:
+        if self._set_c is not None and self._c_pending is not None:
+            self._set_c(self._c_pending)
 
-        record(0.0)
-        # ---------------------------------------------------------- stepping
-        for k in range(n_steps):
-            t = comm_time(k, h_ns)
-            if coupling == "jacobi":
-                push(set_p, plant_pending, p_in_names)
-                plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-                push(set_c, ctrl_pending, c_in_names)
-                ctrl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-                p_out = read_plant()
-                c_out = read_ctrl()
-                _transfer(setup, p_out, c_out, plant_pending, ctrl_pending)
-            else:  # gauss-seidel: controller first, its outputs drive the plant in the same step
-                push(set_c, ctrl_pending, c_in_names)
-                ctrl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-                c_out = read_ctrl()
-                _transfer(setup, p_out, c_out, plant_pending, ctrl_pending)
-                push(set_p, plant_pending, p_in_names)
-                plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-                p_out = read_plant()
-                _transfer(setup, p_out, c_out, plant_pending, ctrl_pending)
-            record(comm_time(k + 1, h_ns))
-            if progress is not None and k % 500 == 0:
-                progress(t)
-    finally:
-        for s in (ctrl, plant):
-            if s is not None:
-                s.close()
-        plant_info.cleanup()
-        ctrl_info.cleanup()
+    def _transfer(self) -> None:
+        p, c = self._p, self._c
+        self._p_pending = [c[i] for i in self._p_src]
+        self._c_pending = [p[i] for i in self._c_src]
 
-    meta = {
-        "master": "fmpy",
-        "coupling": coupling,
-        "feedback": feedback,
-        "step": h,
-        "duration": scn.duration,
-        "plant_fmu": str(plant_info.path),
-        "controller_fmu": str(ctrl_info.path),
-        "connections": [(c.src, c.src_name, c.dst, c.dst_name) for c in setup.connections],
-        "wall_time": _time.perf_counter() - wall0,
-        "plant_params": setup.plant_params,
-        "controller_params": setup.controller_params,
-    }
-    return rec.result(scn.id, meta)
+    def _error(self, e: FMICallException) -> FmuCallError:
+        logged = [m for s in (self.plant, self.controller) if s is not None for m in s.errors()]
+        return FmuCallError(f"{e}" + (f" FMU log: {'; '.join(logged)}" if logged else ""))

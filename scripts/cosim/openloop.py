@@ -21,10 +21,9 @@ from pathlib import Path
 from typing import Any
 
 from . import paths
-from .coupling import check_names, split_overrides
+from .coupling import DEFAULT_STEP, check_names, comm_time, split_overrides, step_ns
 from .fmu_model import FmuInfo
-from .coupling import DEFAULT_STEP, comm_time, step_ns
-from .master_fmpy import Slave
+from .master_fmpy import FmpySlave
 from .results import Recorder, Result
 from .scenarios import Scenario
 
@@ -62,17 +61,16 @@ def run_open_loop(
     check_names({n: inputs.get(n, False) for n in in_names}, info, f"scenario {scn.id} [schedule]")
 
     wall0 = _time.perf_counter()
-    plant = Slave(info, "plant")
+    plant = FmpySlave(info, "plant")
     events_log: list[tuple[float, str, dict]] = []
+    completed = False
     try:
-        plant.io.set(params)
-        plant.fmu.setupExperiment(startTime=0.0)
-        plant.fmu.enterInitializationMode()
-        plant.io.set(inputs)
-        plant.fmu.exitInitializationMode()
+        plant.setup(params)
+        plant.write(inputs)
+        plant.exit_initialization()
         out_names = [v.name for v in info.outputs()]
-        get = plant.io.getter(out_names)
-        set_in = plant.io.setter(in_names)
+        get = plant.reader(out_names)
+        set_in = plant.writer(in_names)
         rec = Recorder(["time"] + out_names + in_names)
         ev_i = 0
         out = dict(zip(out_names, get()))
@@ -104,9 +102,12 @@ def run_open_loop(
                 break
             plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
             out = dict(zip(out_names, get()))
+        completed = True
     finally:
-        plant.close()
-        info.cleanup()
+        try:
+            plant.close(terminate=completed)
+        finally:
+            info.cleanup()
     meta = {
         "master": "fmpy (plant alone)",
         "step": h,

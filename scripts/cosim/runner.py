@@ -6,10 +6,9 @@ import json
 from typing import Any
 
 from . import metrics as M
+from .master import MASTERS, run_closed_loop
 from .results import Result
 from .scenarios import Scenario, get
-
-MASTERS = ("fmpy", "libcosim")
 
 _cache: dict[str, tuple[Result, M.Metrics]] = {}
 
@@ -25,7 +24,7 @@ def run(scn: Scenario | str, master: str = "fmpy", step: float | None = None,
     if isinstance(scn, str):
         scn = get(scn)
     if master not in MASTERS:
-        raise ValueError(f"master must be one of {MASTERS}")
+        raise ValueError(f"master must be one of {tuple(MASTERS)}")
     key = _key(scn, master, step, overrides, plant=str(plant_path), ctrl=str(controller_path), **kw)
     if cache and key in _cache:
         return _cache[key]
@@ -36,18 +35,19 @@ def run(scn: Scenario | str, master: str = "fmpy", step: float | None = None,
                             **{k: v for k, v in kw.items() if k in ("feedback",)})
         m = M.compute(res, target=None, start=scn.start)
     else:
-        if master == "fmpy":
-            from .master_fmpy import run_closed_loop
-        else:
-            from .master_libcosim import run_closed_loop  # type: ignore[no-redef]
-        res = run_closed_loop(scn, plant_path=plant_path, controller_path=controller_path,
+        res = run_closed_loop(scn, master, plant_path=plant_path, controller_path=controller_path,
                               step=step, overrides=overrides, **kw)
-        target = res.meta.get("controller_params", {}).get("target.x", scn.target)
-        start = res.meta.get("plant_params", {}).get("piston.x0", scn.start)
-        exp = scn.expect
-        m = M.compute(res, target=target, start=start,
-                      spell_window=float(exp.get("stationary_spell_window_mm", 20.0)) * 1e-3,
-                      spell_min=float(exp.get("stationary_spell_min_s", 0.02)))
+        m = closed_loop_metrics(scn, res)
     if cache:
         _cache[key] = (res, m)
     return res, m
+
+
+def closed_loop_metrics(scn: Scenario, res: Result) -> M.Metrics:
+    """The metrics of a closed-loop run of ``scn`` (target and start as the run applied them)."""
+    target = res.meta.get("controller_params", {}).get("target.x", scn.target)
+    start = res.meta.get("plant_params", {}).get("piston.x0", scn.start)
+    exp = scn.expect
+    return M.compute(res, target=target, start=start,
+                     spell_window=float(exp.get("stationary_spell_window_mm", 20.0)) * 1e-3,
+                     spell_min=float(exp.get("stationary_spell_min_s", 0.02)))

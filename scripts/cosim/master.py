@@ -1,0 +1,148 @@
+"""The master protocol, the one driver loop and the one result builder of the closed loop.
+
+A master is anything that can run the plant + controller system of a
+:class:`~cosim.coupling.ClosedLoop` one communication step at a time:
+
+``init(loop)``
+    Make both FMUs ready to step from t = 0: load them (or reset the instances a previous
+    ``init`` loaded, when the FMU files are the same), write the parameters, initialise
+    them and exchange the initial outputs as :mod:`cosim.coupling` prescribes.
+``step(k)``
+    Advance both FMUs over communication step k, [t_k, t_k+1), and exchange the outputs.
+``read()``
+    ``(plant values, controller values)`` now, ordered like ``loop.setup.plant_record``
+    and ``loop.setup.controller_record``.
+``close()``
+    Free everything ``init`` loaded. Masters are context managers; leaving the ``with``
+    block on an exception frees the instances without ``fmi2Terminate``, which is not
+    allowed in every state an error can leave them in.
+
+plus the attributes ``name`` (``meta["master"]``), ``coupling`` and ``observes_start``
+(whether ``read()`` right after ``init`` gives the row at t = 0; libcosim initialises inside
+its first step, so its records start at t = h).
+
+:func:`simulate` is the driver: one run of a loop on a master, recorded by
+:class:`Recording`. Adding a master is a class with these four methods plus a line in
+:data:`MASTERS`; running many parameter sets on loaded FMUs is calling :func:`simulate`
+again with a new loop on the same master (the fmpy master resets its instances).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Callable, Protocol
+
+from .coupling import ClosedLoop, comm_time, prepare_closed_loop
+from .results import CONTROLLER_PREFIX, Recorder, Result
+from .scenarios import Scenario
+
+
+class Master(Protocol):
+    name: str
+    coupling: str
+    observes_start: bool
+
+    def init(self, loop: ClosedLoop) -> None: ...
+
+    def step(self, k: int) -> None: ...
+
+    def read(self) -> tuple[list, list]: ...
+
+    def close(self) -> None: ...
+
+    def __enter__(self) -> "Master": ...
+
+    def __exit__(self, *exc: Any) -> None: ...
+
+
+class Recording:
+    """The rows of one closed-loop run and the :class:`Result` built from them.
+
+    Columns: ``time``, ``target.x``, the plant outputs, the plant's connected inputs as
+    applied over the step that starts at that row (the controller output they are
+    connected to, as last transferred), the controller outputs prefixed ``controller.``.
+    """
+
+    def __init__(self, loop: ClosedLoop):
+        setup = loop.setup
+        source = {c.dst_name: c.src_name for c in setup.connections if c.dst == "plant"}
+        inputs = [n for n in setup.plant_inputs if n in source]
+        ctrl_pos = {n: i for i, n in enumerate(setup.controller_record)}
+        missing = [source[n] for n in inputs if source[n] not in ctrl_pos]
+        if missing:
+            raise KeyError(f"plant inputs connected to controller variables that are not outputs: {missing}")
+        self._input_src = [ctrl_pos[source[n]] for n in inputs]
+        self._loop = loop
+        self._target = loop.scenario.target
+        self._recorder = Recorder(["time", "target.x"] + setup.plant_record + inputs
+                                  + [CONTROLLER_PREFIX + n for n in setup.controller_record])
+
+    def add(self, k: int, plant: list, controller: list) -> None:
+        """The row at communication point k."""
+        self._recorder.add([comm_time(k, self._loop.h_ns), self._target] + plant
+                           + [controller[i] for i in self._input_src] + controller)
+
+    def result(self, master: Master, wall_time: float) -> Result:
+        loop = self._loop
+        setup = loop.setup
+        meta = {
+            "master": master.name,
+            "coupling": master.coupling,
+            "feedback": loop.feedback,
+            "step": loop.step,
+            "duration": loop.scenario.duration,
+            "plant_fmu": str(loop.plant.path),
+            "controller_fmu": str(loop.controller.path),
+            "connections": [(c.src, c.src_name, c.dst, c.dst_name) for c in setup.connections],
+            "wall_time": wall_time,
+            "plant_params": setup.plant_params,
+            "controller_params": setup.controller_params,
+        }
+        return self._recorder.result(loop.scenario.id, meta)
+
+
+def simulate(master: Master, loop: ClosedLoop, progress: Callable[[float], None] | None = None) -> Result:
+    """Run ``loop`` on ``master`` (initialised here) and return the recorded time series."""
+    wall0 = time.perf_counter()
+    master.init(loop)
+    rec = Recording(loop)
+    if master.observes_start:
+        rec.add(0, *master.read())
+    for k in range(loop.n_steps):
+        master.step(k)
+        rec.add(k + 1, *master.read())
+        if progress is not None and k % 500 == 0:
+            progress(comm_time(k, loop.h_ns))
+    return rec.result(master, time.perf_counter() - wall0)
+
+
+def _fmpy(coupling: str) -> Master:
+    from .master_fmpy import FmpyMaster
+
+    return FmpyMaster(coupling)
+
+
+def _libcosim(coupling: str) -> Master:
+    from .master_libcosim import LibcosimMaster
+
+    return LibcosimMaster(coupling)
+
+
+# master name -> factory(coupling); each imports its co-simulation library only when used
+MASTERS: dict[str, Callable[[str], Master]] = {"fmpy": _fmpy, "libcosim": _libcosim}
+
+
+def make_master(name: str, coupling: str = "jacobi") -> Master:
+    if name not in MASTERS:
+        raise ValueError(f"master must be one of {tuple(MASTERS)}, got {name!r}")
+    return MASTERS[name](coupling)
+
+
+def run_closed_loop(scn: Scenario, master: str = "fmpy", plant_path=None, controller_path=None,
+                    step: float | None = None, coupling: str = "jacobi", feedback: str = "sensor",
+                    overrides: dict[str, Any] | None = None,
+                    progress: Callable[[float], None] | None = None) -> Result:
+    """One closed-loop scenario (plant + controller) on a fresh master."""
+    with make_master(master, coupling) as m:
+        loop = prepare_closed_loop(scn, plant_path, controller_path, step, feedback, overrides)
+        return simulate(m, loop, progress)
