@@ -73,11 +73,6 @@ class Lib:
         return self.call("fmi2SetBoolean", c, (fmi2ValueReference * 1)(self.vr(name)), 1,
                          (fmi2Boolean * 1)(1 if value else 0))
 
-    def get_bool(self, c, name):
-        out = (fmi2Boolean * 1)()
-        st = self.call("fmi2GetBoolean", c, (fmi2ValueReference * 1)(self.vr(name)), 1, out)
-        return st, bool(out[0])
-
     def get_int(self, c, name):
         out = (fmi2Integer * 1)()
         st = self.call("fmi2GetInteger", c, (fmi2ValueReference * 1)(self.vr(name)), 1, out)

@@ -63,17 +63,6 @@ def _f(v: float | None, spec: str = ".3f") -> str:
     return "none" if v is None else format(v, spec)
 
 
-def references(scn: Scenario) -> list[str]:
-    """Other cases a scenario's expectations compare against."""
-    refs: list[str] = []
-    for k, v in scn.expect.items():
-        if k.startswith(INFO_PREFIX):
-            continue
-        if k.endswith(("_than", "_as")) or k == "worse_than":
-            refs.extend(v if isinstance(v, list) else [v])
-    return refs
-
-
 def check(scn: Scenario, res: Result, m: Metrics,
           other: Callable[[str], tuple[Result, Metrics]]) -> list[Check]:
     out: list[Check] = []

@@ -60,15 +60,6 @@ class Result:
                 w.writerow(row)
         return path
 
-    @classmethod
-    def read_csv(cls, path: str | Path, scenario: str = "") -> "Result":
-        with open(path) as f:
-            r = csv.reader(f)
-            names = next(r)
-            rows = list(r)
-        data = np.array(rows, dtype=float) if rows else np.zeros((0, len(names)))
-        return cls(scenario, {n: data[:, i] for i, n in enumerate(names)})
-
 
 class Recorder:
     """Accumulates rows of named values, then builds a :class:`Result`."""

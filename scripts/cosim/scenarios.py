@@ -69,13 +69,6 @@ class Scenario:
     plot_with: str | None = None
     file: str = ""
 
-    @property
-    def step_size(self) -> float | None:
-        """Change of set-point, m (closed loop)."""
-        if self.target is None:
-            return None
-        return self.target - self.start
-
     def plant_parameters(self) -> dict[str, Any]:
         """Plant start values including the start position."""
         p = dict(self.plant)
