@@ -1,7 +1,7 @@
-"""Thesis reproduction: every DESIGN.md section 6 row, asserted from the scenario data.
+"""Thesis reproduction: every case's expectations, asserted from the scenario data.
 
-The bounds live in scenarios/*.toml ``[expect]`` (DESIGN.md section 6); they are asserted
-as written. A failure here means the model misses the thesis and is reported, not tuned.
+The bounds live in scenarios/*.toml ``[expect]`` (what each thesis case must show, with the
+thesis's own statement beside it); they are asserted as written. A failure here means the model misses the thesis and is reported, not tuned.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from cosim.paths import REPO
 ALL = scenarios.load_all()
 CLOSED = [c for c, s in ALL.items() if s.kind == "closed_loop"]
 OPEN = [c for c, s in ALL.items() if s.kind == "open_loop"]
-DESIGN_CLOSED = [f"EXP{i}" for i in range(8, 25)] + [f"SIM{i}" for i in range(13, 20)]
+CHECKED_CLOSED = [f"EXP{i}" for i in range(8, 25)] + [f"SIM{i}" for i in range(13, 20)]
 
 # Cases where the model misses the thesis. They stay asserted (strict xfail: they fail CI
 # the day they start passing, so the list cannot go stale) and docs/reproduction.md shows
@@ -45,15 +45,15 @@ def _assert_expectations(cid, run_case, all_scenarios):
 
 
 def test_design_rows_covered():
-    assert set(DESIGN_CLOSED) <= set(CLOSED)
+    assert set(CHECKED_CLOSED) <= set(CLOSED)
     assert {f"EXP{i}" for i in range(1, 8)} | {f"SIM{i}" for i in range(1, 13)} == set(OPEN)
-    for cid in DESIGN_CLOSED + OPEN:
+    for cid in CHECKED_CLOSED + OPEN:
         asserted = [k for k in ALL[cid].expect if not k.startswith(checks.INFO_PREFIX)]
         if cid != "EXP4":  # EXP4 only serves as a reference for EXP3's mass trend
             assert asserted, f"{cid}: no asserted expectation"
 
 
-@pytest.mark.parametrize("cid", _case_params(DESIGN_CLOSED))
+@pytest.mark.parametrize("cid", _case_params(CHECKED_CLOSED))
 def test_closed_loop_case(cid, run_case, all_scenarios):
     _assert_expectations(cid, run_case, all_scenarios)
 

@@ -21,8 +21,8 @@ IAE
 Classification (on the last ``CLASS_WINDOW`` = 1.0 s, long enough for several periods of
 the 3-5 Hz pneumatic oscillation; the last 0.3 s alone can hold less than one period):
 
-* ``unstable``     window peak-to-peak >= 10 mm (DESIGN.md section 6: "sustained
-                   oscillation >= 10 mm peak to peak") with at least 2 reversals of motion;
+* ``unstable``     window peak-to-peak >= 10 mm with at least 2 reversals of motion (a
+                   sustained oscillation ten times the thesis's +-1 mm accuracy);
 * ``limit_cycle``  1 mm <= window peak-to-peak < 10 mm with at least 2 reversals of motion
                    (a sustained oscillation larger than the +-1 mm accuracy the thesis
                    reports for its best controller; EXP9's "about 4 mm" lies inside);

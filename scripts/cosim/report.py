@@ -124,7 +124,7 @@ def write_report(master: str = "fmpy", step: float | None = None,
         w(f"Parameter overrides: `{overrides}`.")
     w("")
     w(f"**{n_checks - len(failed)} of {n_checks} expectations met.** The expectations are the "
-      "rows of DESIGN.md section 6 (recorded in each scenario's `[expect]` table; see "
+      "`[expect]` tables of the scenarios (what each thesis case must show; see "
       "`scenarios/README.md`). Thesis citations are by section, table and figure.")
     w("")
     w("## Method")
@@ -199,7 +199,8 @@ def write_report(master: str = "fmpy", step: float | None = None,
     w("## Reading the results")
     w("")
     pv = {v.name: v.start for v in plant_info.variables.values()}
-    try:
+    # a plant FMU without these (COSIM_PLANT_FMU) gets no choked-speed estimate
+    if all(n in pv for n in ("gas.R", "gas.T", "valve.A_exhaust", "piston.A")):
         k_gamma = (1.4 / pv["gas.R"] * (2 / 2.4) ** (2.4 / 0.4)) ** 0.5
         v_choke = k_gamma * pv["valve.A_exhaust"] * pv["gas.R"] * pv["gas.T"] ** 0.5 / pv["piston.A"]
         m1 = results["EXP1"][1]
@@ -211,11 +212,9 @@ def write_report(master: str = "fmpy", step: float | None = None,
           f"{_f(m1.stroke_time_s, '.2f')} s against the thesis's 'around one second' (section 3.4.3; "
           "the thesis's own EXP7 needs 1.1 s for 190 mm, section 3.6.1). The mass, pressure and "
           "start-position trends are right but small, as that limit predicts.")
-    except KeyError:
-        pass
     m24 = results["EXP24"][1]
     if m24.classification != "settled":
-        w(f"* EXP24: the DESIGN.md row (stationary spells near the target, far worse than EXP12) "
+        w(f"* EXP24: its expectation (stationary spells near the target, far worse than EXP12) "
           f"holds, but the model's response is a sustained stick-slip oscillation "
           f"({m24.window_pp_mm:.0f} mm peak to peak, classified {m24.classification}) with the "
           "stuck spells at its extremes, whereas section 5.7 calls the high-friction system stable.")
