@@ -63,14 +63,18 @@ def test_open_loop_case(cid, run_case, all_scenarios):
     _assert_expectations(cid, run_case, all_scenarios)
 
 
-def test_fmpy_matches_libcosim_exp12(run_case):
+@pytest.mark.parametrize("master", ["libcosim", "ecos"])
+def test_masters_give_the_same_exp12_trajectory(run_case, master):
+    """fmpy, libcosim and ecos run the same coupling: EXP12 positions agree within 0.1 mm."""
     r_f, _ = run_case("EXP12", master="fmpy")
-    r_l, _ = run_case("EXP12", master="libcosim")
-    assert r_f.meta["step"] == r_l.meta["step"]
-    idx = np.searchsorted(r_f.t, r_l.t - 1e-12)
-    assert np.allclose(r_f.t[idx], r_l.t, atol=1e-12)
-    dev = float(np.max(np.abs(r_f.x[idx] - r_l.x)))
-    assert dev <= 0.1e-3, f"fmpy and libcosim differ by {dev * 1e3:.4f} mm"
+    r_m, _ = run_case("EXP12", master=master)
+    assert r_f.meta["step"] == r_m.meta["step"]
+    assert r_m.t[-1] == pytest.approx(r_f.t[-1])
+    idx = np.searchsorted(r_f.t, r_m.t - 1e-12)  # libcosim's record starts at t = h
+    assert np.allclose(r_f.t[idx], r_m.t, atol=1e-12)
+    dev = float(np.max(np.abs(r_f.x[idx] - r_m.x)))
+    print(f"EXP12 piston.x, fmpy vs {master}: max difference {dev:.3g} m")
+    assert dev <= 0.1e-3, f"fmpy and {master} differ by {dev * 1e3:.4f} mm"
 
 
 @pytest.mark.slow

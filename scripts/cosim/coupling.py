@@ -211,6 +211,15 @@ class ClosedLoop:
         h_ns = step_ns(h)
         return cls(scn, plant, controller, setup, feedback, h, h_ns, int(round(scn.duration * 1e9 / h_ns)))
 
+    @property
+    def fmus(self) -> dict[str, FmuInfo]:
+        """Both FMUs under the role names the connections use ("plant", "controller")."""
+        return {"plant": self.plant, "controller": self.controller}
+
+    def parameters(self, role: str) -> dict[str, Any]:
+        """The start values the loop writes into the FMU of ``role``."""
+        return {"plant": self.setup.plant_params, "controller": self.setup.controller_params}[role]
+
 
 def load_pair(plant_path=None, controller_path=None) -> tuple[FmuInfo, FmuInfo]:
     """Both model descriptions (default: the FMUs in dist/)."""

@@ -144,10 +144,13 @@ class TypedCalls:
     ``TypedCalls(fmu, "get{Type}")`` gives ``fmu.getReal``, ``fmu.getBoolean`` ...;
     ``TypedCalls(observer, "last_{type}_values", index)`` gives
     ``observer.last_real_values`` ... with ``index`` bound as the first argument.
+    ``spelling`` replaces ``{type}`` for APIs that shorten some type names (ecospy's
+    ``get_bool``, ``make_int_connection``): ``{"Boolean": "bool"}``.
     """
 
-    def __init__(self, api: Any, template: str, *bound: Any):
+    def __init__(self, api: Any, template: str, *bound: Any, spelling: dict[str, str] | None = None):
         self._api, self._template, self._bound = api, template, bound
+        self._spelling = spelling or {}
         self._calls: dict[str, Callable] = {}
 
     def __getitem__(self, access_type: str) -> Callable:
@@ -155,7 +158,8 @@ class TypedCalls:
         if call is None:
             if access_type not in ACCESS_TYPES:
                 raise TypeError(f"no FMI 2.0 access type {access_type!r}")
-            name = self._template.format(Type=access_type, type=access_type.lower())
+            name = self._template.format(Type=access_type,
+                                         type=self._spelling.get(access_type, access_type.lower()))
             call = getattr(self._api, name)
             if self._bound:
                 call = partial(call, *self._bound)

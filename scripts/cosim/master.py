@@ -128,8 +128,14 @@ def _libcosim(coupling: str) -> Master:
     return LibcosimMaster(coupling)
 
 
+def _ecos(coupling: str) -> Master:
+    from .master_ecos import EcosMaster
+
+    return EcosMaster(coupling)
+
+
 # master name -> factory(coupling); each imports its co-simulation library only when used
-MASTERS: dict[str, Callable[[str], Master]] = {"fmpy": _fmpy, "libcosim": _libcosim}
+MASTERS: dict[str, Callable[[str], Master]] = {"fmpy": _fmpy, "libcosim": _libcosim, "ecos": _ecos}
 
 
 def make_master(name: str, coupling: str = "jacobi") -> Master:

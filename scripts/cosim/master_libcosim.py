@@ -42,14 +42,14 @@ def connected_execution(loop: ClosedLoop):
 
     log_output_level(CosimLogLevel.WARNING)
     execution = CosimExecution.from_step_size(step_size=loop.h_ns)
-    infos = {"plant": loop.plant, "controller": loop.controller}
+    infos = loop.fmus
     index = {}
     for role, info in infos.items():
         index[role] = execution.add_local_slave(CosimLocalSlave(fmu_path=str(info.path), instance_name=role))
         if index[role] < 0:
             raise RuntimeError(f"libcosim could not load {info.path}: {_last_error()}")
-    _set_initial(execution, index["plant"], loop.plant, loop.setup.plant_params)
-    _set_initial(execution, index["controller"], loop.controller, loop.setup.controller_params)
+    for role, info in infos.items():
+        _set_initial(execution, index[role], info, loop.parameters(role))
     connect = TypedCalls(execution, "connect_{type}_variables")
     for c in loop.setup.connections:
         sv = infos[c.src].var(c.src_name)
