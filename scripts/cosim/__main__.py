@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="override a plant or controller parameter (applied to whichever FMU "
                     "has it; prefix plant: or controller: if both do). Repeatable.")
     ap.add_argument("--coupling", choices=COUPLINGS, default="jacobi",
-                    help="fmpy master coupling order (libcosim: jacobi only)")
+                    help="fmpy master coupling order (libcosim and ecos: jacobi only)")
     ap.add_argument("--feedback", choices=FEEDBACKS, default="sensor",
                     help="controller fed from the plant's sensor.* outputs or the true states")
     ap.add_argument("--duration", type=float, default=None, help="override the record length, s")

@@ -220,6 +220,10 @@ class ClosedLoop:
         """The start values the loop writes into the FMU of ``role``."""
         return {"plant": self.setup.plant_params, "controller": self.setup.controller_params}[role]
 
+    def driven_inputs(self, role: str) -> set[str]:
+        """The inputs of the FMU of ``role`` that a connection drives."""
+        return {c.dst_name for c in self.setup.connections if c.dst == role}
+
 
 def load_pair(plant_path=None, controller_path=None) -> tuple[FmuInfo, FmuInfo]:
     """Both model descriptions (default: the FMUs in dist/)."""

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import shutil
 import tempfile
-from dataclasses import dataclass, field
+import zipfile
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -22,6 +23,9 @@ from fmpy import extract, read_model_description
 
 # The FMI 2.0 get/set families; an Enumeration is read and written as an Integer.
 ACCESS_TYPES = ("Real", "Integer", "Boolean", "String")
+# entry time of the zips (.ssp, container .fmu) this package writes: fixed, so that two builds
+# of the same inputs are byte-identical (the FMUs' own packaging does the same)
+_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 
 
 @dataclass(frozen=True)
@@ -31,6 +35,7 @@ class Var:
     type: str  # Real | Integer | Boolean | String | Enumeration
     causality: str
     start: Any = None
+    unit: str | None = None  # a name from the FMU's UnitDefinitions
 
     @property
     def access_type(self) -> str:
@@ -88,10 +93,12 @@ class FmuInfo:
         md = read_model_description(str(path))
         info = cls(path=path, model_description=md)
         for v in md.modelVariables:
-            var = Var(name=v.name, vr=int(v.valueReference), type=v.type, causality=v.causality)
+            unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
+            var = Var(name=v.name, vr=int(v.valueReference), type=v.type, causality=v.causality,
+                      unit=unit)
             if v.start is not None:
                 try:
-                    var = Var(var.name, var.vr, var.type, var.causality, var.coerce(v.start))
+                    var = replace(var, start=var.coerce(v.start))
                 except ValueError as e:
                     raise ValueError(f"{path}: start value of {v.name}: {e}") from None
             info.variables[v.name] = var
@@ -135,6 +142,46 @@ class FmuInfo:
         if self._unzipdir is not None:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
+
+
+def shared_metadata(infos: Sequence[FmuInfo]) -> dict[str, str]:
+    """Metadata for a package of several FMUs: author, copyright and licence where they all
+    declare the same, and the latest generationDateAndTime if they all have one."""
+    out = {}
+    for attr in ("author", "copyright", "license"):
+        values = {getattr(i.model_description, attr) for i in infos}
+        if len(values) == 1 and None not in values:
+            out[attr] = values.pop()
+    stamps = [i.model_description.generationDateAndTime for i in infos]
+    if stamps and all(stamps):
+        out["generationDateAndTime"] = max(stamps)
+    return out
+
+
+def literal(value: Any) -> str:
+    """A Python value as an FMI / SSP XML literal (xs:boolean, shortest round-trip double)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def unit_definitions(infos: Sequence[FmuInfo]) -> dict[str, Any]:
+    """Unit name -> fmpy Unit from the FMUs' UnitDefinitions (the first FMU defining a name wins)."""
+    defs: dict[str, Any] = {}
+    for info in infos:
+        for u in info.model_description.unitDefinitions:
+            defs.setdefault(u.name, u)
+    return defs
+
+
+def write_zip_entry(zf: zipfile.ZipFile, name: str, data: bytes, compress: bool = True) -> None:
+    """One file of a package zip, with a fixed time and mode (reproducible archives)."""
+    entry = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
+    entry.compress_type = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
+    entry.external_attr = 0o644 << 16
+    zf.writestr(entry, data)
 
 
 # ---------------------------------------------------------------------- typed access

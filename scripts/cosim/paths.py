@@ -15,6 +15,10 @@ BUILD_SCRIPT = REPO / "scripts" / "build-fmus.sh"
 
 PLANT_FMU_NAME = "PneumaticActuator.fmu"
 CONTROLLER_FMU_NAME = "DualModeController.fmu"
+# the pair as one system: scripts/build-ssp.py and scripts/build-container.py
+SYSTEM_NAME = "PneumaticPositioning"
+SSP_NAME = f"{SYSTEM_NAME}.ssp"
+CONTAINER_NAME = f"{SYSTEM_NAME}.fmu"
 
 # Rust sources whose modification makes the packed FMUs stale.
 RUST_SOURCE_DIRS = ("fmu", "modelDescription", "plant-fmu", "controller-fmu")
