@@ -12,6 +12,10 @@ this repository into ``dist/``; this package only drives them:
 * :mod:`cosim.master_fmpy`    - that protocol on fmpy's FMU2Slave (Jacobi or Gauss-Seidel,
                                 instances reset with fmi2Reset for the next run)
 * :mod:`cosim.master_libcosim`- the same on libcosimpy's fixed-step algorithm
+* :mod:`cosim.master_ecos`    - the same on ecospy's fixed-step algorithm
+* :mod:`cosim.ssp`            - the loop as an SSP 1.0 package; its runs in the SSP loaders of
+                                fmpy, libcosim and ecos
+* :mod:`cosim.container`      - the loop as one FMU (fmpy's container FMU)
 * :mod:`cosim.openloop`       - the plant alone with an open-loop valve schedule
 * :mod:`cosim.metrics`        - settle time, overshoot, final error, limit-cycle classification
 * :mod:`cosim.plot`, :mod:`cosim.report` - PNGs and docs/reproduction.md
