@@ -9,5 +9,4 @@ cargo build --profile fmu --locked -p plant-fmu -p controller-fmu
 target/fmu/pack-pneumatic-actuator target/fmu/libplant_fmu.so dist
 target/fmu/pack-dual-mode-controller target/fmu/libcontroller_fmu.so dist
 bash scripts/ensure-venv.sh
-.venv/bin/python scripts/build-ssp.py
-.venv/bin/python scripts/build-container.py
+.venv/bin/python scripts/build-system.py

@@ -1,9 +1,9 @@
 """System integration: ecos as a master, the SSP package in three SSP loaders, the container FMU.
 
-The SSP and the container are built by their scripts (scripts/build-ssp.py,
-scripts/build-container.py) into a temporary directory from the FMUs of the session. EXP12's
-values are the FMU defaults, so every package is also built for EXP21 (start 0.1 m, target
-0.2 m): a loader that dropped the file's values would end at 0.13 m there.
+The SSP and the container are written by scripts/build-system.py into a temporary directory
+from the FMUs of the session. EXP12's values are the FMU defaults, so both packages are also
+built for EXP21 (start 0.1 m, target 0.2 m): a loader that dropped the file's values would
+end at 0.13 m there.
 """
 
 from __future__ import annotations
@@ -16,11 +16,10 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from cosim import ssp
+from cosim import paths, ssp
 from cosim.coupling import prepare_closed_loop
 from cosim.fmu_model import FmuInfo
 from cosim.master_fmpy import FmuCallError
-from cosim import paths
 from cosim.paths import REPO
 
 CASES = ("EXP12", "EXP21")
@@ -29,23 +28,31 @@ SAME_TRAJECTORY = 0.1e-3  # bound between two runs of the same coupling
 
 
 @pytest.fixture(scope="session")
-def build(fmus, tmp_path_factory):
-    """build(script, case) -> path of the package the script wrote (once per session)."""
+def packages(fmus, tmp_path_factory):
+    """packages(case) -> (SSP path, container FMU path) written by scripts/build-system.py."""
     out = tmp_path_factory.mktemp("system")
     built = {}
 
-    def run(script: str, case: str):
-        if (script, case) not in built:
-            suffix = ".ssp" if script == "build-ssp.py" else ".fmu"
-            path = out / f"{case}{suffix}"
-            proc = subprocess.run([sys.executable, str(REPO / "scripts" / script), "--case", case,
-                                   "--out", str(path)], capture_output=True, text=True, timeout=300)
+    def build(case: str):
+        if case not in built:
+            ssp_path, container_path = out / f"{case}.ssp", out / f"{case}.fmu"
+            proc = subprocess.run([sys.executable, str(REPO / "scripts" / "build-system.py"), "--case", case,
+                                   "--ssp", str(ssp_path), "--container", str(container_path)],
+                                  capture_output=True, text=True, timeout=300)
             assert proc.returncode == 0, proc.stderr[-3000:]
             print(proc.stdout.strip())
-            built[script, case] = path
-        return built[script, case]
+            built[case] = ssp_path, container_path
+        return built[case]
 
-    return run
+    return build
+
+
+def _ssp(packages, case):
+    return packages(case)[0]
+
+
+def _container(packages, case):
+    return packages(case)[1]
 
 
 def _reference(run_case, case):
@@ -78,12 +85,12 @@ def test_scripts_run_master_ecos(fmus, tmp_path):
 
 
 # -------------------------------------------------------------------------------------- SSP
-def test_ssp_is_valid_ssp_1_0(build):
+def test_ssp_is_valid_ssp_1_0(packages):
     """fmpy's own reader validates SystemStructure.ssd and every bound .ssv against the SSP 1.0
     schema files fmpy ships; the same schemas give no error on any XML document of the file."""
     from fmpy.ssp.ssd import read_ssd
 
-    path = build("build-ssp.py", "EXP12")
+    path = _ssp(packages, "EXP12")
     ssd = read_ssd(str(path), validate=True)
     assert ssd.version == "1.0" and ssd.name == paths.SYSTEM_NAME
     with zipfile.ZipFile(path) as zf:
@@ -96,8 +103,8 @@ def test_ssp_is_valid_ssp_1_0(build):
         assert errors == [], name
 
 
-def test_ssp_schema_check_catches_an_invalid_document(build):
-    path = build("build-ssp.py", "EXP12")
+def test_ssp_schema_check_catches_an_invalid_document(packages):
+    path = _ssp(packages, "EXP12")
     with zipfile.ZipFile(path) as zf:
         root = etree.fromstring(zf.read(ssp.SSD_FILE))
     connector = root.find(".//ssd:Connector", ssp.NS)
@@ -107,9 +114,9 @@ def test_ssp_schema_check_catches_an_invalid_document(build):
     assert errors and any("kind" in e for e in errors), errors
 
 
-def test_ssp_holds_the_loop_of_the_masters(build, all_scenarios):
+def test_ssp_holds_the_loop_of_the_masters(packages, all_scenarios):
     """Resources, connections and parameter values are those scripts/run uses for the case."""
-    path = build("build-ssp.py", "EXP21")
+    path = _ssp(packages, "EXP21")
     loop = prepare_closed_loop(all_scenarios["EXP21"])
     with zipfile.ZipFile(path) as zf:
         names = set(zf.namelist())
@@ -130,8 +137,8 @@ def test_ssp_holds_the_loop_of_the_masters(build, all_scenarios):
 
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("loader", list(ssp.LOADERS))
-def test_ssp_runs_to_the_target(build, run_case, all_scenarios, loader, case):
-    path = build("build-ssp.py", case)
+def test_ssp_runs_to_the_target(packages, run_case, all_scenarios, loader, case):
+    path = _ssp(packages, case)
     run = ssp.simulate(path, loader)
     target = all_scenarios[case].target
     error = run.x[-1] - target
@@ -153,11 +160,11 @@ def _simulate_container(path, **kw):
     return simulate_fmu(str(path), output_interval=1e-3, output=["plant.piston.x", "controller.mode"], **kw)
 
 
-def test_container_fmu_is_valid(build, all_scenarios):
+def test_container_fmu_is_valid(packages, all_scenarios):
     from fmpy import read_model_description
     from fmpy.validation import validate_fmu
 
-    path = build("build-container.py", "EXP12")
+    path = _container(packages, "EXP12")
     problems = validate_fmu(str(path))
     print(f"fmpy validate_fmu({path.name}): {problems}")
     assert problems == []
@@ -172,8 +179,8 @@ def test_container_fmu_is_valid(build, all_scenarios):
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_container_fmu_runs_to_the_target(build, run_case, all_scenarios, case):
-    path = build("build-container.py", case)
+def test_container_fmu_runs_to_the_target(packages, run_case, all_scenarios, case):
+    path = _container(packages, case)
     rows = _simulate_container(path)
     t, x = rows["time"][1:], rows["plant.piston.x"][1:]
     target = all_scenarios[case].target
@@ -186,10 +193,10 @@ def test_container_fmu_runs_to_the_target(build, run_case, all_scenarios, case):
     assert dev <= SAME_TRAJECTORY
 
 
-def test_container_parameters_are_live(build, all_scenarios):
+def test_container_parameters_are_live(packages, all_scenarios):
     """The EXP12 container set to EXP21's values through its own start values reaches EXP21's target."""
     other = prepare_closed_loop(all_scenarios["EXP21"])
     start_values = {f"{role}.{n}": v for role in other.fmus for n, v in other.parameters(role).items()}
-    rows = _simulate_container(build("build-container.py", "EXP12"), start_values=start_values)
+    rows = _simulate_container(_container(packages, "EXP12"), start_values=start_values)
     assert rows["plant.piston.x"][0] == pytest.approx(other.scenario.start)
     assert abs(rows["plant.piston.x"][-1] - other.scenario.target) <= TOLERANCE

@@ -112,7 +112,7 @@ def model_description(loop: ClosedLoop, exposed: list[Exposed]):
         fmiVersion="2.0", modelName=SYSTEM_NAME, instantiationToken=f"{{{token}}}",
         description=f"{' + '.join(i.model_name for i in infos)} in one FMU (fmpy container), "
                     f"closed loop of scenario {loop.scenario.id}",
-        generationTool="pneumatic-fmu scripts/build-container.py (fmpy.container_fmu)",
+        generationTool="pneumatic-fmu scripts/build-system.py (fmpy.container_fmu)",
         variableNamingConvention="structured",
         coSimulation=CoSimulation(modelIdentifier="container_fmu", fixedInternalStepSize=loop.step),
         defaultExperiment=DefaultExperiment(startTime="0.0", stopTime=literal(float(loop.scenario.duration)),

@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from . import paths
-from .fmu_model import FmuInfo
+from .fmu_model import FmuInfo, Var
 from .scenarios import Scenario
 
 # controller input -> (plant output when feedback == "sensor", plant output for "true")
@@ -59,6 +59,13 @@ FEEDBACK = {
 }
 VALVES = ("valve1.toExhaust", "valve2.toExhaust")
 COUPLINGS = ("jacobi", "gauss-seidel")
+
+
+def require_jacobi(library: str, coupling: str) -> None:
+    """Masters on a library's fixed-step algorithm run the Jacobi order only."""
+    if coupling != "jacobi":
+        raise ValueError(f"{library}'s fixed-step algorithm only runs the Jacobi coupling")
+
 FEEDBACKS = ("sensor", "true")
 
 
@@ -219,6 +226,16 @@ class ClosedLoop:
     def parameters(self, role: str) -> dict[str, Any]:
         """The start values the loop writes into the FMU of ``role``."""
         return {"plant": self.setup.plant_params, "controller": self.setup.controller_params}[role]
+
+    def typed_connections(self) -> list[tuple[Connection, Var, Var]]:
+        """Every connection with its source and destination variables (same access type)."""
+        out = []
+        for c in self.setup.connections:
+            sv, dv = self.fmus[c.src].var(c.src_name), self.fmus[c.dst].var(c.dst_name)
+            if sv.access_type != dv.access_type:
+                raise TypeError(f"cannot connect {c.src_name} ({sv.type}) to {c.dst_name} ({dv.type})")
+            out.append((c, sv, dv))
+        return out
 
     def driven_inputs(self, role: str) -> set[str]:
         """The inputs of the FMU of ``role`` that a connection drives."""

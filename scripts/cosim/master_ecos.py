@@ -27,7 +27,7 @@ simulation (no reset of a previous one).
 
 from __future__ import annotations
 
-from .coupling import ClosedLoop
+from .coupling import ClosedLoop, require_jacobi
 from .fmu_model import FmuInfo, TypedCalls
 
 # ecospy spells these access types short in its method names (get_bool, make_int_connection)
@@ -61,11 +61,7 @@ def structure_for(loop: ClosedLoop):
     for role, info in infos.items():
         structure.add_model(role, str(info.path))
     connect = TypedCalls(structure, "make_{type}_connection", spelling=_CONNECT_SPELLING)
-    for c in loop.setup.connections:
-        sv = infos[c.src].var(c.src_name)
-        dv = infos[c.dst].var(c.dst_name)
-        if sv.access_type != dv.access_type:
-            raise TypeError(f"cannot connect {c.src_name} ({sv.type}) to {c.dst_name} ({dv.type})")
+    for c, sv, _ in loop.typed_connections():
         connect[sv.access_type](f"{c.src}::{c.src_name}", f"{c.dst}::{c.dst_name}")
     # Python-typed values (float / int / bool) pick ecospy's add_real / add_int / add_bool
     params = {f"{role}::{n}": info.var(n).coerce(v)
@@ -83,8 +79,7 @@ class EcosMaster:
     observes_start = True
 
     def __init__(self, coupling: str = "jacobi"):
-        if coupling != "jacobi":
-            raise ValueError("ecos's fixed-step algorithm only runs the Jacobi coupling")
+        require_jacobi("ecos", coupling)
         self._sim = self._structure = None
         self._initialized = False
 

@@ -13,7 +13,7 @@ records start at t = h (``observes_start = False``). libcosim cannot reset a sla
 
 from __future__ import annotations
 
-from .coupling import ClosedLoop
+from .coupling import ClosedLoop, require_jacobi
 from .fmu_model import FmuInfo, TypedCalls, reader
 
 
@@ -51,11 +51,7 @@ def connected_execution(loop: ClosedLoop):
     for role, info in infos.items():
         _set_initial(execution, index[role], info, loop.parameters(role))
     connect = TypedCalls(execution, "connect_{type}_variables")
-    for c in loop.setup.connections:
-        sv = infos[c.src].var(c.src_name)
-        dv = infos[c.dst].var(c.dst_name)
-        if sv.access_type != dv.access_type:
-            raise TypeError(f"cannot connect {c.src_name} ({sv.type}) to {c.dst_name} ({dv.type})")
+    for c, sv, dv in loop.typed_connections():
         if connect[sv.access_type](index[c.src], sv.vr, index[c.dst], dv.vr) != 0:
             raise RuntimeError(f"libcosim refused connection {c}: {_last_error()}")
     return execution, index["plant"], index["controller"]
@@ -69,8 +65,7 @@ class LibcosimMaster:
     observes_start = False
 
     def __init__(self, coupling: str = "jacobi"):
-        if coupling != "jacobi":
-            raise ValueError("libcosim's fixed-step algorithm only runs the Jacobi coupling")
+        require_jacobi("libcosim", coupling)
         self._execution = self._observer = None
 
     def init(self, loop: ClosedLoop) -> None:

@@ -15,7 +15,7 @@ BUILD_SCRIPT = REPO / "scripts" / "build-fmus.sh"
 
 PLANT_FMU_NAME = "PneumaticActuator.fmu"
 CONTROLLER_FMU_NAME = "DualModeController.fmu"
-# the pair as one system: scripts/build-ssp.py and scripts/build-container.py
+# the pair as one system, written by scripts/build-system.py
 SYSTEM_NAME = "PneumaticPositioning"
 SSP_NAME = f"{SYSTEM_NAME}.ssp"
 CONTAINER_NAME = f"{SYSTEM_NAME}.fmu"

@@ -152,7 +152,7 @@ def system_structure(loop: ClosedLoop, set_name: str) -> etree._Element:
     infos = [c.info for c in comps]
     root = etree.Element(_q("ssd", "SystemStructureDescription"),
                          {"version": "1.0", "name": SYSTEM_NAME,
-                          "generationTool": "pneumatic-fmu scripts/build-ssp.py", **shared_metadata(infos)},
+                          "generationTool": "pneumatic-fmu scripts/build-system.py", **shared_metadata(infos)},
                          nsmap={**{p: NS[p] for p in ("ssd", "ssc")}, "osp": OSP_NS})
     system = _sub(root, "ssd", "System", name=SYSTEM_NAME,
                   description=f"{' + '.join(i.model_name for i in infos)}, closed loop of scenario {set_name}")

@@ -1,0 +1,45 @@
+#!/usr/bin/env python3
+"""Write the plant and controller FMUs of dist/ as one system, wired as the co-simulation
+masters wire them, with a closed-loop scenario's values:
+
+* dist/PneumaticPositioning.ssp: an SSP 1.0 package (validated against the SSP 1.0 schemas
+  fmpy ships before it is written; layout and SSP loaders: scripts/cosim/ssp.py);
+* dist/PneumaticPositioning.fmu: one FMI 2.0 co-simulation FMU, fmpy's container FMU around
+  the pair (interface and coupling: scripts/cosim/container.py).
+
+    .venv/bin/python scripts/build-system.py [--case EXP12] [--ssp PATH] [--container PATH]
+
+Both are byte-reproducible. scripts/build-fmus.sh runs this after packing the FMUs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from cosim import container, paths, scenarios, ssp  # noqa: E402
+from cosim.coupling import prepare_closed_loop  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--case", default="EXP12", help="closed-loop scenario whose values the packages carry")
+    ap.add_argument("--ssp", type=Path, default=paths.DIST / paths.SSP_NAME, help="SSP file to write")
+    ap.add_argument("--container", type=Path, default=paths.DIST / paths.CONTAINER_NAME,
+                    help="container FMU to write")
+    args = ap.parse_args(argv)
+    scn = scenarios.get(args.case)
+    if scn.kind != "closed_loop":
+        ap.error(f"{scn.id} is an open-loop case; the packages hold the closed loop")
+    loop = prepare_closed_loop(scn)
+    path = ssp.build(loop, args.ssp)
+    print(f"wrote {path} ({scn.id}; valid against fmpy's {' and '.join(ssp.SCHEMAS.values())})")
+    print(f"wrote {container.build(loop, args.container)} ({scn.id})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
