@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from cosim import paths, ssp
+from cosim import container, paths, ssp
 from cosim.coupling import prepare_closed_loop
 from cosim.fmu_model import FmuInfo
 from cosim.master_fmpy import FmuCallError
@@ -173,9 +173,9 @@ def test_container_fmu_is_valid(packages, all_scenarios):
     loop = prepare_closed_loop(all_scenarios["EXP12"])
     for role, info in loop.fmus.items():  # every output of both FMUs is visible, prefixed
         assert {f"{role}.{v.name}" for v in info.outputs()} <= names
-    with zipfile.ZipFile(path) as zf:
-        platforms = {n.split("/")[1] for n in zf.namelist() if n.startswith("binaries/")}
-    assert platforms == {"linux64"}  # only where both FMUs inside have a binary
+    # container binaries only for the platforms every FMU inside has a binary for
+    assert container.platforms(path) == set.intersection(*(container.platforms(i.path) for i in loop.fmus.values()))
+    assert container.platforms(path)
 
 
 @pytest.mark.parametrize("case", CASES)
