@@ -1,0 +1,57 @@
+"""The one place the tuning tool uses the project's co-simulation masters (``cosim``).
+
+A closed-loop step is run through the public entry :func:`cosim.runner.run` (fmpy
+master, the project's coupling and feedback wiring) and reduced to the few arrays and
+figures the tool needs, so a change of the masters' API is a change here only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import interface as I
+
+MASTER = "fmpy"
+
+
+@dataclass
+class StepResponse:
+    """A closed-loop step of the DualModeController on the plant."""
+
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    mode: np.ndarray | None  # controller mode per row, if the controller reports it
+    start: float
+    target: float
+    gains: dict[str, Any]
+    classification: str  # settled / limit_cycle / unstable / moving (cosim.metrics)
+    window_pp: float  # m: peak-to-peak over the last second
+
+    @property
+    def direction(self) -> float:
+        return 1.0 if self.target >= self.start else -1.0
+
+
+def step_response(plant_path: str | Path, controller_path: str | Path, plant_params: dict[str, Any],
+                  gains: dict[str, Any], start: float, target: float, duration: float,
+                  step: float | None = None) -> StepResponse:
+    from cosim import runner
+    from cosim.scenarios import Scenario
+
+    scn = Scenario(id="TUNE", kind="closed_loop", table="-", title="scripts/tune verification",
+                   start=start, target=target, duration=duration, step=step,
+                   plant=dict(plant_params), controller=dict(gains))
+    res, met = runner.run(scn, master=MASTER, plant_path=plant_path, controller_path=controller_path)
+    mode = res.get("controller.mode")
+    return StepResponse(
+        t=np.asarray(res.t, dtype=float),
+        x=np.asarray(res.columns[I.POSITION], dtype=float),
+        v=np.asarray(res.columns[I.VELOCITY], dtype=float),
+        mode=None if mode is None else np.asarray(mode),
+        start=start, target=target, gains=dict(gains),
+        classification=met.classification, window_pp=met.window_pp_mm * 1e-3)
