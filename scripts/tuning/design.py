@@ -44,7 +44,7 @@ from scipy.optimize import brentq
 
 SCHEME2_MARGIN = 0.5 / 0.35  # SIM14: tau_c = 0.5 s against the measured tau_s = 0.35 s
 ZETA_ZEROS = 1.0 / math.sqrt(2.0)  # eq 4.11
-ERROR_LARGE = 1.0  # m: K_E = Delta p_M / ERROR_LARGE is the low end of the locus
+ERROR_LARGE = 1.0e3  # m: K_E = Delta p_M / ERROR_LARGE, the low end of the locus (about zero gain)
 ERROR_SMALL = 1e-6  # m: ... and Delta p_M / ERROR_SMALL the high end ("infinity")
 ERROR_BAND = 1e-3  # m: the +-1 mm band; the closed-loop poles marked on the locus
 TAU_C_RAISE = 1.25  # factor per try when the scheme-3 loop is unstable inside the band
@@ -68,7 +68,7 @@ def loop(scheme: int, a_over_m: float, tau_s: float, tau_c: float = 0.0, k_p: fl
     return control.tf([a_over_m * c for c in num], [tau_s, 1.0, 0.0, 0.0])
 
 
-def gain_range(dp_max: float, n: int = 600) -> np.ndarray:
+def gain_range(dp_max: float, n: int = 900) -> np.ndarray:
     """Equivalent gains K_E of the relay, Pa/m, from a large error to a vanishing one."""
     return np.logspace(math.log10(dp_max / ERROR_LARGE), math.log10(dp_max / ERROR_SMALL), n)
 

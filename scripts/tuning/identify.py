@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import curve_fit, lsq_linear
+from scipy.optimize import curve_fit, least_squares, lsq_linear
 
 from .experiments import HeldTest, Stroke
 from .plant import Record
@@ -164,7 +164,7 @@ class Mechanics:
     coulomb_over_m: float  # F_C / m, m/s^2
     viscous_over_m: float  # C_V / m, 1/s
     cfp_over_m: float  # C_P / m (pressure-dependent friction, an area over the mass)
-    rms_residual: float  # m/s per communication step
+    rms_residual: float  # m/s per communication step (every step, outliers included)
     samples: int
 
 
@@ -212,8 +212,18 @@ def fit_mechanics(strokes: list[Stroke], x_min: float, x_max: float, v_min_frac:
         row += len(a)
     y = np.concatenate(ys)
     scale = np.maximum(np.abs(X).max(axis=0), 1e-300)
-    sol = lsq_linear(X / scale, y, bounds=(0.0, np.inf))
-    theta = sol.x / scale
+    Xs = X / scale
+    first = lsq_linear(Xs, y, bounds=(0.0, np.inf))
+    # Robust refit: a step that straddles an abrupt change of force (a valve acting within
+    # it, a stick-slip transition) breaks the trapezoidal momentum balance; soft-l1
+    # keeps those few steps from biasing the friction figures.
+    spread = 1.4826 * float(np.median(np.abs(y - Xs @ first.x)))
+    if spread > 0:
+        sol = least_squares(lambda th: Xs @ th - y, first.x, jac=lambda th: Xs, bounds=(0.0, np.inf),
+                            loss="soft_l1", f_scale=3.0 * spread)
+        theta = sol.x / scale
+    else:
+        theta = first.x / scale
     res = y - X @ theta
     return Mechanics(float(theta[0]), float(np.median(theta[2::2])), float(np.median(theta[3::2])),
                      float(theta[1]), float(np.sqrt(np.mean(res * res))), int(n))

@@ -33,6 +33,8 @@ from .plant import PlantModel
 # 150 mm of a 300 mm stroke, i.e. at these fractions of the stroke from the low end.
 START_FRACTIONS = (0.0, 0.1, 0.2, 0.3, 0.4)
 SWITCH_FRACTION = 0.5
+SWITCH_BACKOFF = 0.7  # if the fastest stroke runs into the far stop, switch at 0.7 x the distance
+SWITCH_RETRIES = 4
 DEFAULT_STEP_LENGTH = 0.100  # m: the thesis's 30 -> 130 mm
 STEP_END_MARGIN = 0.05  # fraction of the stroke a target keeps from the end stops
 
@@ -152,7 +154,16 @@ def identify(model: PlantModel, controller: ControllerInfo, opts: Options,
         k_brake = 0.0
         for f in np.linspace(START_FRACTIONS[0], START_FRACTIONS[-1], n_rev):
             x_start = None if f == 0.0 else x_min + f * length
-            s = E.reversal_stroke(model, x_start, x_switch, k_brake)
+            for _ in range(SWITCH_RETRIES + 1):
+                s = E.reversal_stroke(model, x_start, x_switch, k_brake)
+                if s.x_stop < x_max - D.STOP_ZONE * length:
+                    break
+                if reversals:  # a later start may not hit the stop the first one missed
+                    raise TuneError(f"the reversal stroke from {1e3 * s.x_start:.1f} mm ran into the end stop")
+                # the fastest stroke ran into the far stop: switch earlier (start positions unchanged)
+                x_switch = x_min + SWITCH_BACKOFF * (x_switch - x_min)
+            else:
+                raise TuneError("every reversal stroke ran into the far end stop before it stopped")
             reversals.append(s)
             # braking parabola for reaching the next start: this stroke's own stopping distance
             vc = s.record.v[s.i_reverse]
