@@ -106,7 +106,7 @@ def wait_for_rest(run: PlantRun, t_max: float = SETTLE_T_MAX) -> bool:
     chamber pressures have stopped equalising. True if it did within ``t_max``."""
     run.command(0)
     rest = _Rest(run)
-    p_tol = 2e-3 * max(abs(run.out[2]), abs(run.out[3]), 1.0)
+    p_tol = 2e-3 * max(abs(run.p(1)), abs(run.p(2)), 1.0)
 
     def settled(r: PlantRun) -> bool:
         return rest(r) and abs(r.dp) < p_tol
@@ -138,16 +138,15 @@ def _until_pressures_settle(run: PlantRun, chambers: tuple[int, ...] = (1, 2), f
     0.1 s after the call), at less than ``frac`` of the fastest rate they showed since the
     call. A rate criterion, not a level one, so a slowly drooping supply does not keep a
     filled chamber from counting as settled."""
-    idx = [c + 1 for c in chambers]  # outputs: x, v, p1, p2
     n = max(1, int(round(0.05 / run.h)))
     t0 = run.t
-    last = np.array([run.out[i] for i in idx])
+    last = np.array([run.p(c) for c in chambers])
     incs: list[float] = []
     peak = [0.0]
 
     def settled(r: PlantRun) -> bool:
         nonlocal last
-        now = np.array([r.out[i] for i in idx])
+        now = np.array([r.p(c) for c in chambers])
         inc = float(np.max(np.abs(now - last)))
         last = now
         incs.append(inc)

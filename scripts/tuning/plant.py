@@ -255,6 +255,10 @@ class PlantRun:
     def v(self) -> float:
         return self.out[1]
 
+    def p(self, chamber: int) -> float:
+        """Pressure of chamber 1 or 2, Pa."""
+        return self.out[1 + chamber]
+
     @property
     def dp(self) -> float:
         return self.out[2] - self.out[3]

@@ -261,9 +261,12 @@ def fig_switch_line(r: TuneResult, path: Path) -> None:
     for sp in p.switch_points:
         ts = np.linspace(0, 3 * lag.tau_s, 400)
         st = np.array([G._decel_state(t, sp.v0, sp.dp0, mech.a_over_m, lag.tau_s, k_l) for t in ts])
-        stop = int(np.argmax((st[:, 1] <= sp.dp) & (st[:, 0] <= sp.v + 1e-9))) or len(ts)
-        ax.plot(st[:stop + 1, 0], st[:stop + 1, 1] / 1e5, "--", lw=1, color="C0")
-        vtop = max(vtop, float(np.max(st[:stop + 1, 0])))
+        past = (st[:, 1] < 0) & (st[:, 0] <= sp.v)
+        stop = int(np.argmax(past)) if past.any() else len(ts)
+        path_v = np.append(st[:stop, 0], sp.v)
+        path_dp = np.append(st[:stop, 1], sp.dp)
+        ax.plot(path_v, path_dp / 1e5, "--", lw=1, color="C0")
+        vtop = max(vtop, float(np.max(path_v)))
         ax.plot(sp.v0, sp.dp0 / 1e5, "C0*", ms=9)
         ax.plot(sp.v, sp.dp / 1e5, "ro", ms=5)
     vmax = 1.05 * vtop

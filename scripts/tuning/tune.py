@@ -146,6 +146,9 @@ def identify(model: PlantModel, controller: ControllerInfo, opts: Options,
             bar.update()
         x0 = full[+1].x_start
         x_max, x_min = full[+1].x_stop, full[-1].x_stop
+        if x_max < x0 - E.MOVED or x_min > x0 + E.MOVED:
+            raise TuneError("full thrust with chamber 2 to exhaust moved the piston toward -x: the plant's "
+                            f"sign convention is not the coupling interface's ({I.VALVE2} = true drives +x)")
         if x_max - x_min < 10 * E.MOVED:
             raise TuneError(f"the piston moved only {1e3 * (x_max - x_min):.1f} mm between the stops")
         length = x_max - x_min
