@@ -2,7 +2,8 @@
 
 A closed-loop step is run through the public entry :func:`cosim.runner.run` (fmpy
 master, the project's coupling and feedback wiring) and reduced to the few arrays and
-figures the tool needs, so a change of the masters' API is a change here only.
+figures the tool needs, so a change of the masters' API is a change here only (the
+open-loop tests use the fmpy slave of :mod:`tuning.plant`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,14 @@ import numpy as np
 from . import interface as I
 
 MASTER = "fmpy"
+
+
+def settle_time(t: np.ndarray, x: np.ndarray, target: float, band: float) -> float | None:
+    """The project's settle-time definition (:func:`cosim.metrics.settle_time`): the last
+    entry into target +- band, None if outside it at the end."""
+    from cosim.metrics import settle_time as _settle
+
+    return _settle(t, x, target, band)
 
 
 @dataclass

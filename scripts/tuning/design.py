@@ -68,7 +68,7 @@ def loop(scheme: int, a_over_m: float, tau_s: float, tau_c: float = 0.0, k_p: fl
     return control.tf([a_over_m * c for c in num], [tau_s, 1.0, 0.0, 0.0])
 
 
-def gain_range(dp_max: float, n: int = 900) -> np.ndarray:
+def gain_range(dp_max: float, n: int = 300) -> np.ndarray:
     """Equivalent gains K_E of the relay, Pa/m, from a large error to a vanishing one."""
     return np.logspace(math.log10(dp_max / ERROR_LARGE), math.log10(dp_max / ERROR_SMALL), n)
 

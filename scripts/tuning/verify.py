@@ -22,7 +22,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from . import interface as I
-from .closed_loop import StepResponse
+from .closed_loop import StepResponse, settle_time
 
 OVERSHOOT_MAX = 1e-3  # m
 BAND = 1e-3  # m
@@ -115,8 +115,6 @@ class Assessment:
 
 
 def assess(resp: StepResponse, targets: Targets) -> Assessment:
-    from cosim.metrics import settle_time
-
     s = resp.direction
     over = max(0.0, float(np.max(s * (resp.x - resp.target))))
     ts = settle_time(resp.t, resp.x, resp.target, targets.band)
