@@ -32,7 +32,7 @@ def _build(tmp_path_factory, script: str) -> Path:
     from pythonfmu.builder import FmuBuilder
 
     dest = tmp_path_factory.mktemp(Path(script).stem)
-    return Path(FmuBuilder.build_FMU(PLANTS / script, dest=dest))
+    return Path(FmuBuilder.build_FMU(PLANTS / script, dest=dest, project_files=[PLANTS / "coupling_plant.py"]))
 
 
 @pytest.fixture(scope="module")

@@ -17,8 +17,9 @@ integrated exactly over each one.
 
 import math
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.default_experiment import DefaultExperiment
+
+from coupling_plant import CouplingPlant
 
 PARAMETERS = {
     "m": (60.0, "Moving mass, kg"),
@@ -34,57 +35,27 @@ PARAMETERS = {
 }
 
 
-class IdealActuator(Fmi2Slave):
+class IdealActuator(CouplingPlant):
     author = "test suite"
     description = "Mass with Coulomb friction driven by delayed, first-order chamber pressures"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=1e-3)
+    PARAMETERS = PARAMETERS
+    DEAD_TIME = "deadTime"
 
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.par = {k: v for k, (v, _) in PARAMETERS.items()}
-        self.cmd = {"valve1.toExhaust": False, "valve2.toExhaust": False}
-        self.pending = []
-        self.active = (False, False)
-        self.x = self.par["x0"]
-        self.v = 0.0
-        self.p1 = self.p2 = self.par["ps"]
-        for name, (_, desc) in PARAMETERS.items():
-            self.register_variable(Real(
-                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                description=desc, getter=(lambda n=name: self.par[n]),
-                setter=(lambda val, n=name: self.par.__setitem__(n, float(val)))))
-        for name in self.cmd:
-            self.register_variable(Boolean(
-                name, causality=Fmi2Causality.input, variability=Fmi2Variability.discrete,
-                description="true: chamber to exhaust, false: to supply",
-                getter=(lambda n=name: self.cmd[n]),
-                setter=(lambda val, n=name: self.cmd.__setitem__(n, bool(val)))))
-        outputs = {"piston.x": lambda: self.x, "piston.v": lambda: self.v,
-                   "chamber1.p": lambda: self.p1, "chamber2.p": lambda: self.p2}
-        for name, getter in outputs.items():
-            self.register_variable(Real(name, causality=Fmi2Causality.output,
-                                        variability=Fmi2Variability.continuous, getter=getter))
-
-    def exit_initialization_mode(self):
+    def start(self):
         self.x, self.v = self.par["x0"], 0.0
         self.p1 = self.p2 = self.par["ps"]
-        self.active = (self.cmd["valve1.toExhaust"], self.cmd["valve2.toExhaust"])
-        self.pending = []
 
     def do_step(self, current_time, step_size):
         P = self.par
-        wanted = (self.cmd["valve1.toExhaust"], self.cmd["valve2.toExhaust"])
-        last = self.pending[-1][1] if self.pending else self.active
-        if wanted != last:
-            self.pending.append((current_time + P["deadTime"], wanted))
+        self.command_changes(current_time)
         n = max(1, int(round(step_size / P["dt"])))
         dt = step_size / n
         decay = math.exp(-dt / P["lag"]) if P["lag"] > 0 else 0.0
         A, m, L, Fc = P["A"], P["m"], P["L"], P["friction"]
         t = current_time
         for _ in range(n):
-            while self.pending and self.pending[0][0] <= t + 1e-9:
-                self.active = self.pending.pop(0)[1]
+            self.apply_due_commands(t)
             drive = A * (self.p1 - self.p2)
             if self.v == 0.0 and abs(drive) <= Fc:
                 a = 0.0

@@ -18,8 +18,9 @@ Integrated with a fixed internal step (semi-implicit Euler).
 
 import math
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.default_experiment import DefaultExperiment
+
+from coupling_plant import CouplingPlant
 
 PARAMETERS = {
     "mass": (25.0, "Moving mass, kg"),
@@ -65,45 +66,16 @@ def iso6358_flow(p_up, p_down, C, b, m, laminar, T):
     return q_choked * edge * (1.0 - r) / (1.0 - laminar)
 
 
-class Iso6358Actuator(Fmi2Slave):
+class Iso6358Actuator(CouplingPlant):
     author = "test suite"
     description = "Cylinder with ISO 6358 valves, Stribeck friction and compliant end stops"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=1e-3)
+    PARAMETERS = PARAMETERS
+    DEAD_TIME = "valve_dead_time"
 
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.par = {k: v for k, (v, _) in PARAMETERS.items()}
-        self.cmd = {"valve1.toExhaust": False, "valve2.toExhaust": False}
-        self.pending = []  # (time it takes effect, (to_exhaust_1, to_exhaust_2))
-        self.active = (False, False)
-        self.t = 0.0
-        self.x = self.par["start_position"]
-        self.v = 0.0
+    def start(self):
+        self.x, self.v = self.par["start_position"], 0.0
         self.p1 = self.p2 = self.par["supply_pressure"]
-        for name, (_, desc) in PARAMETERS.items():
-            self.register_variable(Real(
-                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                description=desc, getter=(lambda n=name: self.par[n]),
-                setter=(lambda val, n=name: self.par.__setitem__(n, float(val)))))
-        for name in self.cmd:
-            self.register_variable(Boolean(
-                name, causality=Fmi2Causality.input, variability=Fmi2Variability.discrete,
-                description="true: chamber to exhaust, false: to supply",
-                getter=(lambda n=name: self.cmd[n]),
-                setter=(lambda val, n=name: self.cmd.__setitem__(n, bool(val)))))
-        outputs = {"piston.x": lambda: self.x, "piston.v": lambda: self.v,
-                   "chamber1.p": lambda: self.p1, "chamber2.p": lambda: self.p2}
-        for name, getter in outputs.items():
-            self.register_variable(Real(name, causality=Fmi2Causality.output,
-                                        variability=Fmi2Variability.continuous, getter=getter))
-
-    def exit_initialization_mode(self):
-        self.t = 0.0
-        self.x = self.par["start_position"]
-        self.v = 0.0
-        self.p1 = self.p2 = self.par["supply_pressure"]
-        self.active = (self.cmd["valve1.toExhaust"], self.cmd["valve2.toExhaust"])
-        self.pending = []
 
     def _chamber_flow(self, p, to_exhaust):
         P = self.par
@@ -121,10 +93,7 @@ class Iso6358Actuator(Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         P = self.par
-        wanted = (self.cmd["valve1.toExhaust"], self.cmd["valve2.toExhaust"])
-        last = self.pending[-1][1] if self.pending else self.active
-        if wanted != last:
-            self.pending.append((current_time + P["valve_dead_time"], wanted))
+        self.command_changes(current_time)
         n = max(1, int(math.ceil(step_size / P["internal_step"] - 1e-9)))
         dt = step_size / n
         A, m, L = P["bore_area"], P["mass"], P["travel"]
@@ -135,8 +104,7 @@ class Iso6358Actuator(Fmi2Slave):
         n_poly = P["polytropic_index"]
         t = current_time
         for _ in range(n):
-            while self.pending and self.pending[0][0] <= t + 1e-12:
-                self.active = self.pending.pop(0)[1]
+            self.apply_due_commands(t)
             x, v = self.x, self.v
             V1 = P["dead_volume_1"] + A * x
             V2 = P["dead_volume_2"] + A * (L - x)
@@ -161,5 +129,4 @@ class Iso6358Actuator(Fmi2Slave):
             self.v = v_new
             self.x = x + dt * v_new
             t += dt
-        self.t = current_time + step_size
         return True
