@@ -16,8 +16,7 @@ piston is at rest with both chambers at supply, the thesis's initial condition.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 

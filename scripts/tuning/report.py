@@ -135,6 +135,21 @@ def _plt():
     return plt
 
 
+def _label(ax, xlabel: str, ylabel: str | None, title: str, legend_loc: str = "best") -> None:
+    ax.set_xlabel(xlabel)
+    if ylabel is not None:
+        ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7, loc=legend_loc)
+    ax.grid(alpha=0.3, which="both")
+
+
+def _save(fig, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _plt().close(fig)
+
+
 def fig_phase_plane(r: TuneResult, path: Path) -> None:
     plt = _plt()
     c = r.identified.curve
@@ -145,11 +160,7 @@ def fig_phase_plane(r: TuneResult, path: Path) -> None:
         a1.plot(1e3 * rec.x[seg], s.direction * rec.v[seg], lw=1.2,
                 label=f"start {1e3 * s.x_start:.0f} mm")
         a1.plot(1e3 * rec.x[s.i_reverse], s.direction * rec.v[s.i_reverse], "k|", ms=10)
-    a1.set_xlabel("position x, mm")
-    a1.set_ylabel("velocity, m/s")
-    a1.set_title("Open-loop trajectories (figure 4.3); | = valve reversal")
-    a1.legend(fontsize=8)
-    a1.grid(alpha=0.3)
+    _label(a1, "position x, mm", "velocity, m/s", "Open-loop trajectories (figure 4.3); | = valve reversal")
     vmax = 0.0
     for v, d in c.points:
         a2.plot(v, 1e3 * d, ".", ms=2, color="0.5")
@@ -162,14 +173,9 @@ def fig_phase_plane(r: TuneResult, path: Path) -> None:
     vc = np.array(c.v_reverse)
     dc = [s.direction * (s.x_stop - s.record.x[s.i_reverse]) for s in r.identified.reversals]
     a2.plot(vc, 1e3 * np.array(dc), "ks", ms=5, mfc="none", label="stop distance from the command")
-    a2.set_xlabel("velocity |v|, m/s")
-    a2.set_ylabel("distance to the stop, mm")
-    a2.set_title("Decelerating trajectories and switching curve (figure 4.4)")
-    a2.legend(fontsize=8)
-    a2.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _label(a2, "velocity |v|, m/s", "distance to the stop, mm",
+           "Decelerating trajectories and switching curve (figure 4.4)")
+    _save(fig, path)
 
 
 def fig_pressure_lag(r: TuneResult, path: Path) -> None:
@@ -181,19 +187,13 @@ def fig_pressure_lag(r: TuneResult, path: Path) -> None:
             line, = ax.plot(s.t, s.y / 1e5, lw=1.5, label=f"chamber {s.chamber}")
             ax.plot(s.t, D._lag(s.t, s.dp_max, s.tau, s.dead_time) / 1e5, "--", color=line.get_color(),
                     label=f"fit tau = {1e3 * s.tau:.1f} ms, dead time {1e3 * s.dead_time:.0f} ms")
-        ax.set_xlabel("time from the valve step, s")
-        ax.set_ylabel("Delta p, bar")
-        ax.set_title(f"Held piston, chamber at its {volume}")
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
+        _label(ax, "time from the valve step, s", "Delta p, bar", f"Held piston, chamber at its {volume}")
         if volume == "dead volume":
             t_end = max(s.dead_time + 6 * s.tau for s in lag.steps if s.volume == volume)
             ax.set_xlim(0, min(t_end, float(max(s.t[-1] for s in lag.steps))))
     fig.suptitle(f"Delta p = Delta p_M (1 - exp(-t / tau)) (figure 4.8): tau_s at mid-stroke = "
                  f"{lag.tau_s:.3f} s", fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def _plot_locus(ax, loc: G.Locus, title: str, lim: float | None = None) -> None:
@@ -213,11 +213,7 @@ def _plot_locus(ax, loc: G.Locus, title: str, lim: float | None = None) -> None:
                         np.max(np.abs(loc.open_zeros)) if loc.open_zeros.size else 0.0)
     ax.set_xlim(-lim, 0.5 * lim)
     ax.set_ylim(-lim, lim)
-    ax.set_xlabel("Re s, 1/s")
-    ax.set_ylabel("Im s, 1/s")
-    ax.set_title(title, fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="lower left")
+    _label(ax, "Re s, 1/s", "Im s, 1/s", title, "lower left")
 
 
 def fig_root_locus(r: TuneResult, path: Path) -> None:
@@ -240,13 +236,8 @@ def fig_root_locus(r: TuneResult, path: Path) -> None:
     lim = 1.4 * float(np.max(np.abs(p.locus3_family[-1].open_zeros)))
     ax.set_xlim(-lim, 0.5 * lim)
     ax.set_ylim(-lim, lim)
-    ax.set_title(f"Scheme 3 at tau_c/K_p = {p.ratio:.3g} N s/m^3 (figure 4.19)", fontsize=10)
-    ax.set_xlabel("Re s, 1/s")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _label(ax, "Re s, 1/s", None, f"Scheme 3 at tau_c/K_p = {p.ratio:.3g} N s/m^3 (figure 4.19)", "lower left")
+    _save(fig, path)
 
 
 def fig_switch_line(r: TuneResult, path: Path) -> None:
@@ -276,14 +267,8 @@ def fig_switch_line(r: TuneResult, path: Path) -> None:
     lo = min(min(sp.dp for sp in p.switch_points), -p.ratio * vmax)
     hi = max(max(sp.dp0 for sp in p.switch_points), 0.0)
     ax.set_ylim(1.3 * lo / 1e5, 0.2 * abs(lo) / 1e5 + 1.3 * hi / 1e5)
-    ax.set_xlabel("velocity y2, m/s")
-    ax.set_ylabel("Delta p y3, bar")
-    ax.set_title("Phase plane y3-y2 at zero error (eqs 4.16-4.17, figure 4.18)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _label(ax, "velocity y2, m/s", "Delta p y3, bar", "Phase plane y3-y2 at zero error (eqs 4.16-4.17, figure 4.18)")
+    _save(fig, path)
 
 
 def fig_step(r: TuneResult, path: Path) -> None:
@@ -311,9 +296,7 @@ def fig_step(r: TuneResult, path: Path) -> None:
     a1.set_title(f"Verified step {1e3 * r.start:.0f} -> {1e3 * r.target:.0f} mm; red: settle deadline "
                  f"{r.targets.deadline:.3f} s (1.3 x arrival {r.targets.arrival_time:.3f} s + 0.1 s)")
     a2.set_xlabel("time, s")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def fig_refinement(r: TuneResult, path: Path) -> None:
@@ -326,14 +309,9 @@ def fig_refinement(r: TuneResult, path: Path) -> None:
     ax.semilogy(n, cost, "k-", lw=0.8)
     ax.semilogy(n[np.array(meets)], np.array(cost)[np.array(meets)], "go", label="meets the targets")
     ax.semilogy(n[~np.array(meets)], np.array(cost)[~np.array(meets)], "rx", label="misses")
-    ax.set_xlabel("co-simulation")
-    ax.set_ylabel("score (settle / arrival + 0.25 per mm overshoot; > 100: misses)")
-    ax.set_title("Bounded Nelder-Mead refinement of tau_c, K_p, K_sw")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3, which="both")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _label(ax, "co-simulation", "score (settle / arrival + 0.25 per mm overshoot; > 100: misses)",
+           "Bounded Nelder-Mead refinement of tau_c, K_p, K_sw")
+    _save(fig, path)
 
 
 def write_report(r: TuneResult, out_dir: str | Path, toml_path: Path | None = None) -> Path:
