@@ -21,6 +21,7 @@ from tuning import design as G
 from tuning import experiments as E
 from tuning import identify as D
 from tuning import interface as I
+from tuning import verify as V
 from tuning.plant import PlantModel
 from tuning.tune import Options, tune
 
@@ -217,7 +218,7 @@ def test_gains_come_from_the_identified_plant(tuned, name):
     p, c = r.proposal, r.identified.curve
     assert r.verified["proposed"].gains == {I.SCHEME: 3, I.K_SW: c.k_corrected, I.TAU_C: p.tau_c3, I.K_P: p.k_p3}
     if r.refinement is not None:  # bounded: within the factors of verify.BOUNDS
-        for n, (lo, hi) in [(I.TAU_C, (1 / 3, 3)), (I.K_P, (1 / 3, 3)), (I.K_SW, (0.5, 3))]:
+        for n, (lo, hi) in V.BOUNDS.items():
             ratio = r.gains[n] / r.verified["proposed"].gains[n]
             assert lo * (1 - 1e-9) <= ratio <= hi * (1 + 1e-9), (name, n, ratio)
 

@@ -98,11 +98,6 @@ class Locus:
     def stable_in_band(self) -> bool:
         return self.critical_error >= ERROR_BAND
 
-    @property
-    def dominant(self) -> complex:
-        """The band pole closest to the imaginary axis."""
-        return complex(self.band_poles[np.argmax(self.band_poles.real)])
-
     def zero_damping(self) -> float | None:
         """Damping ratio of the complex zeros (scheme 3), None if they are real."""
         z = self.open_zeros

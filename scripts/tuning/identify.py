@@ -261,9 +261,6 @@ class PressureLag:
     displacement: float  # m: largest piston motion during the held tests
     proxy: str = "piston held against an end stop; tau at mid-stroke interpolated by volume"
 
-    def tau(self, chamber: int, volume: str) -> float:
-        return next(s.tau for s in self.steps if s.chamber == chamber and s.volume == volume)
-
 
 def _lag(t, dp_m, tau, theta):
     return dp_m * (1.0 - np.exp(-np.maximum(t - theta, 0.0) / tau))

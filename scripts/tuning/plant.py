@@ -101,19 +101,6 @@ class Record:
     def dp(self) -> np.ndarray:
         return self.p1 - self.p2
 
-    def command(self) -> np.ndarray:
-        """Relay command c per row (+1, -1, 0; 2 for both chambers vented)."""
-        c = np.zeros(len(self.t), dtype=int)
-        for cmd, (e1, e2) in I.VALVES_FOR_COMMAND.items():
-            c[(self.valve1 == e1) & (self.valve2 == e2)] = cmd
-        c[self.valve1 & self.valve2] = 2
-        return c
-
-    def slice(self, i0: int, i1: int | None = None) -> "Record":
-        s = slice(i0, i1)
-        return Record(self.t[s], self.x[s], self.v[s], self.p1[s], self.p2[s],
-                      self.valve1[s], self.valve2[s])
-
 
 class PlantRun:
     """One instance of the plant, stepped at the model's communication step."""

@@ -397,10 +397,11 @@ def index_md(r: TuneResult, toml_path: Path | None) -> str:
         "",
         "![root locus](root_locus.png)",
         "",
-        f"**root_locus.png**: python-control root loci of the linearised loop (eqs 4.5-4.7) for the equivalent"
-        f" relay gain K_E from Delta p_M / {1e3 * G.ERROR_LARGE:.0f} mm to Delta p_M / {1e6 * G.ERROR_SMALL:.0f}"
-        " um, with the closed-loop poles at a 1 mm error starred: scheme 2 (tau_c > tau_s, stable for every K_E),"
-        " scheme 3 as proposed.",
+        "**root_locus.png**: python-control root loci of the linearised loop (eqs 4.5-4.7) for the equivalent"
+        f" relay gain K_E from about zero (an error of {G.ERROR_LARGE:.0f} m) to Delta p_M /"
+        f" {1e6 * G.ERROR_SMALL:.0f} um, with the closed-loop poles at a 1 mm error starred: scheme 2 (tau_c ="
+        f" {p.tau_c2 / r.identified.lag.tau_s:.2f} tau_s, {'stable' if p.locus2.stable else 'not stable'} for"
+        " every K_E) and scheme 3 as proposed.",
         f"Right: scheme 3 at the plant's tau_c/K_p for decreasing tau_c (figure 4.19); the proposed tau_c keeps the"
         f" loop stable for every error below {1e3 * p.locus3.critical_error:.1f} mm, i.e. inside the +-1 mm band.",
         "",

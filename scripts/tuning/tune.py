@@ -64,6 +64,8 @@ class ControllerInfo:
 
 def controller_info(path: str | Path) -> ControllerInfo:
     path = Path(path).resolve()
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such controller FMU")
     md = read_model_description(str(path))
     start = {v.name: v.start for v in md.modelVariables}
     missing = [n for n in (*I.GAINS, I.MODE1_RATE) if n not in start]
