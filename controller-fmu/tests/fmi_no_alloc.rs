@@ -11,7 +11,7 @@ use common::{exp12_inputs, FmiController, H};
 use controller_fmu::vr;
 use fmu::ffi::*;
 
-use fmu::testing::alloc::{allocations_in, CountingAllocator};
+use fmu_testing::alloc::{allocations_in, CountingAllocator};
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
@@ -25,16 +25,16 @@ fn exp12_step_loop_does_not_allocate() {
         let (mut valves, mut ints, mut error, mut in_position) = ([0; 2], [0; 2], 0.0, 0);
         let count = allocations_in(|| unsafe {
             ctrl.step(k, &s.inputs);
-            let vrs = [vr::VALVE1_TO_EXHAUST, vr::VALVE2_TO_EXHAUST];
+            let vrs = common::VALVES;
             assert_eq!(
                 controller_fmu::fmi2GetBoolean(ctrl.c, vrs.as_ptr(), 2, valves.as_mut_ptr()),
                 fmi2Status::fmi2OK
             );
-            let vrs = [vr::COMMAND, vr::MODE];
+            let vrs = [vr("command"), vr("mode")];
             assert_eq!(controller_fmu::fmi2GetInteger(ctrl.c, vrs.as_ptr(), 2, ints.as_mut_ptr()), fmi2Status::fmi2OK);
-            assert_eq!(controller_fmu::fmi2GetReal(ctrl.c, &vr::ERROR, 1, &mut error), fmi2Status::fmi2OK);
+            assert_eq!(controller_fmu::fmi2GetReal(ctrl.c, &vr("error"), 1, &mut error), fmi2Status::fmi2OK);
             assert_eq!(
-                controller_fmu::fmi2GetBoolean(ctrl.c, &vr::IN_POSITION, 1, &mut in_position),
+                controller_fmu::fmi2GetBoolean(ctrl.c, &vr("inPosition"), 1, &mut in_position),
                 fmi2Status::fmi2OK
             );
         });

@@ -1,10 +1,10 @@
 //! Random FMI call sequences against DualModeController (generator and checker:
-//! `fmu::testing::random`): any function in any state, any arguments; no panic, every
+//! `fmu_testing::random`): any function in any state, any arguments; no panic, every
 //! illegal call refused with fmi2Error and a log line, and fmi2Reset restores a fresh
 //! instance bitwise.
 
 use fmu::model_description::Value;
-use fmu::testing::{random, Harness, Script};
+use fmu_testing::{random, Harness, Script};
 
 /// A synthetic plant response: the piston runs toward the target and stops near it, so
 /// the run passes through modes 1 and 2.
@@ -31,7 +31,7 @@ fn inputs(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
 
 #[test]
 fn random_call_sequences() {
-    let h = Harness::new(fmu::testing_exports!(controller_fmu));
+    let h = Harness::new(fmu_testing::exports!(controller_fmu));
     let inputs = inputs(&h);
     let script = Script { start: 0.0, step: 1e-3, steps: 150, parameters: vec![], inputs: &inputs };
     let stats = random::check_random_sequences(&h, &script, 20_000, 40, false);

@@ -4,7 +4,7 @@
 //! buffers are refused.
 
 use fmu::model_description::Value;
-use fmu::testing::{check_buffer_refusals, check_fmu_state, Harness, Instance, Script};
+use fmu_testing::{check_buffer_refusals, check_fmu_state, Harness, Instance, Script};
 
 const STEPS: usize = 600;
 
@@ -40,7 +40,7 @@ fn perturbation(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
 
 #[test]
 fn state_in_mode_1_and_mode_2() {
-    let h = Harness::new(fmu::testing_exports!(controller_fmu));
+    let h = Harness::new(fmu_testing::exports!(controller_fmu));
     let inputs = script_inputs(&h);
     let script = Script { start: 0.0, step: 1e-3, steps: STEPS, parameters: vec![], inputs: &inputs };
     let mode = h.vr("mode") as usize;

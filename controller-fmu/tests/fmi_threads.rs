@@ -2,11 +2,11 @@
 //! bitwise the results of running them one after another.
 
 use fmu::model_description::Value;
-use fmu::testing::{assert_threads_match_sequential, Harness, Script};
+use fmu_testing::{assert_threads_match_sequential, Harness, Script};
 
 #[test]
 fn eight_instances_on_eight_threads_match_sequential_runs() {
-    let h = Harness::new(fmu::testing_exports!(controller_fmu));
+    let h = Harness::new(fmu_testing::exports!(controller_fmu));
     let (xd, x, v, p1, p2, scheme) =
         (h.vr("target.x"), h.vr("piston.x"), h.vr("piston.v"), h.vr("chamber1.p"), h.vr("chamber2.p"), h.vr("scheme"));
     assert_threads_match_sequential(8, |i| {

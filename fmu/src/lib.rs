@@ -1,18 +1,19 @@
 //! FMI 2.0 Co-Simulation export layer, written by hand from the standard.
 //!
-//! A model implements [`FmuModel`] (plain Rust: read parameters and inputs from
-//! [`Values`], step, write outputs) and calls [`export_fmu!`] once; the macro exports
+//! A model implements [`FmuModel`] (plain Rust: build from its parameters, step with its
+//! inputs, report its outputs, each a struct declared with
+//! [`model_description::variables!`]) and calls [`export_fmu!`] once; the macro exports
 //! every `fmi2*` symbol an FMI 2.0 importer resolves, each forwarding to [`api`], which
 //! holds the per-instance state machine, argument checks, logging, FMU state and the
 //! panic guard. Nothing here knows what the model computes.
+#![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod api;
 pub mod ffi;
+mod functions;
 pub mod logger;
 pub mod snapshot;
 pub mod state_machine;
-#[cfg(feature = "testing")]
-pub mod testing;
 pub mod values;
 
 pub use api::Description;
@@ -21,28 +22,104 @@ pub use model_description;
 pub use state_machine::{Function, State};
 pub use values::Values;
 
-use model_description::ModelInfo;
+use model_description::{DefaultExperiment, ModelInfo, VariableGroup};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-/// What a model provides. The layer guarantees that `initialize` and `do_step` only see
-/// values that passed the variable table's type, causality, finiteness and range checks.
+/// The facts about a model that are not variables, fixed at compile time.
+#[derive(Clone, Copy, Debug)]
+pub struct About {
+    pub model_name: &'static str,
+    /// Also the name of the shared library, and what tells models apart in the layer.
+    pub model_identifier: &'static str,
+    pub description: &'static str,
+    pub version: &'static str,
+    pub author: &'static str,
+    pub default_experiment: DefaultExperiment,
+    /// Paragraphs of `documentation/index.html`, after the generated header.
+    pub documentation: &'static [&'static str],
+}
+
+/// What a model provides. Its variables are the fields of three structs declared with
+/// [`model_description::variables!`]; the FMU's table lists the inputs, then the outputs,
+/// then the parameters, value references counting up from 0 in that order.
+///
+/// The layer guarantees that `initialize` and `do_step` only see values that passed the
+/// variable table's type, causality, finiteness and declared-range checks.
 pub trait FmuModel: Sized + Clone + Serialize + DeserializeOwned + 'static {
-    /// The variable table and metadata; value references must be 0, 1, 2, ... in order.
-    fn model_info() -> ModelInfo;
+    const ABOUT: About;
+    type Inputs: VariableGroup;
+    type Outputs: VariableGroup;
+    type Parameters: VariableGroup;
 
     /// Builds the simulation from the parameters and start values (at
     /// fmi2ExitInitializationMode, and on demand to compute initial outputs). An `Err`
     /// names the variable and its allowed range.
-    fn initialize(values: &Values, start_time: f64, log: &Log) -> Result<Self, String>;
+    fn initialize(
+        parameters: Self::Parameters,
+        inputs: &Self::Inputs,
+        start_time: f64,
+        log: &Log,
+    ) -> Result<Self, String>;
 
-    /// Writes every output slot from the current state.
-    fn write_outputs(&self, values: &mut Values);
+    /// The outputs at the current state.
+    fn outputs(&self) -> Self::Outputs;
 
-    /// Advances from `t` to `t + h` with the inputs currently in `values`. A
-    /// [`StepError::Refused`] must leave the model unchanged (the instance stays usable);
-    /// a [`StepError::Failed`] puts the instance into the Error state.
-    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Log) -> Result<(), StepError>;
+    /// Advances from `t` to `t + h` with `inputs`. A [`StepError::Refused`] must leave the
+    /// model unchanged (the instance stays usable); a [`StepError::Failed`] puts the
+    /// instance into the Error state.
+    fn do_step(&mut self, inputs: &Self::Inputs, t: f64, h: f64, log: &Log) -> Result<(), StepError>;
+}
+
+/// The model's variable table and metadata: inputs, outputs, parameters.
+pub fn model_info<M: FmuModel>() -> ModelInfo {
+    let about = M::ABOUT;
+    let mut variables = M::Inputs::variables(0);
+    variables.extend(M::Outputs::variables(api::first_output::<M>()));
+    variables.extend(M::Parameters::variables(api::first_parameter::<M>()));
+    ModelInfo {
+        model_name: about.model_name.into(),
+        model_identifier: about.model_identifier.into(),
+        description: about.description.into(),
+        version: about.version.into(),
+        author: about.author.into(),
+        variables,
+        default_experiment: about.default_experiment,
+        documentation: about.documentation.iter().map(|p| p.to_string()).collect(),
+    }
+}
+
+/// The value reference of the variable called `name` in `M`'s table; a `const fn`, so a
+/// test or benchmark can name a variable in a constant (`const X: u32 = vr("piston.x")`).
+pub const fn value_reference<M: FmuModel>(name: &str) -> Option<u32> {
+    const fn same(a: &str, b: &str) -> bool {
+        let (a, b) = (a.as_bytes(), b.as_bytes());
+        if a.len() != b.len() {
+            return false;
+        }
+        let mut i = 0;
+        while i < a.len() {
+            if a[i] != b[i] {
+                return false;
+            }
+            i += 1;
+        }
+        true
+    }
+    let groups = [M::Inputs::SPECS, M::Outputs::SPECS, M::Parameters::SPECS];
+    let (mut first, mut g) = (0, 0);
+    while g < groups.len() {
+        let mut i = 0;
+        while i < groups[g].len() {
+            if same(groups[g][i].name, name) {
+                return Some(first + i as u32);
+            }
+            i += 1;
+        }
+        first += groups[g].len() as u32;
+        g += 1;
+    }
+    None
 }
 
 /// Why a model did not take a step.
@@ -61,14 +138,31 @@ impl From<String> for StepError {
     }
 }
 
-/// Exports the complete FMI 2.0 Co-Simulation API for a model type.
+/// Exports the complete FMI 2.0 Co-Simulation API for a model type: every function of
+/// [`fmi2_functions!`] as a `#[no_mangle] extern "C"` symbol forwarding to [`api`], plus
+/// `fmu_description()` and `fmu_state_of()` for the model's own tests.
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
         /// The model's description, built once per process and never changed.
         pub fn fmu_description() -> &'static $crate::Description {
-            static DESCRIPTION: ::std::sync::OnceLock<$crate::Description> = ::std::sync::OnceLock::new();
-            DESCRIPTION.get_or_init(|| $crate::Description::new(<$model as $crate::FmuModel>::model_info()))
+            <$model as $crate::api::Exported>::description()
+        }
+
+        impl $crate::api::Exported for $model {
+            fn description() -> &'static $crate::Description {
+                static DESCRIPTION: ::std::sync::OnceLock<$crate::Description> = ::std::sync::OnceLock::new();
+                DESCRIPTION.get_or_init(|| $crate::Description::new($crate::model_info::<$model>()))
+            }
+        }
+
+        /// The value reference of the variable called `name`; panics (at compile time in a
+        /// `const`) if there is none.
+        pub const fn vr(name: &str) -> u32 {
+            match $crate::value_reference::<$model>(name) {
+                Some(vr) => vr,
+                None => panic!("the model has no variable of that name"),
+            }
         }
 
         /// The state-machine state of one of this FMU's instances (None for NULL, freed or
@@ -77,277 +171,46 @@ macro_rules! export_fmu {
         /// # Safety
         /// `component` must be NULL or a pointer returned by this FMU's fmi2Instantiate.
         pub unsafe fn fmu_state_of(component: $crate::ffi::fmi2Component) -> Option<$crate::State> {
-            $crate::api::state_of::<$model>(component)
+            // SAFETY: the caller passes NULL or one of this FMU's instances.
+            unsafe { $crate::api::state_of::<$model>(component) }
         }
 
+        $crate::fmi2_functions! { callback = [$crate::__export_fmi2_functions] context = [$model] }
+    };
+}
+
+/// The exports of [`export_fmu!`], one per row of [`fmi2_functions!`].
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_fmi2_functions {
+    (
+        context { $model:ty }
+        global { $($g_name:ident $g_api:ident ($($g_arg:ident: $g_type:ty),*) -> $g_return:ty;)* }
+        instance { $($variant:ident $i_name:ident $i_api:ident ($($i_arg:ident: $i_type:ty),*) -> $i_return:ty;)* }
+    ) => {
         #[allow(non_snake_case)]
         mod fmi2_exports {
             use super::*;
+            #[allow(unused_imports)]
             use ::std::os::raw::{c_char, c_int};
-            use $crate::api;
+            #[allow(unused_imports)]
             use $crate::ffi::*;
-            type M = $model;
 
-            #[no_mangle]
-            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-                api::types_platform()
-            }
-            #[no_mangle]
-            pub extern "C" fn fmi2GetVersion() -> *const c_char {
-                api::version()
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(
-                c: fmi2Component,
-                on: fmi2Boolean,
-                n: usize,
-                categories: *const fmi2String,
-            ) -> fmi2Status {
-                api::set_debug_logging::<M>(c, on, n, categories)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Instantiate(
-                name: fmi2String,
-                fmu_type: c_int,
-                guid: fmi2String,
-                resources: fmi2String,
-                functions: *const fmi2CallbackFunctions,
-                visible: fmi2Boolean,
-                logging_on: fmi2Boolean,
-            ) -> fmi2Component {
-                api::instantiate::<M>(
-                    fmu_description(),
-                    name,
-                    fmu_type,
-                    guid,
-                    resources,
-                    functions,
-                    visible,
-                    logging_on,
-                )
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                api::free_instance::<M>(c)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetupExperiment(
-                c: fmi2Component,
-                tol_defined: fmi2Boolean,
-                tol: fmi2Real,
-                start: fmi2Real,
-                stop_defined: fmi2Boolean,
-                stop: fmi2Real,
-            ) -> fmi2Status {
-                api::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                api::enter_initialization_mode::<M>(c)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                api::exit_initialization_mode::<M>(c)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                api::terminate::<M>(c)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                api::reset::<M>(c)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                value: *mut fmi2Real,
-            ) -> fmi2Status {
-                api::get_real::<M>(c, vr, n, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                value: *mut fmi2Integer,
-            ) -> fmi2Status {
-                api::get_integer::<M>(c, vr, n, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                value: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                api::get_boolean::<M>(c, vr, n, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                value: *mut fmi2String,
-            ) -> fmi2Status {
-                api::get_string::<M>(c, vr, n, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                value: *const fmi2Real,
-            ) -> fmi2Status {
-                api::set_real::<M>(c, vr, n, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                value: *const fmi2Integer,
-            ) -> fmi2Status {
-                api::set_integer::<M>(c, vr, n, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                value: *const fmi2Boolean,
-            ) -> fmi2Status {
-                api::set_boolean::<M>(c, vr, n, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                value: *const fmi2String,
-            ) -> fmi2Status {
-                api::set_string::<M>(c, vr, n, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-                api::get_fmu_state::<M>(c, state)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-                api::set_fmu_state::<M>(c, state)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-                api::free_fmu_state::<M>(c, state)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-                c: fmi2Component,
-                state: fmi2FMUstate,
-                size: *mut usize,
-            ) -> fmi2Status {
-                api::serialized_fmu_state_size::<M>(c, state, size)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(
-                c: fmi2Component,
-                state: fmi2FMUstate,
-                bytes: *mut fmi2Byte,
-                size: usize,
-            ) -> fmi2Status {
-                api::serialize_fmu_state::<M>(c, state, bytes, size)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-                c: fmi2Component,
-                bytes: *const fmi2Byte,
-                size: usize,
-                state: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                api::deserialize_fmu_state::<M>(c, bytes, size, state)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-                c: fmi2Component,
-                _unknowns: *const fmi2ValueReference,
-                _n_unknowns: usize,
-                _knowns: *const fmi2ValueReference,
-                _n_knowns: usize,
-                _dv_known: *const fmi2Real,
-                _dv_unknown: *mut fmi2Real,
-            ) -> fmi2Status {
-                api::get_directional_derivative::<M>(c)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-                c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _order: *const fmi2Integer,
-                _value: *const fmi2Real,
-            ) -> fmi2Status {
-                api::set_real_input_derivatives::<M>(c)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-                c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _order: *const fmi2Integer,
-                _value: *mut fmi2Real,
-            ) -> fmi2Status {
-                api::get_real_output_derivatives::<M>(c)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2DoStep(
-                c: fmi2Component,
-                t: fmi2Real,
-                h: fmi2Real,
-                no_set_prior: fmi2Boolean,
-            ) -> fmi2Status {
-                api::do_step::<M>(c, t, h, no_set_prior)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                api::cancel_step::<M>(c)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, kind: c_int, value: *mut c_int) -> fmi2Status {
-                api::get_status::<M>(c, kind, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealStatus(
-                c: fmi2Component,
-                kind: c_int,
-                value: *mut fmi2Real,
-            ) -> fmi2Status {
-                api::get_real_status::<M>(c, kind, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(
-                c: fmi2Component,
-                kind: c_int,
-                value: *mut fmi2Integer,
-            ) -> fmi2Status {
-                api::get_integer_status::<M>(c, kind, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(
-                c: fmi2Component,
-                kind: c_int,
-                value: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                api::get_boolean_status::<M>(c, kind, value)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStringStatus(
-                c: fmi2Component,
-                kind: c_int,
-                value: *mut fmi2String,
-            ) -> fmi2Status {
-                api::get_string_status::<M>(c, kind, value)
-            }
+            $(
+                #[no_mangle]
+                pub unsafe extern "C" fn $g_name($($g_arg: $g_type),*) -> $g_return {
+                    // SAFETY: the importer's arguments go unchanged to the layer's body of
+                    // this function, whose contract is the FMI 2.0 one of the C function.
+                    unsafe { $crate::api::$g_api::<$model>($($g_arg),*) }
+                }
+            )*
+            $(
+                #[no_mangle]
+                pub unsafe extern "C" fn $i_name($($i_arg: $i_type),*) -> $i_return {
+                    // SAFETY: as above; the body checks the instance pointer first.
+                    unsafe { $crate::api::$i_api::<$model>($($i_arg),*) }
+                }
+            )*
         }
         pub use fmi2_exports::*;
     };

@@ -22,7 +22,7 @@ pub struct Logger {
     enabled_categories: u32,
 }
 
-// The environment pointer belongs to the importer; we only hand it back to its own
+// SAFETY: the environment pointer belongs to the importer; we only hand it back to its own
 // callback, from whichever thread the importer calls us on.
 unsafe impl Send for Logger {}
 

@@ -33,115 +33,35 @@ impl State {
     }
 }
 
-/// Every exported function that takes an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Function {
-    SetDebugLogging,
-    FreeInstance,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFMUstate,
-    SetFMUstate,
-    FreeFMUstate,
-    SerializedFMUstateSize,
-    SerializeFMUstate,
-    DeSerializeFMUstate,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
+/// Defines [`Function`] from the `instance` rows of [`crate::fmi2_functions!`].
+macro_rules! define_function {
+    (
+        context {}
+        global { $($global:tt)* }
+        instance { $($variant:ident $c_name:ident $api:ident ($($argument:tt)*) -> $return:ty;)* }
+    ) => {
+        /// Every exported function that takes an instance.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Function {
+            $($variant,)*
+        }
+
+        impl Function {
+            pub const ALL: &'static [Function] = &[$(Function::$variant,)*];
+
+            /// The C name, used in every log line about the call.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Function::$variant => stringify!($c_name),)*
+                }
+            }
+        }
+    };
 }
 
+crate::fmi2_functions! { callback = [define_function] context = [] }
+
 impl Function {
-    pub const ALL: [Function; 31] = [
-        Function::SetDebugLogging,
-        Function::FreeInstance,
-        Function::SetupExperiment,
-        Function::EnterInitializationMode,
-        Function::ExitInitializationMode,
-        Function::Terminate,
-        Function::Reset,
-        Function::GetReal,
-        Function::GetInteger,
-        Function::GetBoolean,
-        Function::GetString,
-        Function::SetReal,
-        Function::SetInteger,
-        Function::SetBoolean,
-        Function::SetString,
-        Function::GetFMUstate,
-        Function::SetFMUstate,
-        Function::FreeFMUstate,
-        Function::SerializedFMUstateSize,
-        Function::SerializeFMUstate,
-        Function::DeSerializeFMUstate,
-        Function::GetDirectionalDerivative,
-        Function::SetRealInputDerivatives,
-        Function::GetRealOutputDerivatives,
-        Function::DoStep,
-        Function::CancelStep,
-        Function::GetStatus,
-        Function::GetRealStatus,
-        Function::GetIntegerStatus,
-        Function::GetBooleanStatus,
-        Function::GetStringStatus,
-    ];
-
-    /// The C name, used in every log line about the call.
-    pub fn name(self) -> &'static str {
-        use Function::*;
-        match self {
-            SetDebugLogging => "fmi2SetDebugLogging",
-            FreeInstance => "fmi2FreeInstance",
-            SetupExperiment => "fmi2SetupExperiment",
-            EnterInitializationMode => "fmi2EnterInitializationMode",
-            ExitInitializationMode => "fmi2ExitInitializationMode",
-            Terminate => "fmi2Terminate",
-            Reset => "fmi2Reset",
-            GetReal => "fmi2GetReal",
-            GetInteger => "fmi2GetInteger",
-            GetBoolean => "fmi2GetBoolean",
-            GetString => "fmi2GetString",
-            SetReal => "fmi2SetReal",
-            SetInteger => "fmi2SetInteger",
-            SetBoolean => "fmi2SetBoolean",
-            SetString => "fmi2SetString",
-            GetFMUstate => "fmi2GetFMUstate",
-            SetFMUstate => "fmi2SetFMUstate",
-            FreeFMUstate => "fmi2FreeFMUstate",
-            SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
-            SerializeFMUstate => "fmi2SerializeFMUstate",
-            DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
-            GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            DoStep => "fmi2DoStep",
-            CancelStep => "fmi2CancelStep",
-            GetStatus => "fmi2GetStatus",
-            GetRealStatus => "fmi2GetRealStatus",
-            GetIntegerStatus => "fmi2GetIntegerStatus",
-            GetBooleanStatus => "fmi2GetBooleanStatus",
-            GetStringStatus => "fmi2GetStringStatus",
-        }
-    }
-
     /// The states in which the standard allows the call.
     fn allowed_mask(self) -> u16 {
         use Function::*;
@@ -196,7 +116,7 @@ mod tests {
 
     #[test]
     fn fatal_allows_nothing_and_every_function_has_a_state() {
-        for f in Function::ALL {
+        for &f in Function::ALL {
             assert!(!f.allowed_in(State::Fatal), "{} allowed in Fatal", f.name());
             assert!(State::ALL.iter().any(|s| f.allowed_in(*s)), "{} allowed nowhere", f.name());
         }

@@ -2,7 +2,7 @@
 //! parameters and inputs and writes outputs here; the FMI layer does all checking of
 //! what the importer sends before a value lands here.
 
-use model_description::{ModelInfo, Value};
+use model_description::{ModelInfo, Value, ValueSink, ValueSource};
 use serde::{Deserialize, Serialize};
 
 /// Value references are the positions in the variable table (checked when the layer
@@ -97,6 +97,45 @@ impl Values {
     pub fn set_boolean(&mut self, vr: u32, b: bool) {
         if let Some(Value::Boolean(slot)) = self.slots.get_mut(vr as usize) {
             *slot = b;
+        }
+    }
+}
+
+impl ValueSource for Values {
+    #[inline]
+    fn real(&self, vr: u32) -> f64 {
+        Values::real(self, vr)
+    }
+    #[inline]
+    fn integer(&self, vr: u32) -> i32 {
+        Values::integer(self, vr)
+    }
+    #[inline]
+    fn boolean(&self, vr: u32) -> bool {
+        Values::boolean(self, vr)
+    }
+    fn string(&self, vr: u32) -> &str {
+        Values::string(self, vr)
+    }
+}
+
+impl ValueSink for Values {
+    #[inline]
+    fn set_real(&mut self, vr: u32, x: f64) {
+        Values::set_real(self, vr, x)
+    }
+    #[inline]
+    fn set_integer(&mut self, vr: u32, i: i32) {
+        Values::set_integer(self, vr, i)
+    }
+    #[inline]
+    fn set_boolean(&mut self, vr: u32, b: bool) {
+        Values::set_boolean(self, vr, b)
+    }
+    fn set_string(&mut self, vr: u32, s: &str) {
+        if let Some(Value::String(slot)) = self.slots.get_mut(vr as usize) {
+            slot.clear();
+            slot.push_str(s);
         }
     }
 }

@@ -7,22 +7,50 @@ use std::os::raw::c_int;
 use std::ptr;
 
 use fmu::ffi::*;
-use fmu::model_description::{DefaultExperiment, ModelInfo, Quantity, Variable};
-use fmu::testing::{standard_table, Harness, LogRecord};
-use fmu::{FmuModel, Function, Log, State, Values};
+use fmu::model_description::{variables, DefaultExperiment};
+use fmu::{About, FmuModel, Function, Log, State};
+use fmu_testing::{standard_table, Harness, LogRecord};
 use serde::{Deserialize, Serialize};
 
-const GAIN: u32 = 0;
-const PANIC_AT: u32 = 1;
-const FAIL_AT: u32 = 2;
-const LABEL: u32 = 3;
-const COUNT: u32 = 4;
-const FLAG: u32 = 5;
-const U: u32 = 6;
-const Y: u32 = 7;
-const STEPS: u32 = 8;
-const POSITIVE: u32 = 9;
-const VERSION: u32 = 10;
+variables! {
+    #[derive(Clone, Debug)]
+    struct ToyInputs as inputs {
+        u: f64 = 1.0 => "u", "input u";
+    }
+}
+
+variables! {
+    #[derive(Clone, Debug)]
+    struct ToyOutputs as outputs {
+        y: f64 => "y", "output y = integral of k u";
+        steps: i32 => "steps" .discrete(), "number of steps taken";
+        positive: bool => "positive" .discrete(), "y > 0";
+        version: i32 = 1 => "toy.version" .constant(), "a constant";
+    }
+}
+
+variables! {
+    #[derive(Clone, Debug)]
+    struct ToyParameters as parameters {
+        gain: f64 = 2.0 => "gain" .range(0.0, 10.0).quantity(Ratio), "gain k";
+        panic_at: f64 = -1.0 => "panicAt", "panic when a step starts at or after this time (< 0: never)";
+        fail_at: f64 = -1.0 => "failAt", "fail when a step starts at or after this time (< 0: never)";
+        label: String = "toy".into() => "label", "a string parameter";
+        count: i32 = 3 => "count" .range(0.0, 10.0), "an integer parameter";
+        flag: bool = false => "flag", "a boolean parameter";
+    }
+}
+
+const U: u32 = vr("u");
+const Y: u32 = vr("y");
+const STEPS: u32 = vr("steps");
+const POSITIVE: u32 = vr("positive");
+const VERSION: u32 = vr("toy.version");
+const GAIN: u32 = vr("gain");
+const PANIC_AT: u32 = vr("panicAt");
+const FAIL_AT: u32 = vr("failAt");
+const LABEL: u32 = vr("label");
+const COUNT: u32 = vr("count");
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct Toy {
@@ -34,68 +62,38 @@ struct Toy {
 }
 
 impl FmuModel for Toy {
-    fn model_info() -> ModelInfo {
-        ModelInfo {
-            model_name: "Toy".into(),
-            model_identifier: "Toy".into(),
-            description: "integrator used to test the export layer".into(),
-            version: "1".into(),
-            author: "tests".into(),
-            variables: vec![
-                Variable::real(GAIN, "gain", "gain k")
-                    .parameter()
-                    .start_real(2.0)
-                    .range(0.0, 10.0)
-                    .quantity(Quantity::Ratio),
-                Variable::real(PANIC_AT, "panicAt", "panic when a step starts at or after this time (< 0: never)")
-                    .parameter()
-                    .start_real(-1.0),
-                Variable::real(FAIL_AT, "failAt", "fail when a step starts at or after this time (< 0: never)")
-                    .parameter()
-                    .start_real(-1.0),
-                Variable::string(LABEL, "label", "a string parameter")
-                    .parameter()
-                    .start(fmu::model_description::Value::String("toy".into())),
-                Variable::integer(COUNT, "count", "an integer parameter").parameter().start_integer(3).range(0.0, 10.0),
-                Variable::boolean(FLAG, "flag", "a boolean parameter").parameter().start_boolean(false),
-                Variable::real(U, "u", "input u").input().start_real(1.0),
-                Variable::real(Y, "y", "output y = integral of k u").output(),
-                Variable::integer(STEPS, "steps", "number of steps taken").output().discrete(),
-                Variable::boolean(POSITIVE, "positive", "y > 0").output().discrete(),
-                Variable::integer(VERSION, "toy.version", "a constant").constant().start_integer(1),
-            ],
-            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 },
-            documentation: vec![],
-        }
-    }
+    const ABOUT: About = About {
+        model_name: "Toy",
+        model_identifier: "Toy",
+        description: "integrator used to test the export layer",
+        version: "1",
+        author: "tests",
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 },
+        documentation: &[],
+    };
+    type Inputs = ToyInputs;
+    type Outputs = ToyOutputs;
+    type Parameters = ToyParameters;
 
-    fn initialize(values: &Values, _start: f64, _log: &Log) -> Result<Self, String> {
-        if values.integer(COUNT) == 7 {
+    fn initialize(p: ToyParameters, _inputs: &ToyInputs, _start: f64, _log: &Log) -> Result<Self, String> {
+        if p.count == 7 {
             return Err("count = 7: allowed range [0, 10] without 7".into());
         }
-        Ok(Toy {
-            gain: values.real(GAIN),
-            panic_at: values.real(PANIC_AT),
-            fail_at: values.real(FAIL_AT),
-            y: 0.0,
-            steps: 0,
-        })
+        Ok(Toy { gain: p.gain, panic_at: p.panic_at, fail_at: p.fail_at, y: 0.0, steps: 0 })
     }
 
-    fn write_outputs(&self, values: &mut Values) {
-        values.set_real(Y, self.y);
-        values.set_integer(STEPS, self.steps);
-        values.set_boolean(POSITIVE, self.y > 0.0);
+    fn outputs(&self) -> ToyOutputs {
+        ToyOutputs { y: self.y, steps: self.steps, positive: self.y > 0.0, version: 1 }
     }
 
-    fn do_step(&mut self, values: &Values, t: f64, h: f64, log: &Log) -> Result<(), fmu::StepError> {
+    fn do_step(&mut self, inputs: &ToyInputs, t: f64, h: f64, log: &Log) -> Result<(), fmu::StepError> {
         if self.panic_at >= 0.0 && t >= self.panic_at {
             panic!("deliberate panic at t = {t}");
         }
         if self.fail_at >= 0.0 && t >= self.fail_at {
             return Err(format!("deliberate failure at t = {t}").into());
         }
-        self.y += self.gain * values.real(U) * h;
+        self.y += self.gain * inputs.u * h;
         self.steps += 1;
         log.event("stepped");
         Ok(())
@@ -104,12 +102,12 @@ impl FmuModel for Toy {
 
 fmu::export_fmu!(Toy);
 
-/// The shared harness of `fmu::testing`, with the helpers these tests were written with.
+/// The shared harness of `fmu_testing`, with the helpers these tests were written with.
 struct Host(Harness);
 
 impl Host {
     fn new() -> Self {
-        Host(Harness::new(fmu::testing_exports!()))
+        Host(Harness::new(fmu_testing::exports!(self)))
     }
 
     fn instantiate_with(&self, name: &str, fmu_type: c_int, guid: &str) -> fmi2Component {
@@ -192,7 +190,7 @@ unsafe fn instance_in(host: &Host, state: State) -> Option<fmi2Component> {
 
 #[test]
 fn state_table_matches_the_standard() {
-    for f in Function::ALL {
+    for &f in Function::ALL {
         let expected = standard_table(f);
         for (i, state) in State::ALL.iter().enumerate() {
             assert_eq!(f.allowed_in(*state), expected[i] == 1, "{} in {:?}", f.name(), state);
@@ -205,7 +203,7 @@ fn every_function_in_every_reachable_state() {
     let host = Host::new();
     let mut checked = 0;
     for state in State::ALL {
-        for f in Function::ALL {
+        for &f in Function::ALL {
             let Some(c) = (unsafe { instance_in(&host, state) }) else { continue };
             let status = unsafe { host.0.call_well_formed(c, f) };
             let messages = host.take();

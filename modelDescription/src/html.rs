@@ -57,7 +57,7 @@ pub fn documentation_html(info: &ModelInfo) -> String {
                 Some(d) => format!("{} ({d})", q.unit_name()),
                 None => q.unit_name().to_string(),
             });
-            let range = if v.min.is_some() || v.max.is_some() { v.range_text() } else { String::new() };
+            let range = if v.range.is_bounded() { v.range_text() } else { String::new() };
             let kind = match v.value_type {
                 ValueType::Real => "Real",
                 ValueType::Integer => "Integer",

@@ -1,6 +1,7 @@
 //! FMI 2.0 model descriptions generated from a model's own variable table, the
 //! documentation page written from the same table, and `.fmu` packaging.
 
+pub mod declare;
 pub mod html;
 pub mod package;
 pub mod range;
@@ -8,6 +9,8 @@ pub mod units;
 pub mod variable;
 pub mod xml;
 
+pub use declare::{FieldType, Spec, ValueSink, ValueSource, VariableGroup};
+pub use range::{Bound, ParamError, Range};
 pub use units::Quantity;
 pub use variable::{
     Causality, DefaultExperiment, Initial, ModelInfo, Value, ValueType, Variability, Variable, LOG_CATEGORIES,

@@ -2,6 +2,7 @@
 //! start values, units and ranges. The FMI layer checks calls against it and the XML
 //! writer describes it, so the two cannot disagree.
 
+use crate::range::{Bound, Range};
 use crate::units::Quantity;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,8 +71,8 @@ pub struct Variable {
     pub start: Option<Value>,
     pub value_type: ValueType,
     pub quantity: Option<Quantity>,
-    pub min: Option<f64>,
-    pub max: Option<f64>,
+    /// Allowed values; the XML's `min` and `max` are its ends.
+    pub range: Range,
 }
 
 impl Variable {
@@ -85,8 +86,7 @@ impl Variable {
             start: None,
             value_type,
             quantity: None,
-            min: None,
-            max: None,
+            range: Range::ANY,
         }
     }
 
@@ -144,11 +144,11 @@ impl Variable {
         self
     }
     pub fn min(mut self, min: f64) -> Self {
-        self.min = Some(min);
+        self.range.lo = Bound::Closed(min);
         self
     }
     pub fn max(mut self, max: f64) -> Self {
-        self.max = Some(max);
+        self.range.hi = Bound::Closed(max);
         self
     }
     pub fn range(self, min: f64, max: f64) -> Self {
@@ -185,11 +185,9 @@ impl Variable {
             || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
     }
 
-    /// The allowed range as text for error messages, e.g. `[0, 0.3]` or `[0, inf)`.
+    /// The declared interval `[min, max]` as text, e.g. `[0, 0.3]` or `[0, inf)`.
     pub fn range_text(&self) -> String {
-        let lo = self.min.map_or("(-inf".to_string(), |v| format!("[{v}"));
-        let hi = self.max.map_or("inf)".to_string(), |v| format!("{v}]"));
-        format!("{lo}, {hi}")
+        self.range.declared_text()
     }
 }
 
@@ -250,13 +248,13 @@ impl ModelInfo {
                     return Err(format!("{}: start value of the wrong type", v.name));
                 }
                 if let Value::Real(x) = start {
-                    if !x.is_finite() || v.min.is_some_and(|m| *x < m) || v.max.is_some_and(|m| *x > m) {
+                    if !x.is_finite() || !v.range.within_declared(*x) {
                         return Err(format!("{}: start {x} outside {}", v.name, v.range_text()));
                     }
                 }
                 if let Value::Integer(x) = start {
                     let x = *x as f64;
-                    if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
+                    if !v.range.within_declared(x) {
                         return Err(format!("{}: start {x} outside {}", v.name, v.range_text()));
                     }
                 }

@@ -91,7 +91,7 @@ fn layer(c: &mut Criterion) {
     for k in 0..100 {
         p.step(k, [false, true]);
     }
-    let vrs = [plant_fmu::vr::VALVE1_TO_EXHAUST, plant_fmu::vr::VALVE2_TO_EXHAUST];
+    let vrs = [common::VALVE1_TO_EXHAUST, common::VALVE2_TO_EXHAUST];
     let vals = [0, 1];
     g.bench_function("set_get", |b| {
         b.iter(|| unsafe {

@@ -10,39 +10,41 @@ use common::{exp12_chatter, exp12_recorded, FmiPlant};
 use fmu::ffi::*;
 use plant_fmu::vr;
 
-use fmu::testing::alloc::{allocations_in, CountingAllocator};
+use fmu_testing::alloc::{allocations_in, CountingAllocator};
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
 /// Real outputs read after every step (all of them).
 const REAL_OUTPUTS: [u32; 14] = [
-    vr::PISTON_X,
-    vr::PISTON_V,
-    vr::PISTON_A,
-    vr::CHAMBER1_P,
-    vr::CHAMBER2_P,
-    vr::DP,
-    vr::FRICTION_F,
-    vr::VALVE1_MDOT,
-    vr::VALVE2_MDOT,
-    vr::SUPPLY_P,
-    vr::SENSOR_X,
-    vr::SENSOR_V,
-    vr::SENSOR_P1,
-    vr::SENSOR_P2,
+    vr("piston.x"),
+    vr("piston.v"),
+    vr("piston.a"),
+    vr("chamber1.p"),
+    vr("chamber2.p"),
+    vr("dp"),
+    vr("friction.F"),
+    vr("valve1.mdot"),
+    vr("valve2.mdot"),
+    vr("supply.p"),
+    vr("sensor.x"),
+    vr("sensor.v"),
+    vr("sensor.p1"),
+    vr("sensor.p2"),
 ];
+const LOAD_F: u32 = vr("load.F");
+const PISTON_STUCK: u32 = vr("piston.stuck");
 
 /// One master step, counted: load force and valve inputs, doStep, every output.
 fn master_step(p: &mut FmiPlant, k: usize, cmd: [bool; 2], force: f64) -> f64 {
     let mut values = [0.0; REAL_OUTPUTS.len()];
     let mut stuck = fmi2False;
     let count = allocations_in(|| unsafe {
-        assert_eq!(plant_fmu::fmi2SetReal(p.c, &vr::LOAD_F, 1, &force), fmi2Status::fmi2OK);
+        assert_eq!(plant_fmu::fmi2SetReal(p.c, &LOAD_F, 1, &force), fmi2Status::fmi2OK);
         p.step(k, cmd);
         let s = plant_fmu::fmi2GetReal(p.c, REAL_OUTPUTS.as_ptr(), REAL_OUTPUTS.len(), values.as_mut_ptr());
         assert_eq!(s, fmi2Status::fmi2OK);
-        assert_eq!(plant_fmu::fmi2GetBoolean(p.c, &vr::PISTON_STUCK, 1, &mut stuck), fmi2Status::fmi2OK);
+        assert_eq!(plant_fmu::fmi2GetBoolean(p.c, &PISTON_STUCK, 1, &mut stuck), fmi2Status::fmi2OK);
     });
     assert_eq!(count, 0, "step {k} (t = {} s) allocated {count} times", k as f64 * common::H);
     values[0]

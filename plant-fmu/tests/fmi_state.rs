@@ -4,7 +4,7 @@
 //! and through serialization into fresh instances; damaged and foreign buffers are refused.
 
 use fmu::model_description::Value;
-use fmu::testing::{check_buffer_refusals, check_fmu_state, Harness, Instance, Script};
+use fmu_testing::{check_buffer_refusals, check_fmu_state, Harness, Instance, Script};
 
 const STEPS: usize = 700;
 
@@ -32,7 +32,7 @@ fn perturbation(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
 }
 
 fn harness() -> Harness {
-    Harness::new(fmu::testing_exports!(plant_fmu))
+    Harness::new(fmu_testing::exports!(plant_fmu))
 }
 
 /// Runs the script once and returns (x, v, stuck, mdot2) after each step.

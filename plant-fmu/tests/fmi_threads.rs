@@ -3,11 +3,11 @@
 //! between instances, no thread-dependence in the layer or the model).
 
 use fmu::model_description::Value;
-use fmu::testing::{assert_threads_match_sequential, Harness, Script};
+use fmu_testing::{assert_threads_match_sequential, Harness, Script};
 
 #[test]
 fn eight_instances_on_eight_threads_match_sequential_runs() {
-    let h = Harness::new(fmu::testing_exports!(plant_fmu));
+    let h = Harness::new(fmu_testing::exports!(plant_fmu));
     let (v1, v2, f, m) = (h.vr("valve1.toExhaust"), h.vr("valve2.toExhaust"), h.vr("load.F"), h.vr("load.m"));
     assert_threads_match_sequential(8, |i| {
         // each instance its own mass, switching pattern and load

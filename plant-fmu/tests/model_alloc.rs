@@ -1,6 +1,6 @@
 //! Stepping the plant (commands, integration, outputs) never touches the heap.
 
-use fmu::testing::alloc::{allocations_in, CountingAllocator};
+use fmu_testing::alloc::{allocations_in, CountingAllocator};
 use plant_fmu::model::{Plant, PlantParams};
 
 #[global_allocator]

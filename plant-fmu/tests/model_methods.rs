@@ -5,7 +5,7 @@
 //! the choice as an Integer parameter with range 1..2.
 
 use fmu::model_description::{Value, ValueType};
-use fmu::testing::Harness;
+use fmu_testing::Harness;
 use plant_fmu::model::params::{BAR, METHOD_BOGACKI_SHAMPINE, METHOD_DORMAND_PRINCE};
 use plant_fmu::model::{Plant, PlantOutputs, PlantParams};
 
@@ -143,12 +143,12 @@ fn unknown_methods_are_refused() {
 
 #[test]
 fn fmu_exposes_the_method_as_an_integer_parameter() {
-    let h = Harness::new(fmu::testing_exports!(plant_fmu));
+    let h = Harness::new(fmu_testing::exports!(plant_fmu));
     let vr = h.vr("solver.method");
-    assert_eq!(vr, plant_fmu::vr::SOLVER_METHOD);
+    assert_eq!(vr, plant_fmu::vr("solver.method"));
     let v = h.info().variable(vr).unwrap();
     assert_eq!(v.value_type, ValueType::Integer);
-    assert_eq!((v.min, v.max), (Some(1.0), Some(2.0)));
+    assert_eq!((v.range.min(), v.range.max()), (Some(1.0), Some(2.0)));
     assert_eq!(v.start, Some(Value::Integer(PlantParams::default().method)));
     assert!(!v.description.is_empty());
 
@@ -159,9 +159,9 @@ fn fmu_exposes_the_method_as_an_integer_parameter() {
         let i = h.instantiate("method");
         i.init(0.0, &[(vr, Value::Integer(method))]);
         assert_eq!(i.integer(vr), method);
-        fmu::testing::ok(i.set_boolean(v2, true));
+        fmu_testing::ok(i.set_boolean(v2, true));
         for k in 0..300 {
-            fmu::testing::ok(i.do_step(k as f64 * 1e-3, 1e-3));
+            fmu_testing::ok(i.do_step(k as f64 * 1e-3, 1e-3));
         }
         let mut plant = Plant::new(PlantParams { method, ..PlantParams::default() }, 0.0).unwrap();
         plant.command_valves(false, true);

@@ -446,7 +446,7 @@ fn clone_continues_bit_identically() {
 #[test]
 fn refuses_bad_parameters_and_times() {
     let e = Plant::new(PlantParams { mass: -1.0, ..PlantParams::default() }, 0.0).unwrap_err();
-    assert_eq!(e.to_string(), "load.m = -1: allowed range (0, inf)");
+    assert_eq!(e.to_string(), "load.m = -1: allowed range [0.001, 100000]");
     let mut plant = Plant::new(PlantParams::default(), 0.0).unwrap();
     plant.advance_to(0.1).unwrap();
     let before = plant.outputs();

@@ -5,6 +5,10 @@
 use controller_fmu::vr;
 use fmu::ffi::*;
 
+/// Value references of the variables the bench and tests drive.
+pub const MEASURED: [u32; 4] = [vr("piston.x"), vr("piston.v"), vr("chamber1.p"), vr("chamber2.p")];
+pub const VALVES: [u32; 2] = [vr("valve1.toExhaust"), vr("valve2.toExhaust")];
+
 pub const H: f64 = 1e-3;
 
 /// One communication step of EXP12: the controller's inputs (sensor.x, sensor.v,
@@ -30,22 +34,22 @@ pub fn exp12_inputs() -> Vec<Sample> {
 
 pub struct FmiController {
     pub c: fmi2Component,
-    _instance: fmu::testing::QuietInstance,
+    _instance: fmu_testing::QuietInstance,
 }
 
 impl FmiController {
     /// Instantiate with the default parameters (those of EXP12, target 130 mm), initialise at 0.
     pub fn new() -> FmiController {
-        let instance = fmu::testing::QuietInstance::new(fmu::testing_exports!(controller_fmu), "controller", &[]);
+        let instance = fmu_testing::QuietInstance::new(fmu_testing::exports!(controller_fmu), "controller", &[]);
         FmiController { c: instance.c, _instance: instance }
     }
 
     /// Set the four measured inputs and do one step of `H` from k H.
     #[inline]
     pub fn step(&mut self, k: usize, inputs: &[f64; 4]) {
-        let vrs = [vr::PISTON_X, vr::PISTON_V, vr::CHAMBER1_P, vr::CHAMBER2_P];
+        // SAFETY: a live instance; four value references, four values.
         unsafe {
-            let s = controller_fmu::fmi2SetReal(self.c, vrs.as_ptr(), 4, inputs.as_ptr());
+            let s = controller_fmu::fmi2SetReal(self.c, MEASURED.as_ptr(), 4, inputs.as_ptr());
             debug_assert_eq!(s, fmi2Status::fmi2OK);
             let s = controller_fmu::fmi2DoStep(self.c, k as f64 * H, H, fmi2True);
             assert_eq!(s, fmi2Status::fmi2OK);
@@ -54,10 +58,10 @@ impl FmiController {
 
     #[inline]
     pub fn valves(&self) -> [bool; 2] {
-        let vrs = [vr::VALVE1_TO_EXHAUST, vr::VALVE2_TO_EXHAUST];
         let mut out = [0; 2];
+        // SAFETY: a live instance; two value references, two output slots.
         unsafe {
-            let s = controller_fmu::fmi2GetBoolean(self.c, vrs.as_ptr(), 2, out.as_mut_ptr());
+            let s = controller_fmu::fmi2GetBoolean(self.c, VALVES.as_ptr(), 2, out.as_mut_ptr());
             debug_assert_eq!(s, fmi2Status::fmi2OK);
         }
         [out[0] != 0, out[1] != 0]

@@ -59,5 +59,8 @@ mod params;
 mod state;
 
 pub use clock::REL_TOL;
-pub use params::{names, ControllerParams, ParamError, PositionSource, Scheme, MAX_RATE};
-pub use state::{Controller, ControllerInputs, ControllerOutputs, InputError, Mode, StepReport, MAX_SAMPLES_PER_STEP};
+pub use params::{ControllerParams, ParamError, PositionSource, Scheme, MAX_RATE};
+pub use state::{
+    Controller, ControllerInputs, ControllerOutputs, InputError, Mode, StepReport, MAX_SAMPLES_PER_STEP, STEP_SIZE,
+    TIME,
+};

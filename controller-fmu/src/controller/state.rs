@@ -8,7 +8,13 @@ use super::clock::SampleClock;
 use super::law;
 use model_description::range::FmtValue;
 
-use super::params::{names, ControllerParams, ParamError, PositionSource};
+use super::params::{ControllerParams, ParamError, PositionSource};
+use model_description::{variables, VariableGroup};
+
+/// [`InputError::name`] of the communication point argument.
+pub const TIME: &str = "time";
+/// [`InputError::name`] of the step size argument.
+pub const STEP_SIZE: &str = "stepSize";
 
 /// Most sample instants one `step` call may span. 1e7 is 10^4 s at 1 kHz, far beyond any
 /// communication step the plant accepts (<= 1 s); the limit keeps a call's run time
@@ -29,38 +35,41 @@ pub enum Mode {
     Holding = 3,
 }
 
-/// Inputs, held (zero-order) over a `step` call. SI: m, m/s, Pa (absolute or gauge: only
-/// p1 - p2 is used).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControllerInputs {
-    /// Desired position x_d, m.
-    pub target_x: f64,
-    /// Measured piston position x, m.
-    pub x: f64,
-    /// Measured piston velocity v, m/s.
-    pub v: f64,
-    /// Chamber 1 pressure, Pa.
-    pub p1: f64,
-    /// Chamber 2 pressure, Pa.
-    pub p2: f64,
+variables! {
+    /// Inputs, held (zero-order) over a `step` call. SI: m, m/s, Pa (absolute or gauge:
+    /// only p1 - p2 is used). The defaults are the start values of the FMU: the EXP12 move
+    /// from 30 mm to 130 mm with the chambers at supply pressure.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct ControllerInputs as inputs {
+        pub target_x: f64 = 0.13 => "target.x" .quantity(Position),
+            "Desired position x_d (m from the bump stop of chamber 1); a change larger than target.tolerance starts a new move (section 4.2)";
+        pub x: f64 = 0.03 => "piston.x" .quantity(Position), "Measured piston position x (section 3.4.3)";
+        pub v: f64 = 0.0 => "piston.v" .quantity(Velocity), "Measured piston velocity v = dx/dt (section 3.4.3)";
+        pub p1: f64 = 6.5e5 => "chamber1.p" .quantity(Pressure),
+            "Absolute pressure p1 in chamber 1, used by scheme 3 as dp = p1 - p2";
+        pub p2: f64 = 6.5e5 => "chamber2.p" .quantity(Pressure),
+            "Absolute pressure p2 in chamber 2, used by scheme 3 as dp = p1 - p2";
+    }
 }
 
-/// What the last processed sample decided.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ControllerOutputs {
-    /// Valve 1 connects chamber 1 to exhaust (false: to supply).
-    pub valve1_to_exhaust: bool,
-    /// Valve 2 connects chamber 2 to exhaust (false: to supply).
-    pub valve2_to_exhaust: bool,
-    /// c: +1 (chamber 1 supply, chamber 2 exhaust), -1 (reverse), 0 (both supply).
-    pub command: i32,
-    /// 0 idle, 1 time-optimal, 2 feedback, 3 holding (see [`Mode`]).
-    pub mode: i32,
-    /// Mode 2: the switching function e of the scheme. Modes 1 and 3: x_d - x.
-    /// Idle: 0.
-    pub error: f64,
-    /// Both in-position bands have held for the hold time.
-    pub in_position: bool,
+variables! {
+    /// What the last processed sample decided.
+    #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+    pub struct ControllerOutputs as outputs {
+        pub valve1_to_exhaust: bool => "valve1.toExhaust",
+            "Valve 1 command: true connects chamber 1 to exhaust, false to supply (section 3.2)";
+        pub valve2_to_exhaust: bool => "valve2.toExhaust",
+            "Valve 2 command: true connects chamber 2 to exhaust, false to supply (section 3.2)";
+        pub command: i32 => "command",
+            "Relay command c: +1 chamber 1 to supply and 2 to exhaust, -1 the reverse, 0 both to supply (closed mode)";
+        /// See [`Mode`].
+        pub mode: i32 => "mode", "Controller mode: 0 idle, 1 time-optimal (mode 1), 2 feedback (mode 2), 3 holding";
+        /// Idle: 0.
+        pub error: f64 => "error" .discrete().quantity(Position),
+            "Switching function e of the active law: x_d - x in mode 1; e of scheme 1, 2 or 3 in mode 2 (section 4.4)";
+        pub in_position: bool => "inPosition",
+            "True once |x_d - x| and |v| have stayed within their tolerances for inPosition.holdTime (section 4.2)";
+    }
 }
 
 impl ControllerOutputs {
@@ -87,9 +96,9 @@ pub struct StepReport {
 /// A refused `step` call; the controller state is unchanged.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InputError {
-    /// `target.x`, `piston.x`, `piston.v`, `chamber1.p`, `chamber2.p` (not finite),
-    /// `time` (not finite, or so large that the sample period is not resolvable), or
-    /// `stepSize` (negative / not finite, or spanning more than
+    /// The FMU name of an input of [`ControllerInputs`] (not finite), [`TIME`] (not finite,
+    /// or so large that the sample period is not resolvable), or [`STEP_SIZE`] (negative /
+    /// not finite, or spanning more than
     /// [`MAX_SAMPLES_PER_STEP`] sample instants).
     pub name: &'static str,
     /// The refused value.
@@ -100,13 +109,13 @@ impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let v = FmtValue(self.value);
         match self.name {
-            names::TIME if self.value.is_finite() => {
+            TIME if self.value.is_finite() => {
                 write!(f, "{} = {v}: too large for the controller's sample period to be resolved", self.name)
             }
-            names::STEP_SIZE if self.value.is_finite() && self.value >= 0.0 => {
+            STEP_SIZE if self.value.is_finite() && self.value >= 0.0 => {
                 write!(f, "{} = {v}: spans more than {} controller sample instants", self.name, MAX_SAMPLES_PER_STEP)
             }
-            names::STEP_SIZE => write!(f, "{} = {v}: must be finite and >= 0", self.name),
+            STEP_SIZE => write!(f, "{} = {v}: must be finite and >= 0", self.name),
             _ => write!(f, "{} = {v}: must be finite; no valve command issued", self.name),
         }
     }
@@ -219,33 +228,23 @@ impl Controller {
     /// [`MAX_SAMPLES_PER_STEP`] instants. `h == 0` processes nothing. No heap allocation.
     pub fn step(&mut self, t: f64, h: f64, inputs: &ControllerInputs) -> Result<StepReport, InputError> {
         if !t.is_finite() {
-            return Err(InputError { name: names::TIME, value: t });
+            return Err(InputError { name: TIME, value: t });
         }
         if !(h.is_finite() && h >= 0.0) {
-            return Err(InputError { name: names::STEP_SIZE, value: h });
+            return Err(InputError { name: STEP_SIZE, value: h });
         }
-        let checks = [
-            (names::TARGET_X, inputs.target_x),
-            (names::PISTON_X, inputs.x),
-            (names::PISTON_V, inputs.v),
-            (names::CHAMBER1_P, inputs.p1),
-            (names::CHAMBER2_P, inputs.p2),
-        ];
-        for (name, value) in checks {
-            if !value.is_finite() {
-                return Err(InputError { name, value });
-            }
-        }
+        // The inputs' declared ranges are unbounded: this refuses the non-finite ones.
+        inputs.check_ranges().map_err(|e| InputError { name: e.name, value: e.value })?;
         let end = t + h;
         let min_period = self.params.mode1_period().min(self.params.mode2_period());
         if !end.is_finite() || end.abs().max(t.abs()) * 1e-10 > min_period {
-            return Err(InputError { name: names::TIME, value: t });
+            return Err(InputError { name: TIME, value: t });
         }
         let mut clock = self.clock.clone();
         clock.drop_missed(t);
         let fastest = self.params.mode1_rate.max(self.params.mode2_rate);
         if (end - clock.next_instant()) * fastest > MAX_SAMPLES_PER_STEP {
-            return Err(InputError { name: names::STEP_SIZE, value: h });
+            return Err(InputError { name: STEP_SIZE, value: h });
         }
         self.clock = clock;
 

@@ -30,6 +30,7 @@ pub use params::{ParamError, PlantParams};
 
 use friction::{FrictionCoefficients, FrictionState, SlidingFriction};
 use integrator::{HybridSystem, SolverSettings, SolverState};
+use model_description::variables;
 use serde::{Deserialize, Serialize};
 use valve::{Orifice, OrificeGas, ValvePair};
 
@@ -293,41 +294,50 @@ pub struct Plant {
     solver: SolverState<N_STATES>,
 }
 
-/// Outputs at the plant's current time.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlantOutputs {
-    /// Piston position, m (0 at the bump stop).
-    pub x: f64,
-    /// Piston velocity, m/s.
-    pub v: f64,
-    /// Piston acceleration, m/s^2.
-    pub a: f64,
-    /// Chamber 1 pressure, Pa abs.
-    pub p1: f64,
-    /// Chamber 2 pressure, Pa abs.
-    pub p2: f64,
-    /// p1 - p2, Pa.
-    pub dp: f64,
-    /// Total friction force incl. brake, N, signed so that m a = A dp + F_ext - friction
-    /// (positive while moving toward +x; at rest the static friction that holds the piston,
-    /// zero for the part an end stop carries).
-    pub friction: f64,
-    /// Net mass flow into chamber 1, kg/s.
-    pub mdot1: f64,
-    /// Net mass flow into chamber 2, kg/s.
-    pub mdot2: f64,
-    /// Supply pressure, Pa abs.
-    pub supply_p: f64,
-    /// Piston held at rest (static friction or end stop).
-    pub stuck: bool,
-    /// Quantised position reading (Table 3.1), m.
-    pub sensor_x: f64,
-    /// Quantised velocity reading, m/s.
-    pub sensor_v: f64,
-    /// Quantised chamber 1 pressure reading, Pa abs.
-    pub sensor_p1: f64,
-    /// Quantised chamber 2 pressure reading, Pa abs.
-    pub sensor_p2: f64,
+variables! {
+    /// What the plant reads at each communication point.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct PlantInputs as inputs {
+        pub valve1_to_exhaust: bool = false => "valve1.toExhaust",
+            "Valve 1 command: true connects chamber 1 to exhaust, false to supply (3/2 valve, section 3.2); applied after the valve delays";
+        pub valve2_to_exhaust: bool = false => "valve2.toExhaust",
+            "Valve 2 command: true connects chamber 2 to exhaust, false to supply (3/2 valve, section 3.2); applied after the valve delays";
+        /// N, positive toward +x.
+        pub external_force: f64 = 0.0 => "load.F" .quantity(Force).range(-1e6, 1e6),
+            "External force on the load, positive toward +x, at most 1 MN either way (eq 12; 0 in the thesis's tests)";
+    }
+}
+
+variables! {
+    /// Outputs at the plant's current time (SI, absolute pressures).
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct PlantOutputs as outputs {
+        pub x: f64 => "piston.x" .quantity(Position), "Piston position x from the bump stop of chamber 1 (section 3.3.3)";
+        pub v: f64 => "piston.v" .quantity(Velocity), "Piston velocity dx/dt";
+        pub a: f64 => "piston.a" .quantity(Acceleration), "Piston acceleration d2x/dt2 (eq 12)";
+        pub p1: f64 => "chamber1.p" .quantity(Pressure), "Absolute pressure p1 of chamber 1 (eqs 1-7)";
+        pub p2: f64 => "chamber2.p" .quantity(Pressure), "Absolute pressure p2 of chamber 2 (eqs 1-7)";
+        pub dp: f64 => "dp" .quantity(Pressure), "Pressure difference p1 - p2 across the piston";
+        /// Positive while moving toward +x; at rest the static friction that holds the piston,
+        /// zero for the part an end stop carries.
+        pub friction: f64 => "friction.F" .quantity(Force),
+            "Total friction force incl. brake, signed so that m a = A dp + load.F - friction.F (eq 16, section 5.7)";
+        pub mdot1: f64 => "valve1.mdot" .quantity(MassFlowRate),
+            "Net mass flow into chamber 1 through valve 1 (Sanville, eqs 10-11)";
+        pub mdot2: f64 => "valve2.mdot" .quantity(MassFlowRate),
+            "Net mass flow into chamber 2 through valve 2 (Sanville, eqs 10-11)";
+        pub supply_p: f64 => "supply.p" .quantity(Pressure), "Absolute supply pressure p_s(t) (section 3.5.1)";
+        pub stuck: bool => "piston.stuck" .discrete(),
+            "True while the piston is held at rest by static friction or an end stop (Karnopp stick state)";
+        pub sensor_x: f64 => "sensor.x" .quantity(Position),
+            "Position as the rig's transducer reads it, quantised to the resolution of Table 3.1";
+        pub sensor_v: f64 => "sensor.v" .quantity(Velocity),
+            "Velocity as the rig's transducer reads it, quantised to the resolution of Table 3.1";
+        pub sensor_p1: f64 => "sensor.p1" .quantity(Pressure),
+            "Chamber 1 pressure as the rig's transducer reads it, quantised to the resolution of Table 3.1";
+        pub sensor_p2: f64 => "sensor.p2" .quantity(Pressure),
+            "Chamber 2 pressure as the rig's transducer reads it, quantised to the resolution of Table 3.1";
+    }
 }
 
 impl Plant {
@@ -402,6 +412,12 @@ impl Plant {
         if self.core.motion == Motion::Stuck {
             self.core.resolve_at_rest(&mut self.state);
         }
+    }
+
+    /// The inputs of a communication point: valve commands, then the external force.
+    pub fn set_inputs(&mut self, inputs: &PlantInputs) {
+        self.command_valves(inputs.valve1_to_exhaust, inputs.valve2_to_exhaust);
+        self.set_external_force(inputs.external_force);
     }
 
     /// External force in effect, N.

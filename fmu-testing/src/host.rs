@@ -1,0 +1,195 @@
+//! The importer side: callback structs with a logger that records every message, and a
+//! process-wide recorder of panics (also those the layer catches).
+
+use std::ffi::CStr;
+use std::os::raw::{c_char, c_int, c_void};
+use std::sync::{Mutex, OnceLock};
+
+use fmu::ffi::*;
+
+// ---------------------------------------------------------------------------------------
+// Panics
+
+static PANICS: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+/// Installs (once per process) a panic hook that records every panic, including those
+/// the layer catches and turns into fmi2Error, then calls the previous hook.
+pub fn install_panic_recorder() {
+    static ONCE: OnceLock<()> = OnceLock::new();
+    ONCE.get_or_init(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let thread = std::thread::current().name().unwrap_or("?").to_string();
+            let payload = if let Some(s) = info.payload().downcast_ref::<&str>() {
+                (*s).to_string()
+            } else if let Some(s) = info.payload().downcast_ref::<String>() {
+                s.clone()
+            } else {
+                "non-string payload".to_string()
+            };
+            let location = info.location().map(|l| format!("{}:{}", l.file(), l.line())).unwrap_or_default();
+            PANICS.lock().unwrap_or_else(|p| p.into_inner()).push(format!("[{thread}] {payload} at {location}"));
+            previous(info);
+        }));
+    });
+}
+
+/// Number of panics recorded so far (see [`install_panic_recorder`]).
+pub fn panic_count() -> usize {
+    PANICS.lock().unwrap_or_else(|p| p.into_inner()).len()
+}
+
+/// The recorded panics from index `from` on.
+pub fn panics_since(from: usize) -> Vec<String> {
+    PANICS.lock().unwrap_or_else(|p| p.into_inner()).iter().skip(from).cloned().collect()
+}
+
+// ---------------------------------------------------------------------------------------
+// The recording logger
+
+/// One message the FMU sent to the logger callback.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogRecord {
+    pub instance: String,
+    /// The fmi2Status value as received (0 OK ... 4 Fatal).
+    pub status: c_int,
+    pub category: String,
+    pub format: String,
+    pub message: String,
+}
+
+impl LogRecord {
+    pub fn is_error(&self) -> bool {
+        self.status >= fmi2Status::fmi2Error as c_int
+    }
+}
+
+type Messages = Mutex<Vec<LogRecord>>;
+
+/// # Safety
+/// `s` must be NULL or a NUL-terminated string.
+unsafe fn lossy(s: *const c_char) -> String {
+    if s.is_null() {
+        "<NULL>".to_string()
+    } else {
+        // SAFETY: the caller's contract.
+        unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
+    }
+}
+
+// Rust cannot define a C-variadic function on stable. The layer always passes exactly one
+// variadic argument, a pointer (the message for its "%s" format). On the calling
+// conventions below a variadic pointer argument travels exactly where a sixth fixed
+// pointer argument would, so this non-variadic function receives it:
+// - x86_64 System V (Linux, macOS): the sixth integer-class argument in %r9; the caller's
+//   %al (vector registers used) is ignored by a non-variadic callee;
+// - x86_64 Windows: arguments five and on go to the stack slots a fixed argument would use;
+// - AArch64 AAPCS64 as Linux and Windows use it: variadic arguments are passed like fixed
+//   ones (x5 here). Apple's AArch64 ABI puts them on the stack instead, so it is excluded.
+// Elsewhere the harness does not build: a recorder that silently read garbage would make
+// every log assertion meaningless. The format is recorded and checked by the tests; it
+// must always be "%s".
+#[cfg(not(any(
+    target_arch = "x86_64",
+    all(target_arch = "aarch64", any(target_os = "linux", target_os = "windows"))
+)))]
+compile_error!("the recording logger needs a calling convention where a variadic pointer argument is passed like a fixed one (x86_64, AArch64 Linux or Windows)");
+
+/// # Safety
+/// Called by the FMU as its logger with `env` pointing at a [`Messages`] (or NULL) and
+/// NUL-terminated strings or NULL.
+unsafe extern "C" fn record(
+    env: fmi2ComponentEnvironment,
+    name: fmi2String,
+    status: c_int,
+    category: fmi2String,
+    format: fmi2String,
+    message: *const c_char,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: the environment pointer is the `Messages` of the Host that made the callbacks
+    // (it outlives every instance the tests create with them), the strings come from the
+    // layer, which always passes valid NUL-terminated strings.
+    let record = unsafe {
+        LogRecord {
+            instance: lossy(name),
+            status,
+            category: lossy(category),
+            format: lossy(format),
+            message: lossy(message),
+        }
+    };
+    // SAFETY: see above.
+    let log = unsafe { &*(env as *const Messages) };
+    log.lock().unwrap_or_else(|p| p.into_inner()).push(record);
+}
+
+/// The recording logger as the variadic callback type the FMU expects.
+fn recording_logger() -> fmi2CallbackLogger {
+    type Fixed =
+        unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, c_int, fmi2String, fmi2String, *const c_char);
+    type Variadic = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+    // SAFETY: sound on the calling conventions admitted above, for callers that pass one
+    // pointer as the variadic argument, as the layer does ("%s", message); fmi2Status is a
+    // C enum of int size, received as c_int.
+    Some(unsafe { std::mem::transmute::<Fixed, Variadic>(record) })
+}
+
+/// The importer side: callback structs (with and without a logger) and the recorded log.
+pub struct Host {
+    messages: Box<Messages>,
+    functions: Box<fmi2CallbackFunctions>,
+    silent: Box<fmi2CallbackFunctions>,
+}
+
+// SAFETY: the callback structs only point at `messages`, which is a Mutex.
+unsafe impl Send for Host {}
+// SAFETY: as above.
+unsafe impl Sync for Host {}
+
+impl Default for Host {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Host {
+    pub fn new() -> Self {
+        let messages: Box<Messages> = Box::new(Mutex::new(Vec::new()));
+        let env = &*messages as *const Messages as *mut c_void;
+        let callbacks = |logger| {
+            Box::new(fmi2CallbackFunctions {
+                logger,
+                allocateMemory: None,
+                freeMemory: None,
+                stepFinished: None,
+                componentEnvironment: env,
+            })
+        };
+        let functions = callbacks(recording_logger());
+        let silent = callbacks(None);
+        Host { messages, functions, silent }
+    }
+
+    /// Callbacks with the recording logger.
+    pub fn functions(&self) -> *const fmi2CallbackFunctions {
+        &*self.functions
+    }
+
+    /// Callbacks without a logger (logger = NULL).
+    pub fn functions_without_logger(&self) -> *const fmi2CallbackFunctions {
+        &*self.silent
+    }
+
+    /// Removes and returns every message recorded so far.
+    pub fn take(&self) -> Vec<LogRecord> {
+        std::mem::take(&mut *self.messages.lock().unwrap_or_else(|p| p.into_inner()))
+    }
+
+    /// Takes the messages; true if any contains `needle`.
+    pub fn logged(&self, needle: &str) -> bool {
+        self.take().iter().any(|r| r.message.contains(needle))
+    }
+}

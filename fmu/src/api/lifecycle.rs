@@ -1,0 +1,214 @@
+//! Instantiate, set up, initialise, terminate, reset and free.
+
+use std::os::raw::{c_char, c_int};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ptr;
+
+use super::{c_str, refused, slice, with_instance, Exported, Failure, Instance, INSTANCE_MAGIC};
+use crate::ffi::*;
+use crate::logger::Logger;
+use crate::state_machine::{Function, State};
+use crate::values::Values;
+use crate::FmuModel;
+
+pub fn get_types_platform<M>() -> *const c_char {
+    c"default".as_ptr()
+}
+
+pub fn get_version<M>() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+/// # Safety
+/// Pointer arguments must be valid C strings or NULL, `functions` a valid struct or NULL.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn instantiate<M: Exported>(
+    instance_name: fmi2String,
+    fmu_type: c_int,
+    guid: fmi2String,
+    _resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: NULL or a valid struct (the caller's contract).
+        let Some(functions) = (unsafe { functions.as_ref() }) else {
+            return ptr::null_mut();
+        };
+        // SAFETY: NULL or a C string (the caller's contract).
+        let name = unsafe { c_str(instance_name) }.unwrap_or("");
+        let logger = Logger::new(
+            functions.logger,
+            functions.componentEnvironment,
+            if name.is_empty() { "?" } else { name },
+            logging_on != fmi2False,
+        );
+        let fail = |message: String| {
+            logger.error(&format!("fmi2Instantiate: {message}"));
+            ptr::null_mut()
+        };
+        let description = M::description();
+        if instance_name.is_null() || name.is_empty() {
+            return fail("the instance name is NULL or empty".into());
+        }
+        if fmu_type != fmi2CoSimulation {
+            return fail(format!(
+                "fmuType {fmu_type} requested, but {} is a Co-Simulation FMU only (fmi2CoSimulation = 1)",
+                description.info.model_identifier
+            ));
+        }
+        // SAFETY: NULL or a C string (the caller's contract).
+        match unsafe { c_str(guid) } {
+            Some(g) if g == description.guid => {}
+            Some(g) => return fail(format!("GUID {g} does not match this FMU's GUID {}", description.guid)),
+            None => return fail("the GUID is NULL".into()),
+        }
+        if let Some(defect) = &description.defect {
+            return fail(format!("the model's variable table is invalid: {defect}"));
+        }
+        let instance = Box::new(Instance::<M> {
+            magic: INSTANCE_MAGIC,
+            description,
+            logger,
+            state: State::Instantiated,
+            values: Values::from_start(&description.info),
+            model: None,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            outputs_fresh: false,
+            stored_states: Vec::new(),
+            returned_strings: Vec::new(),
+        });
+        Box::into_raw(instance) as fmi2Component
+    }));
+    outcome.unwrap_or(ptr::null_mut())
+}
+
+/// # Safety
+/// `component` must come from this FMU's `fmi2Instantiate` and not be freed yet.
+pub unsafe fn free_instance<M: FmuModel>(component: fmi2Component) {
+    // SAFETY: the caller's contract.
+    let status = unsafe { with_instance::<M>(component, Function::FreeInstance, |_| Ok(fmi2Status::fmi2OK)) };
+    if status != fmi2Status::fmi2OK {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: with_instance accepted the pointer, so it is one of our live boxes; the
+        // FMU states it owns are boxes this instance made and nobody else frees.
+        unsafe {
+            let mut instance = Box::from_raw(component as *mut Instance<M>);
+            for state in instance.stored_states.drain(..) {
+                drop(Box::from_raw(state));
+            }
+            instance.magic = 0;
+            drop(instance);
+        }
+    }));
+}
+
+/// # Safety
+/// `categories` must hold `n` valid C strings (or be NULL when `n` is 0).
+pub unsafe fn set_debug_logging<M: FmuModel>(
+    component: fmi2Component,
+    logging_on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        // SAFETY: `categories` holds `n` C strings (the caller's contract).
+        let raw = unsafe { slice(categories, n, "categories")? };
+        let mut names = Vec::with_capacity(n);
+        for &c in raw {
+            // SAFETY: as above.
+            match unsafe { c_str(c) } {
+                Some(name) => names.push(name.to_string()),
+                None => return refused("a category is NULL or not UTF-8"),
+            }
+        }
+        inst.logger.set_debug_logging(logging_on != fmi2False, &names).map_err(Failure::Refused)?;
+        Ok(fmi2Status::fmi2OK)
+    };
+    // SAFETY: `component` is NULL or an instance of this FMU (the caller's contract).
+    unsafe { with_instance::<M>(component, Function::SetDebugLogging, body) }
+}
+
+/// # Safety
+/// `component` must be a live instance.
+pub unsafe fn setup_experiment<M: FmuModel>(
+    component: fmi2Component,
+    _tolerance_defined: fmi2Boolean,
+    _tolerance: fmi2Real,
+    start_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        if !start_time.is_finite() {
+            return refused(format!("startTime = {start_time} is not a finite number"));
+        }
+        let stop = (stop_time_defined != fmi2False).then_some(stop_time);
+        if let Some(stop) = stop {
+            if stop.is_nan() || stop < start_time {
+                return refused(format!("stopTime = {stop} must not lie before startTime = {start_time}"));
+            }
+        }
+        inst.start_time = start_time;
+        inst.time = start_time;
+        inst.stop_time = stop;
+        inst.outputs_fresh = false;
+        Ok(fmi2Status::fmi2OK)
+    };
+    // SAFETY: the caller's contract.
+    unsafe { with_instance::<M>(component, Function::SetupExperiment, body) }
+}
+
+/// # Safety
+/// `component` must be a live instance.
+pub unsafe fn enter_initialization_mode<M: FmuModel>(component: fmi2Component) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        inst.state = State::InitializationMode;
+        inst.outputs_fresh = false;
+        Ok(fmi2Status::fmi2OK)
+    };
+    // SAFETY: the caller's contract.
+    unsafe { with_instance::<M>(component, Function::EnterInitializationMode, body) }
+}
+
+/// # Safety
+/// `component` must be a live instance.
+pub unsafe fn exit_initialization_mode<M: FmuModel>(component: fmi2Component) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        let model = inst.build_model()?;
+        Instance::write_outputs(&mut inst.values, &model);
+        inst.model = Some(model);
+        inst.time = inst.start_time;
+        inst.state = State::StepComplete;
+        Ok(fmi2Status::fmi2OK)
+    };
+    // SAFETY: the caller's contract.
+    unsafe { with_instance::<M>(component, Function::ExitInitializationMode, body) }
+}
+
+/// # Safety
+/// `component` must be a live instance.
+pub unsafe fn terminate<M: FmuModel>(component: fmi2Component) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        inst.state = State::Terminated;
+        Ok(fmi2Status::fmi2OK)
+    };
+    // SAFETY: the caller's contract.
+    unsafe { with_instance::<M>(component, Function::Terminate, body) }
+}
+
+/// # Safety
+/// `component` must be a live instance.
+pub unsafe fn reset<M: FmuModel>(component: fmi2Component) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        inst.reset();
+        Ok(fmi2Status::fmi2OK)
+    };
+    // SAFETY: the caller's contract.
+    unsafe { with_instance::<M>(component, Function::Reset, body) }
+}

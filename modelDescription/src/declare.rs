@@ -1,0 +1,577 @@
+//! Declaring a model's variables once: [`variables!`](crate::variables) turns one row per
+//! field into the Rust struct, its defaults, the variables of the model description
+//! (name, type, unit, range, start value, description) and the code that reads the
+//! struct from an FMU's value store, writes it back and checks each field's range.
+//!
+//! A model declares three such structs, its inputs, outputs and parameters; the FMI layer
+//! puts their variables one after the other into the FMU's table (inputs, then outputs,
+//! then parameters, value references counting up from 0 in that order).
+
+use crate::range::{Bound, ParamError, Range};
+use crate::units::Quantity;
+use crate::variable::{Causality, Value, ValueType, Variability, Variable};
+
+/// Where a group reads its fields from: an FMU's current values by value reference.
+pub trait ValueSource {
+    fn real(&self, vr: u32) -> f64;
+    fn integer(&self, vr: u32) -> i32;
+    fn boolean(&self, vr: u32) -> bool;
+    fn string(&self, vr: u32) -> &str;
+}
+
+/// Where a group writes its fields to.
+pub trait ValueSink {
+    fn set_real(&mut self, vr: u32, x: f64);
+    fn set_integer(&mut self, vr: u32, i: i32);
+    fn set_boolean(&mut self, vr: u32, b: bool);
+    fn set_string(&mut self, vr: u32, s: &str);
+}
+
+/// A Rust type that can be the type of a declared field.
+pub trait FieldType: Sized {
+    /// The FMI type of the variable.
+    const VALUE_TYPE: ValueType;
+    /// The values the type itself allows: any number, or an enum's discriminants.
+    const RANGE: Range = Range::ANY;
+    fn to_value(&self) -> Value;
+    /// Reads the field; `Err` carries a number the type cannot represent (an integer
+    /// that is no variant of an enum).
+    fn read<S: ValueSource + ?Sized>(source: &S, vr: u32) -> Result<Self, f64>;
+    fn write<S: ValueSink + ?Sized>(&self, sink: &mut S, vr: u32);
+    /// The value as a number for the range check; `None` for booleans and strings.
+    fn number(&self) -> Option<f64>;
+}
+
+impl FieldType for f64 {
+    const VALUE_TYPE: ValueType = ValueType::Real;
+    fn to_value(&self) -> Value {
+        Value::Real(*self)
+    }
+    #[inline]
+    fn read<S: ValueSource + ?Sized>(source: &S, vr: u32) -> Result<Self, f64> {
+        Ok(source.real(vr))
+    }
+    #[inline]
+    fn write<S: ValueSink + ?Sized>(&self, sink: &mut S, vr: u32) {
+        sink.set_real(vr, *self);
+    }
+    #[inline]
+    fn number(&self) -> Option<f64> {
+        Some(*self)
+    }
+}
+
+impl FieldType for i32 {
+    const VALUE_TYPE: ValueType = ValueType::Integer;
+    fn to_value(&self) -> Value {
+        Value::Integer(*self)
+    }
+    #[inline]
+    fn read<S: ValueSource + ?Sized>(source: &S, vr: u32) -> Result<Self, f64> {
+        Ok(source.integer(vr))
+    }
+    #[inline]
+    fn write<S: ValueSink + ?Sized>(&self, sink: &mut S, vr: u32) {
+        sink.set_integer(vr, *self);
+    }
+    #[inline]
+    fn number(&self) -> Option<f64> {
+        Some(f64::from(*self))
+    }
+}
+
+impl FieldType for bool {
+    const VALUE_TYPE: ValueType = ValueType::Boolean;
+    fn to_value(&self) -> Value {
+        Value::Boolean(*self)
+    }
+    #[inline]
+    fn read<S: ValueSource + ?Sized>(source: &S, vr: u32) -> Result<Self, f64> {
+        Ok(source.boolean(vr))
+    }
+    #[inline]
+    fn write<S: ValueSink + ?Sized>(&self, sink: &mut S, vr: u32) {
+        sink.set_boolean(vr, *self);
+    }
+    #[inline]
+    fn number(&self) -> Option<f64> {
+        None
+    }
+}
+
+impl FieldType for String {
+    const VALUE_TYPE: ValueType = ValueType::String;
+    fn to_value(&self) -> Value {
+        Value::String(self.clone())
+    }
+    fn read<S: ValueSource + ?Sized>(source: &S, vr: u32) -> Result<Self, f64> {
+        Ok(source.string(vr).to_string())
+    }
+    fn write<S: ValueSink + ?Sized>(&self, sink: &mut S, vr: u32) {
+        sink.set_string(vr, self);
+    }
+    fn number(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// Makes a fieldless enum with integer discriminants a [`FieldType`] (an FMI Integer whose
+/// range is the smallest to the largest discriminant):
+/// `integer_enum!(Scheme { Position = 1, PositionVelocity = 2 });`
+#[macro_export]
+macro_rules! integer_enum {
+    ($type:ident { $($variant:ident = $value:literal),+ $(,)? }) => {
+        impl $type {
+            /// The variant with discriminant `i`, if any.
+            pub fn from_int(i: i32) -> Option<$type> {
+                match i {
+                    $($value => Some($type::$variant),)+
+                    _ => None,
+                }
+            }
+        }
+
+        impl $crate::FieldType for $type {
+            const VALUE_TYPE: $crate::ValueType = $crate::ValueType::Integer;
+            const RANGE: $crate::range::Range = $crate::declare::discriminant_range(&[$($value),+]);
+            fn to_value(&self) -> $crate::Value {
+                $crate::Value::Integer(*self as i32)
+            }
+            fn read<S: $crate::ValueSource + ?Sized>(source: &S, vr: u32) -> Result<Self, f64> {
+                let i = source.integer(vr);
+                $type::from_int(i).ok_or(f64::from(i))
+            }
+            fn write<S: $crate::ValueSink + ?Sized>(&self, sink: &mut S, vr: u32) {
+                sink.set_integer(vr, *self as i32);
+            }
+            fn number(&self) -> Option<f64> {
+                Some(f64::from(*self as i32))
+            }
+        }
+    };
+}
+
+/// `[min, max]` of an enum's discriminants, for [`integer_enum!`](crate::integer_enum).
+pub const fn discriminant_range(values: &[i32]) -> Range {
+    let (mut lo, mut hi) = (values[0], values[0]);
+    let mut i = 1;
+    while i < values.len() {
+        if values[i] < lo {
+            lo = values[i];
+        }
+        if values[i] > hi {
+            hi = values[i];
+        }
+        i += 1;
+    }
+    Range::closed(lo as f64, hi as f64)
+}
+
+/// The declared facts of one variable except its value reference, causality and start
+/// value, which its place in the model and its struct's defaults give. Built in a `const`
+/// by the row of [`variables!`](crate::variables): `Spec::of::<f64>(name, description)`
+/// followed by the row's properties (`.quantity(Mass).min(0.0)`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spec {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub value_type: ValueType,
+    pub quantity: Option<Quantity>,
+    pub range: Range,
+    /// `None`: what the causality implies (fixed parameters, continuous Reals, discrete others).
+    pub variability: Option<Variability>,
+}
+
+impl Spec {
+    pub const fn of<T: FieldType>(name: &'static str, description: &'static str) -> Spec {
+        Spec { name, description, value_type: T::VALUE_TYPE, quantity: None, range: T::RANGE, variability: None }
+    }
+
+    /// The physical quantity: unit, display unit and declared type of the XML.
+    pub const fn quantity(mut self, quantity: Quantity) -> Spec {
+        self.quantity = Some(quantity);
+        self
+    }
+    /// `[lo, hi]`.
+    pub const fn range(self, lo: f64, hi: f64) -> Spec {
+        self.min(lo).max(hi)
+    }
+    /// At least `lo`.
+    pub const fn min(mut self, lo: f64) -> Spec {
+        self.range.lo = Bound::Closed(lo);
+        self
+    }
+    /// Greater than `lo` (the XML declares `min = lo`; the model refuses `lo` itself).
+    pub const fn above(mut self, lo: f64) -> Spec {
+        self.range.lo = Bound::Open(lo);
+        self
+    }
+    /// At most `hi`.
+    pub const fn max(mut self, hi: f64) -> Spec {
+        self.range.hi = Bound::Closed(hi);
+        self
+    }
+    /// Less than `hi` (the XML declares `max = hi`; the model refuses `hi` itself).
+    pub const fn below(mut self, hi: f64) -> Spec {
+        self.range.hi = Bound::Open(hi);
+        self
+    }
+    /// Changes only at events (communication points).
+    pub const fn discrete(mut self) -> Spec {
+        self.variability = Some(Variability::Discrete);
+        self
+    }
+    /// Never changes (its start value is its value).
+    pub const fn constant(mut self) -> Spec {
+        self.variability = Some(Variability::Constant);
+        self
+    }
+
+    /// The table entry at value reference `vr`.
+    pub fn variable(&self, vr: u32, causality: Causality, start: Option<Value>) -> Variable {
+        let variability = self.variability.unwrap_or(match (causality, self.value_type) {
+            (Causality::Parameter, _) => Variability::Fixed,
+            (_, ValueType::Real) => Variability::Continuous,
+            _ => Variability::Discrete,
+        });
+        Variable {
+            value_reference: vr,
+            name: self.name.to_string(),
+            description: self.description.to_string(),
+            causality,
+            variability,
+            start,
+            value_type: self.value_type,
+            quantity: self.quantity,
+            range: self.range,
+        }
+    }
+
+    /// The error for a number its field's type cannot hold (an enum value that does not exist).
+    pub fn unrepresentable(&self, value: f64) -> ParamError {
+        ParamError { name: self.name, allowed: self.range.text(), value }
+    }
+}
+
+/// A struct declared with [`variables!`](crate::variables): one FMU variable per field.
+pub trait VariableGroup: Sized {
+    /// What every field of the struct is to the FMU.
+    const CAUSALITY: Causality;
+    /// The fields in declaration order.
+    const SPECS: &'static [Spec];
+
+    /// The start value of each field (the struct's defaults), in declaration order.
+    fn start_values() -> Vec<Option<Value>>;
+
+    /// Reads every field from `source`, the field in position i at value reference
+    /// `first + i`.
+    fn read<S: ValueSource + ?Sized>(source: &S, first: u32) -> Result<Self, ParamError>;
+
+    /// Writes every field to `sink`, as [`VariableGroup::read`] reads them.
+    fn write<S: ValueSink + ?Sized>(&self, sink: &mut S, first: u32);
+
+    /// Checks every number against its declared range (open ends excluded, non-finite
+    /// values refused); the first field outside is reported.
+    fn check_ranges(&self) -> Result<(), ParamError>;
+
+    /// The table entries, value references from `first`.
+    fn variables(first: u32) -> Vec<Variable> {
+        Self::SPECS
+            .iter()
+            .zip(Self::start_values())
+            .zip(first..)
+            .map(|((spec, start), vr)| spec.variable(vr, Self::CAUSALITY, start))
+            .collect()
+    }
+
+    /// Position of the field whose variable is called `name`.
+    fn index_of(name: &str) -> Option<usize> {
+        Self::SPECS.iter().position(|s| s.name == name)
+    }
+}
+
+/// Declares a struct whose fields are FMU variables of one causality, one row per field:
+///
+/// ```
+/// use model_description::{variables, VariableGroup};
+/// variables! {
+///     /// Parameters of a load.
+///     #[derive(Clone, Debug, PartialEq)]
+///     pub struct Load as parameters with names LoadNames {
+///         /// Weighed with the pulleys.
+///         pub mass: f64 = 37.0 => "load.m" .quantity(Mass).above(0.0), "Moving mass m, > 0";
+///         pub braked: bool = false => "load.braked", "A friction brake acts on the load";
+///     }
+/// }
+/// assert_eq!(Load::default().mass, 37.0);
+/// assert_eq!(Load::NAMES.mass, "load.m");
+/// assert!(Load { mass: 0.0, ..Load::default() }.check_ranges().is_err());
+/// ```
+///
+/// A row is `field: Type = start => "fmu.name" .property(...)..., "description";`:
+/// * `Type` is any [`FieldType`] (`f64`, `i32`, `bool`, `String`, an [`integer_enum!`]);
+/// * `= start` is the default of the field and the start value of the variable (required
+///   for `parameters` and `inputs`, which implement `Default`; optional for `outputs`);
+/// * the properties are the builder methods of [`Spec`]: `quantity(Position)` (the
+///   variants of [`Quantity`] are in scope), `range(lo, hi)`, `min(lo)`, `above(lo)`,
+///   `max(hi)`, `below(hi)`, `discrete()`, `constant()`;
+/// * the description goes into the XML and the documentation page, and heads the
+///   field's rustdoc, followed by the row's own doc comments.
+///
+/// The kind after `as` is `parameters`, `inputs` or `outputs`. `with names N` also
+/// declares a struct `N` of the FMU names (`Struct::NAMES.field`), for messages of the
+/// rules that span several fields.
+#[macro_export]
+macro_rules! variables {
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident as $kind:ident $(with names $names:ident)? {
+            $(
+                $(#[$field_meta:meta])*
+                $field_vis:vis $field:ident : $type:ty $(= $start:expr)? => $var_name:literal
+                    $(. $property:ident ( $($argument:expr),* ))* , $description:literal ;
+            )*
+        }
+    ) => {
+        $(#[$meta])*
+        $vis struct $name {
+            $(
+                #[doc = concat!("`", $var_name, "`: ", $description, ".")]
+                #[doc = ""]
+                $(#[$field_meta])*
+                $field_vis $field: $type,
+            )*
+        }
+
+        $crate::__variables_default!($kind $name { $($field $(= $start)?;)* });
+        $crate::__variables_names!([$($names)?] $name { $($field $var_name;)* });
+
+        impl $crate::VariableGroup for $name {
+            const CAUSALITY: $crate::Causality = $crate::__variables_causality!($kind);
+            const SPECS: &'static [$crate::Spec] = &[$({
+                #[allow(unused_imports)]
+                use $crate::Quantity::*;
+                $crate::Spec::of::<$type>($var_name, $description) $(. $property ( $($argument),* ))*
+            },)*];
+
+            fn start_values() -> Vec<Option<$crate::Value>> {
+                vec![$($crate::__variables_start!($type $(= $start)?),)*]
+            }
+
+            #[inline]
+            fn read<S: $crate::ValueSource + ?Sized>(
+                source: &S,
+                first: u32,
+            ) -> Result<Self, $crate::range::ParamError> {
+                #[allow(non_camel_case_types, dead_code)]
+                enum Index { $($field,)* }
+                Ok($name {
+                    $($field: <$type as $crate::FieldType>::read(source, first + Index::$field as u32)
+                        .map_err(|value| Self::SPECS[Index::$field as usize].unrepresentable(value))?,)*
+                })
+            }
+
+            #[inline]
+            fn write<S: $crate::ValueSink + ?Sized>(&self, sink: &mut S, first: u32) {
+                #[allow(non_camel_case_types, dead_code)]
+                enum Index { $($field,)* }
+                $(<$type as $crate::FieldType>::write(&self.$field, sink, first + Index::$field as u32);)*
+            }
+
+            #[inline]
+            fn check_ranges(&self) -> Result<(), $crate::range::ParamError> {
+                #[allow(non_camel_case_types, dead_code)]
+                enum Index { $($field,)* }
+                $(
+                    if let Some(x) = <$type as $crate::FieldType>::number(&self.$field) {
+                        let spec = &Self::SPECS[Index::$field as usize];
+                        spec.range.check(spec.name, x)?;
+                    }
+                )*
+                Ok(())
+            }
+        }
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __variables_causality {
+    (parameters) => {
+        $crate::Causality::Parameter
+    };
+    (inputs) => {
+        $crate::Causality::Input
+    };
+    (outputs) => {
+        $crate::Causality::Output
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __variables_default {
+    (outputs $name:ident { $($rows:tt)* }) => {};
+    ($kind:ident $name:ident { $($field:ident $(= $start:expr)?;)* }) => {
+        impl Default for $name {
+            fn default() -> Self {
+                $name { $($field: $crate::__variables_required_start!($field $(= $start)?),)* }
+            }
+        }
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __variables_required_start {
+    ($field:ident = $start:expr) => {
+        $start
+    };
+    ($field:ident) => {
+        compile_error!(concat!("`", stringify!($field), "` needs a default: `", stringify!($field), ": Type = value`"))
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __variables_start {
+    ($type:ty = $start:expr) => {{
+        let start: $type = $start;
+        Some($crate::FieldType::to_value(&start))
+    }};
+    ($type:ty) => {
+        None
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __variables_names {
+    ([] $name:ident { $($rows:tt)* }) => {};
+    ([$names:ident] $name:ident { $($field:ident $var_name:literal;)* }) => {
+        #[doc = concat!("The FMU variable name of each field of [`", stringify!($name), "`].")]
+        #[allow(dead_code)]
+        pub struct $names {
+            $(pub $field: &'static str,)*
+        }
+
+        impl $name {
+            /// The FMU variable name of each field.
+            pub const NAMES: $names = $names { $($field: $var_name,)* };
+        }
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::range::Bound;
+
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    enum Colour {
+        Red = 1,
+        Blue = 3,
+    }
+    crate::integer_enum!(Colour { Red = 1, Blue = 3 });
+
+    crate::variables! {
+        #[derive(Clone, Debug, PartialEq)]
+        struct Params as parameters with names ParamNames {
+            /// Extra docs.
+            gain: f64 = 2.0 => "block.gain" .quantity(Ratio).above(0.0).max(10.0), "Gain k";
+            colour: Colour = Colour::Blue => "block.colour", "Colour";
+            on: bool = true => "block.on", "Switch";
+            count: i32 = 3 => "block.count" .range(0.0, 5.0), "Count";
+        }
+    }
+
+    crate::variables! {
+        #[derive(Clone, Debug, PartialEq)]
+        struct Outs as outputs {
+            y: f64 => "block.y" .quantity(Position), "Output y";
+            level: i32 => "block.level" .discrete(), "Level";
+        }
+    }
+
+    #[derive(Default)]
+    struct Store(Vec<Value>);
+
+    impl ValueSource for Store {
+        fn real(&self, vr: u32) -> f64 {
+            match self.0[vr as usize] {
+                Value::Real(x) => x,
+                _ => f64::NAN,
+            }
+        }
+        fn integer(&self, vr: u32) -> i32 {
+            match self.0[vr as usize] {
+                Value::Integer(i) => i,
+                _ => 0,
+            }
+        }
+        fn boolean(&self, vr: u32) -> bool {
+            matches!(self.0[vr as usize], Value::Boolean(true))
+        }
+        fn string(&self, _vr: u32) -> &str {
+            ""
+        }
+    }
+
+    impl ValueSink for Store {
+        fn set_real(&mut self, vr: u32, x: f64) {
+            self.0[vr as usize] = Value::Real(x);
+        }
+        fn set_integer(&mut self, vr: u32, i: i32) {
+            self.0[vr as usize] = Value::Integer(i);
+        }
+        fn set_boolean(&mut self, vr: u32, b: bool) {
+            self.0[vr as usize] = Value::Boolean(b);
+        }
+        fn set_string(&mut self, vr: u32, s: &str) {
+            self.0[vr as usize] = Value::String(s.to_string());
+        }
+    }
+
+    #[test]
+    fn rows_give_the_struct_the_table_and_the_checks() {
+        let d = Params::default();
+        assert_eq!(d, Params { gain: 2.0, colour: Colour::Blue, on: true, count: 3 });
+        assert_eq!(Params::NAMES.colour, "block.colour");
+        let vars = Params::variables(10);
+        assert_eq!(vars.iter().map(|v| v.value_reference).collect::<Vec<_>>(), [10, 11, 12, 13]);
+        assert_eq!(vars[0].name, "block.gain");
+        assert_eq!(vars[0].quantity, Some(Quantity::Ratio));
+        assert_eq!(vars[0].range, Range { lo: Bound::Open(0.0), hi: Bound::Closed(10.0) });
+        assert_eq!(vars[0].variability, Variability::Fixed);
+        assert_eq!(vars[1].value_type, ValueType::Integer);
+        assert_eq!(vars[1].range, Range::closed(1.0, 3.0), "an enum's range is its discriminants");
+        assert_eq!(vars[1].start, Some(Value::Integer(3)));
+        assert_eq!(vars[2].start, Some(Value::Boolean(true)));
+        assert_eq!(Params::index_of("block.count"), Some(3));
+        assert!(d.check_ranges().is_ok());
+        let e = Params { gain: 0.0, ..d.clone() }.check_ranges().unwrap_err();
+        assert_eq!(e.to_string(), "block.gain = 0: allowed range (0, 10]");
+        assert_eq!(Params { count: 6, ..d.clone() }.check_ranges().unwrap_err().name, "block.count");
+        assert!(Params { gain: f64::NAN, ..d.clone() }.check_ranges().is_err());
+
+        let outs = Outs::variables(0);
+        assert_eq!(outs[0].causality, Causality::Output);
+        assert_eq!(outs[0].variability, Variability::Continuous);
+        assert_eq!(outs[1].variability, Variability::Discrete);
+        assert_eq!(outs[0].start, None);
+    }
+
+    #[test]
+    fn read_and_write_go_through_the_value_references() {
+        let mut store = Store(vec![Value::Boolean(false); 2]);
+        store.0.extend(Params::start_values().into_iter().map(Option::unwrap));
+        let p = Params::read(&store, 2).unwrap();
+        assert_eq!(p, Params::default());
+        let changed = Params { gain: 7.5, colour: Colour::Red, on: false, count: 1 };
+        changed.write(&mut store, 2);
+        assert_eq!(Params::read(&store, 2).unwrap(), changed);
+        store.0[3] = Value::Integer(2);
+        let e = Params::read(&store, 2).unwrap_err();
+        assert_eq!(e.to_string(), "block.colour = 2: allowed range [1, 3]");
+    }
+}
