@@ -13,6 +13,16 @@
 
 use conformance::{fmus, rss_bytes, take_messages, Loop, Setup};
 
+/// Uniform numbers in [0, 1) from a xorshift generator: the same setpoints every run.
+fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 #[test]
 fn one_hour_of_random_moves() {
     let seconds: u64 = std::env::var("LONG_RUN_SECONDS").ok().and_then(|v| v.parse().ok()).unwrap_or(3600);
@@ -29,13 +39,7 @@ fn one_hour_of_random_moves() {
     let rt = l.plant.real("gas.R") * l.plant.real("gas.T");
     let gas = |x: f64, p1: f64, p2: f64| (p1 * (vd1 + area * x) + p2 * (vd2 + area * (stroke - x))) / rt;
 
-    let mut seed: u64 = 0x1987_0612;
-    let mut next = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = uniform(0x1987_0612);
     let moves = seconds / 2;
     let steps_per_move = 2000;
     let started = std::time::Instant::now();

@@ -13,7 +13,11 @@ use crate::state_machine::State;
 use crate::values::Values;
 
 const MAGIC: &[u8; 4] = b"PNFS";
-pub const FORMAT_VERSION: u16 = 1;
+/// Versions the whole buffer, the model's payload included: raise it whenever the layout
+/// of a snapshot or of a model's serialized state changes, so an older buffer is refused
+/// by its version rather than misread. 2: the plant no longer stores its constants, and
+/// keys its derivative cache on its discrete state.
+pub const FORMAT_VERSION: u16 = 2;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Snapshot<M> {

@@ -5,7 +5,7 @@ use serde::Serialize;
 use sha2::{Digest, Sha256};
 
 use crate::units::{Quantity, UNITS};
-use crate::variable::{Causality, Initial, ModelInfo, Value, ValueType, Variability, LOG_CATEGORIES};
+use crate::variable::{Causality, Initial, ModelInfo, Value, ValueType, Variability, Variable, LOG_CATEGORIES};
 
 /// Tool name written into `generationTool`.
 pub const GENERATION_TOOL: &str = concat!("pneumatic-fmu model-description ", env!("CARGO_PKG_VERSION"));
@@ -288,7 +288,8 @@ fn start_text(start: &Option<Value>) -> Option<String> {
     })
 }
 
-fn build(info: &ModelInfo, guid: String) -> FmiModelDescription {
+/// The units and simple types of the quantities the variables use.
+fn units_and_types(info: &ModelInfo) -> (UnitDefinitions, TypeDefinitions) {
     let mut quantities: Vec<Quantity> = info.variables.iter().filter_map(|v| v.quantity).collect();
     quantities.sort();
     quantities.dedup();
@@ -311,61 +312,58 @@ fn build(info: &ModelInfo, guid: String) -> FmiModelDescription {
             SimpleType { name, real: SimpleReal { quantity, unit, display_unit: q.display_unit() } }
         })
         .collect();
+    (UnitDefinitions { units }, TypeDefinitions { types })
+}
 
-    let variables = info
-        .variables
-        .iter()
-        .map(|v| {
-            let start = start_text(&v.start);
-            let value = match v.value_type {
-                ValueType::Real => TypeElement::Real(RealXml {
-                    declared_type: v.quantity.map(|q| q.type_name()),
-                    unit: v.quantity.map(|q| q.unit_name()),
-                    display_unit: v.quantity.and_then(|q| q.display_unit()),
-                    min: v.range.min().map(format_real),
-                    max: v.range.max().map(format_real),
-                    start,
-                }),
-                ValueType::Integer => TypeElement::Integer(IntegerXml {
-                    min: v.range.min().map(|m| format!("{}", m as i64)),
-                    max: v.range.max().map(|m| format!("{}", m as i64)),
-                    start,
-                }),
-                ValueType::Boolean => TypeElement::Boolean(StartOnly { start }),
-                ValueType::String => TypeElement::String(StartOnly { start }),
-            };
-            ScalarVariable {
-                name: v.name.clone(),
-                value_reference: v.value_reference,
-                description: v.description.clone(),
-                causality: causality_text(v.causality),
-                variability: variability_text(v.variability),
-                initial: v.initial().map(initial_text),
-                value,
-            }
-        })
-        .collect();
+fn scalar_variable(v: &Variable) -> ScalarVariable {
+    let start = start_text(&v.start);
+    let value = match v.value_type {
+        ValueType::Real => TypeElement::Real(RealXml {
+            declared_type: v.quantity.map(|q| q.type_name()),
+            unit: v.quantity.map(|q| q.unit_name()),
+            display_unit: v.quantity.and_then(|q| q.display_unit()),
+            min: v.range.min().map(format_real),
+            max: v.range.max().map(format_real),
+            start,
+        }),
+        ValueType::Integer => TypeElement::Integer(IntegerXml {
+            min: v.range.min().map(|m| format!("{}", m as i64)),
+            max: v.range.max().map(|m| format!("{}", m as i64)),
+            start,
+        }),
+        ValueType::Boolean => TypeElement::Boolean(StartOnly { start }),
+        ValueType::String => TypeElement::String(StartOnly { start }),
+    };
+    ScalarVariable {
+        name: v.name.clone(),
+        value_reference: v.value_reference,
+        description: v.description.clone(),
+        causality: causality_text(v.causality),
+        variability: variability_text(v.variability),
+        initial: v.initial().map(initial_text),
+        value,
+    }
+}
 
-    // ModelStructure indices are 1-based positions in ModelVariables.
-    let outputs: Vec<Unknown> = info
-        .variables
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.causality == Causality::Output)
-        .map(|(i, _)| Unknown { index: i + 1 })
-        .collect();
-    let initial_unknowns: Vec<Unknown> = info
-        .variables
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| {
+/// Outputs and initial unknowns; indices are 1-based positions in ModelVariables.
+fn model_structure(info: &ModelInfo) -> ModelStructure {
+    let unknowns = |pick: &dyn Fn(&Variable) -> bool| -> Option<Unknowns> {
+        let unknowns: Vec<Unknown> =
+            info.variables.iter().enumerate().filter(|(_, v)| pick(v)).map(|(i, _)| Unknown { index: i + 1 }).collect();
+        (!unknowns.is_empty()).then_some(Unknowns { unknowns })
+    };
+    ModelStructure {
+        outputs: unknowns(&|v| v.causality == Causality::Output),
+        initial_unknowns: unknowns(&|v| {
             (v.causality == Causality::Output
                 && matches!(v.initial(), Some(Initial::Approx) | Some(Initial::Calculated)))
                 || v.causality == Causality::CalculatedParameter
-        })
-        .map(|(i, _)| Unknown { index: i + 1 })
-        .collect();
+        }),
+    }
+}
 
+fn build(info: &ModelInfo, guid: String) -> FmiModelDescription {
+    let (unit_definitions, type_definitions) = units_and_types(info);
     FmiModelDescription {
         fmi_version: "2.0",
         model_name: info.model_name.clone(),
@@ -389,8 +387,8 @@ fn build(info: &ModelInfo, guid: String) -> FmiModelDescription {
             can_serialize_fmu_state: true,
             provides_directional_derivative: false,
         },
-        unit_definitions: UnitDefinitions { units },
-        type_definitions: TypeDefinitions { types },
+        unit_definitions,
+        type_definitions,
         log_categories: LogCategories {
             categories: LOG_CATEGORIES.iter().map(|(name, description)| Category { name, description }).collect(),
         },
@@ -399,11 +397,8 @@ fn build(info: &ModelInfo, guid: String) -> FmiModelDescription {
             stop_time: format_real(info.default_experiment.stop_time),
             step_size: format_real(info.default_experiment.step_size),
         },
-        model_variables: ModelVariables { variables },
-        model_structure: ModelStructure {
-            outputs: (!outputs.is_empty()).then_some(Unknowns { unknowns: outputs }),
-            initial_unknowns: (!initial_unknowns.is_empty()).then_some(Unknowns { unknowns: initial_unknowns }),
-        },
+        model_variables: ModelVariables { variables: info.variables.iter().map(scalar_variable).collect() },
+        model_structure: model_structure(info),
     }
 }
 

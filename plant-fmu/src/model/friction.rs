@@ -32,7 +32,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Friction coefficients, copied from the plant parameters.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrictionCoefficients {
     pub coulomb: f64,
     pub viscous: f64,
@@ -65,37 +65,16 @@ impl FrictionState {
 }
 
 impl FrictionCoefficients {
-    /// Viscous coefficient in effect (actuator + brake), N s/m.
-    pub fn viscous_total(&self, state: &FrictionState) -> f64 {
-        let c = if state.reversed { self.viscous_reversed } else { self.viscous };
-        c + self.brake_viscous
-    }
-
-    /// Velocity-independent sliding friction magnitude, N.
-    pub fn kinetic_base(&self, dp: f64) -> f64 {
-        self.coulomb + self.brake_coulomb + self.pressure * dp.abs()
-    }
-
     /// Break-away force magnitude at rest, N.
     pub fn breakaway(&self, dp: f64) -> f64 {
         self.static_friction.max(self.coulomb) + self.brake_static.max(self.brake_coulomb) + self.pressure * dp.abs()
     }
-
-    /// Acceleration and signed friction force while sliding in `dir` (+1 / -1) with
-    /// velocity `v`, driving force `drive` (N, +x) and pressure difference `dp`.
-    /// Returns `(a, friction)` with `mass * a = drive - friction`.
-    pub fn sliding(&self, state: &FrictionState, mass: f64, drive: f64, dir: i8, v: f64, dp: f64) -> (f64, f64) {
-        let s = f64::from(dir);
-        let f0 = s * self.kinetic_base(dp) + self.viscous_total(state) * v;
-        let g = drive - f0;
-        let a = if g == 0.0 { 0.0 } else { g / (mass + s * self.acceleration * g.signum()) };
-        (a, f0 + s * self.acceleration * a.abs())
-    }
 }
 
-/// [`FrictionCoefficients::sliding`] with the parameter-only parts precomputed (no
-/// division: the two possible denominators m +- C_FA are inverted once).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// Friction while sliding (eq 16 with the brake of section 5.7), with the parameter-only
+/// parts precomputed (no division: the two possible denominators m +- C_FA of the closed
+/// form in the module docs are inverted once).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SlidingFriction {
     /// F_C + F_C,brake, N.
     base: f64,
@@ -118,11 +97,15 @@ impl SlidingFriction {
         }
     }
 
-    /// As [`FrictionCoefficients::sliding`] (equal to rounding).
+    /// Acceleration and signed friction force while sliding in `dir` (+1 / -1) with
+    /// velocity `v`, driving force `drive` (N, +x), pressure difference `dp` and the C_FV
+    /// latch `reversed`. Returns `(a, friction)` with `mass * a = drive - friction`:
+    /// F_0 = s (F_C + F_C,brake + C_FP |dp|) + C v, G = drive - F_0,
+    /// a = G / (m + s C_FA sign(G)), friction = F_0 + s C_FA |a|.
     #[inline]
-    pub fn sliding(&self, state: &FrictionState, drive: f64, dir: i8, v: f64, dp: f64) -> (f64, f64) {
+    pub fn sliding(&self, reversed: bool, drive: f64, dir: i8, v: f64, dp: f64) -> (f64, f64) {
         let s = f64::from(dir);
-        let viscous = self.viscous[state.reversed as usize];
+        let viscous = self.viscous[reversed as usize];
         let f0 = s * (self.base + self.pressure * dp.abs()) + viscous * v;
         let g = drive - f0;
         // m + s C_FA sign(g): the + case when s and g have the same sign.
@@ -134,6 +117,25 @@ impl SlidingFriction {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Eq 16 solved as the module docs do it, with divisions: the oracle for
+    /// [`SlidingFriction::sliding`].
+    fn sliding(
+        c: &FrictionCoefficients,
+        reversed: bool,
+        mass: f64,
+        drive: f64,
+        dir: i8,
+        v: f64,
+        dp: f64,
+    ) -> (f64, f64) {
+        let s = f64::from(dir);
+        let viscous = if reversed { c.viscous_reversed } else { c.viscous } + c.brake_viscous;
+        let f0 = s * (c.coulomb + c.brake_coulomb + c.pressure * dp.abs()) + viscous * v;
+        let g = drive - f0;
+        let a = if g == 0.0 { 0.0 } else { g / (mass + s * c.acceleration * g.signum()) };
+        (a, f0 + s * c.acceleration * a.abs())
+    }
 
     fn coeffs(c_fa: f64) -> FrictionCoefficients {
         FrictionCoefficients {
@@ -151,14 +153,13 @@ mod tests {
 
     #[test]
     fn closed_form_satisfies_implicit_equation() {
-        let st = FrictionState::default();
         for &c_fa in &[0.0, 10.0, 36.0] {
-            let c = coeffs(c_fa);
+            let c = SlidingFriction::new(&coeffs(c_fa), 37.0);
             for &dir in &[1i8, -1] {
                 for &drive in &[-2000.0, -300.0, 0.0, 150.0, 900.0, 3000.0] {
                     for &v in &[0.0, 0.05 * f64::from(dir), 0.6 * f64::from(dir)] {
                         let dp = 1.2e5;
-                        let (a, fr) = c.sliding(&st, 37.0, drive, dir, v, dp);
+                        let (a, fr) = c.sliding(false, drive, dir, v, dp);
                         // m a = drive - F_f with F_f = s(F0 + C_FV|v| + C_FA|a| + C_FP|dp|).
                         let s = f64::from(dir);
                         let ff = s * (22.0 + 250.0 + (75.0 + 10.0) * v.abs() + c_fa * a.abs() + 30e-5 * dp);
@@ -176,13 +177,12 @@ mod tests {
             let c = coeffs(c_fa);
             let fast = SlidingFriction::new(&c, 37.0);
             for reversed in [false, true] {
-                let st = FrictionState { reversed, last_direction: 1 };
                 for &dir in &[1i8, -1] {
                     for &drive in &[-2000.0, -300.0, 0.0, 150.0, 272.5, 900.0, 3000.0] {
                         for &v in &[0.0, 0.05, -0.05, 0.6] {
                             for dp in [-1.2e5, 0.0, 3e5] {
-                                let (a, fr) = c.sliding(&st, 37.0, drive, dir, v, dp);
-                                let (a2, fr2) = fast.sliding(&st, drive, dir, v, dp);
+                                let (a, fr) = sliding(&c, reversed, 37.0, drive, dir, v, dp);
+                                let (a2, fr2) = fast.sliding(reversed, drive, dir, v, dp);
                                 assert!((a - a2).abs() <= 1e-12 * a.abs().max(1.0), "{a} {a2}");
                                 assert!((fr - fr2).abs() <= 1e-12 * fr.abs().max(1.0), "{fr} {fr2}");
                             }
@@ -196,17 +196,23 @@ mod tests {
     #[test]
     fn reversal_latches() {
         let mut s = FrictionState::default();
-        let c = coeffs(0.0);
+        let c = SlidingFriction::new(&coeffs(0.0), 37.0);
+        // The viscous coefficient in effect, from the force at v = 1 with no other friction.
+        let viscous = |s: &FrictionState| {
+            let (_, fr0) = c.sliding(s.reversed, 0.0, 1, 0.0, 0.0);
+            let (_, fr1) = c.sliding(s.reversed, 0.0, 1, 1.0, 0.0);
+            fr1 - fr0
+        };
         s.start_motion(1);
         assert!(!s.reversed);
         s.start_motion(1);
         assert!(!s.reversed);
-        assert_eq!(c.viscous_total(&s), 85.0);
+        assert_eq!(viscous(&s), 85.0);
         s.start_motion(-1);
         assert!(s.reversed);
         s.start_motion(1);
         assert!(s.reversed);
-        assert_eq!(c.viscous_total(&s), 385.0);
+        assert_eq!(viscous(&s), 385.0);
     }
 
     #[test]
@@ -215,7 +221,7 @@ mod tests {
         c.static_friction = 0.0;
         c.brake_static = 0.0;
         for dp in [0.0, 1e5, -3e5] {
-            assert!(c.breakaway(dp) >= c.kinetic_base(dp));
+            assert!(c.breakaway(dp) >= c.coulomb + c.brake_coulomb + c.pressure * dp.abs());
         }
         assert_eq!(coeffs(0.0).breakaway(0.0), 322.0);
     }

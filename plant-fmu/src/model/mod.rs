@@ -7,7 +7,9 @@
 //! * [`friction`]: sliding friction (eqs 13, 16, C_FV switch of 3.6.1), stick state, brake (5.7).
 //! * [`load`]: driving force and end stops.
 //! * [`sensor`]: quantisation of Table 3.1.
-//! * [`integrator`]: adaptive Dormand-Prince with breakpoints and state events.
+//! * [`integrator`]: adaptive embedded Runge-Kutta (Bogacki-Shampine 3(2) by default,
+//!   Dormand-Prince 5(4) on request) with breakpoints and state events.
+//! * `rhs`: the right-hand side assembled from the above, and the discrete state it reads.
 //!
 //! The continuous state is x, v, p1, p2 and the integrated valve mass of each chamber;
 //! the discrete state is the motion mode (stuck, or sliding in a direction), the
@@ -21,6 +23,7 @@ pub mod integrator;
 pub mod load;
 pub mod params;
 pub mod reference;
+mod rhs;
 pub mod sensor;
 pub mod supply;
 pub mod valve;
@@ -28,11 +31,12 @@ pub mod valve;
 pub use integrator::IntegrationError;
 pub use params::{ParamError, PlantParams};
 
-use friction::{FrictionCoefficients, FrictionState, SlidingFriction};
-use integrator::{HybridSystem, SolverSettings, SolverState};
+use friction::FrictionState;
+use integrator::{ExactF64, HybridSystem, SolverSettings, SolverState};
 use model_description::variables;
+use rhs::{Discrete, Eval, Model};
 use serde::{Deserialize, Serialize};
-use valve::{Orifice, OrificeGas, ValvePair};
+use valve::ValvePair;
 
 /// Index of each continuous state.
 const X: usize = 0;
@@ -52,150 +56,37 @@ pub enum Motion {
     Sliding { dir: i8 },
 }
 
-/// Everything except the continuous state and time: what the right-hand side needs.
+/// Everything except the continuous state and time: the model (parameters and their
+/// constants) and the discrete state.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct Core {
-    params: PlantParams,
-    start_time: f64,
+    model: Model,
     motion: Motion,
     valves: ValvePair,
     friction: FrictionState,
     external_force: f64,
-    /// Parameter-only constants of the right-hand side, computed once from `params`.
-    k: Constants,
-}
-
-/// Parameter-only constants of the right-hand side (computed at construction; part of
-/// the serialized state only because `Core` is).
-#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
-struct Constants {
-    friction: FrictionCoefficients,
-    sliding: SlidingFriction,
-    supply_orifice: Orifice,
-    exhaust_orifice: Orifice,
-    /// n R T, J/kg.
-    n_rt: f64,
-    /// Absolute time of the supply clamp kink, or infinity.
-    supply_clamp_time: f64,
-    error_scale: [f64; N_STATES],
-}
-
-impl Constants {
-    fn new(p: &PlantParams, start_time: f64) -> Self {
-        let friction = FrictionCoefficients {
-            coulomb: p.coulomb_friction,
-            viscous: p.viscous_friction,
-            viscous_reversed: p.viscous_friction_reversed,
-            acceleration: p.acceleration_friction,
-            pressure: p.pressure_friction,
-            static_friction: p.static_friction,
-            brake_coulomb: p.brake_coulomb,
-            brake_static: p.brake_static,
-            brake_viscous: p.brake_viscous,
-        };
-        let gas = OrificeGas {
-            b: p.critical_pressure_ratio,
-            laminar_band: p.laminar_band,
-            gas_constant: p.gas_constant,
-            temperature: p.temperature,
-        };
-        let supply_clamp_time =
-            supply::clamp_elapsed_time(p.supply_pressure, p.supply_pressure_rate, p.exhaust_pressure)
-                .map_or(f64::INFINITY, |dt| start_time + dt);
-        let p_ref = p.supply_pressure.max(p.p1_initial).max(p.p2_initial).max(p.exhaust_pressure);
-        let v_total = p.dead_volume1 + p.dead_volume2 + p.piston_area * p.stroke;
-        let m_ref = chamber::gas_mass(p_ref, v_total, p.gas_constant, p.temperature);
-        Constants {
-            friction,
-            sliding: SlidingFriction::new(&friction, p.mass),
-            supply_orifice: Orifice::new(p.supply_orifice_area, &gas),
-            exhaust_orifice: Orifice::new(p.exhaust_orifice_area, &gas),
-            n_rt: p.polytropic_exponent * p.gas_constant * p.temperature,
-            supply_clamp_time,
-            error_scale: [p.stroke, 1.0, p_ref, p_ref, m_ref, m_ref],
-        }
-    }
-}
-
-/// Derived quantities at one state.
-#[derive(Clone, Copy, Debug)]
-struct Eval {
-    supply_p: f64,
-    mdot: [f64; 2],
-    a: f64,
-    friction: f64,
-    deriv: [f64; N_STATES],
 }
 
 impl Core {
-    fn supply_pressure(&self, t: f64) -> f64 {
-        let p = &self.params;
-        supply::supply_pressure(p.supply_pressure, p.supply_pressure_rate, p.exhaust_pressure, t - self.start_time)
-    }
-
-    fn drive(&self, y: &[f64; N_STATES]) -> f64 {
-        load::drive_force(self.params.piston_area, y[P1].max(0.0), y[P2].max(0.0), self.external_force)
-    }
-
-    /// Velocity, acceleration and friction force at `y` in the current mode.
-    #[inline]
-    fn mechanics(&self, y: &[f64; N_STATES]) -> (f64, f64, f64) {
-        let p = &self.params;
-        let drive = self.drive(y);
-        match self.motion {
-            Motion::Stuck => {
-                // Static friction balances the drive, except the part an end stop takes.
-                let x = y[X];
-                let into_stop = (x <= 0.0 && drive < 0.0) || (x >= p.stroke && drive > 0.0);
-                (0.0, 0.0, if into_stop { 0.0 } else { drive })
-            }
-            Motion::Sliding { dir } => {
-                let (p1, p2) = (y[P1].max(0.0), y[P2].max(0.0));
-                let (a, fr) = self.k.sliding.sliding(&self.friction, drive, dir, y[V], p1 - p2);
-                (y[V], a, fr)
-            }
-        }
-    }
-
-    /// Inlined into every stage: returned through memory, the 11 fields cost a
-    /// store-forwarding stall per stage that is larger than the call itself.
+    /// The part of the discrete state the right-hand side reads.
     #[inline(always)]
-    fn evaluate(&self, t: f64, y: &[f64; N_STATES]) -> Eval {
-        let p = &self.params;
-        let supply_p = self.supply_pressure(t);
-        let (p1, p2) = (y[P1].max(0.0), y[P2].max(0.0));
-        let valves = self.valves.effective();
-        let flow = |to_exhaust: bool, p_ch: f64| {
-            if to_exhaust {
-                self.k.exhaust_orifice.mass_flow_into_chamber(p.exhaust_pressure, p_ch)
-            } else {
-                self.k.supply_orifice.mass_flow_into_chamber(supply_p, p_ch)
-            }
-        };
-        let mdot = [flow(valves[0], p1), flow(valves[1], p2)];
-        let (v, a, friction) = self.mechanics(y);
-
-        // dp/dt = n / V (mdot R T - p dV/dt) (chamber::pressure_rate), with one division
-        // for both chambers: n / V1 = n V2 / (V1 V2).
-        let vol = chamber::volumes(y[X], p.piston_area, p.stroke, p.dead_volume1, p.dead_volume2);
-        let dvol = chamber::volume_rates(v, p.piston_area);
-        let inv = 1.0 / (vol[0] * vol[1]);
-        let n = p.polytropic_exponent;
-        let rate1 = inv * vol[1] * (self.k.n_rt * mdot[0] - n * p1 * dvol[0]);
-        let rate2 = inv * vol[0] * (self.k.n_rt * mdot[1] - n * p2 * dvol[1]);
-        let deriv = [v, a, rate1, rate2, mdot[0], mdot[1]];
-        Eval { supply_p, mdot, a, friction, deriv }
+    fn discrete(&self) -> Discrete {
+        Discrete {
+            valves: self.valves.effective(),
+            motion: self.motion,
+            reversed: self.friction.reversed,
+            external_force: ExactF64(self.external_force),
+        }
     }
 
     /// Decide the mode of a piston at rest (v = 0) at state `y`: slide if the drive
     /// beats the break-away force in a direction not blocked by a stop, else stuck.
     fn resolve_at_rest(&mut self, y: &mut [f64; N_STATES]) {
-        let p = &self.params;
         y[V] = 0.0;
-        let drive = self.drive(y);
-        let breakaway = self.k.friction.breakaway(y[P1].max(0.0) - y[P2].max(0.0));
+        let drive = self.model.drive(y, self.external_force);
+        let breakaway = self.model.breakaway(y);
         for dir in [1i8, -1] {
-            if load::direction_allowed(y[X], p.stroke, dir) && f64::from(dir) * drive > breakaway {
+            if load::direction_allowed(y[X], self.model.params.stroke, dir) && f64::from(dir) * drive > breakaway {
                 self.motion = Motion::Sliding { dir };
                 self.friction.start_motion(dir);
                 return;
@@ -205,26 +96,30 @@ impl Core {
     }
 
     fn settings(&self) -> SolverSettings {
-        SolverSettings { tolerance: self.params.tolerance, max_step: self.params.max_step }
+        let p = &self.model.params;
+        SolverSettings { tolerance: p.tolerance, max_step: p.max_step }
     }
 }
 
 impl HybridSystem<N_STATES> for Core {
+    /// The whole of [`Discrete`]: the right-hand side can read nothing else.
+    type Key = Discrete;
+
     #[inline(always)]
     fn rhs(&self, t: f64, y: &[f64; N_STATES]) -> [f64; N_STATES] {
-        self.evaluate(t, y).deriv
+        self.model.evaluate(&self.discrete(), t, y).deriv
     }
 
     fn guard(&self, _t: f64, y: &[f64; N_STATES]) -> f64 {
-        let p = &self.params;
+        let stroke = self.model.params.stroke;
         match self.motion {
             Motion::Stuck => {
                 // Margin to break-away in the most loaded allowed direction.
-                let drive = self.drive(y);
-                let breakaway = self.k.friction.breakaway(y[P1].max(0.0) - y[P2].max(0.0));
+                let drive = self.model.drive(y, self.external_force);
+                let breakaway = self.model.breakaway(y);
                 let mut worst = f64::INFINITY;
                 for dir in [1i8, -1] {
-                    if load::direction_allowed(y[X], p.stroke, dir) {
+                    if load::direction_allowed(y[X], stroke, dir) {
                         worst = worst.min(breakaway - f64::from(dir) * drive);
                     }
                 }
@@ -233,26 +128,27 @@ impl HybridSystem<N_STATES> for Core {
             Motion::Sliding { dir } => {
                 // Velocity must keep its direction and the stop ahead must not be passed.
                 let s = f64::from(dir);
-                (s * y[V]).min(load::gap_ahead(y[X], p.stroke, dir))
+                (s * y[V]).min(load::gap_ahead(y[X], stroke, dir))
             }
         }
     }
 
     fn on_event(&mut self, _t: f64, y: &mut [f64; N_STATES]) {
+        let stroke = self.model.params.stroke;
         if let Motion::Sliding { dir } = self.motion {
-            if load::gap_ahead(y[X], self.params.stroke, dir) <= 0.0 {
+            if load::gap_ahead(y[X], stroke, dir) <= 0.0 {
                 // Inelastic impact: no penetration, velocity lost.
-                y[X] = load::stop_ahead(self.params.stroke, dir);
+                y[X] = load::stop_ahead(stroke, dir);
             }
         }
         // A reversal located right next to a stop may leave x a rounding error beyond it.
-        y[X] = y[X].clamp(0.0, self.params.stroke);
+        y[X] = y[X].clamp(0.0, stroke);
         self.resolve_at_rest(y);
     }
 
     fn next_breakpoint(&self, t: f64) -> f64 {
         let mut next = self.valves.next_change_time().unwrap_or(f64::INFINITY);
-        let tc = self.k.supply_clamp_time;
+        let tc = self.model.k.supply_clamp_time;
         if tc > t {
             next = next.min(tc);
         }
@@ -264,7 +160,7 @@ impl HybridSystem<N_STATES> for Core {
     }
 
     fn error_scale(&self) -> [f64; N_STATES] {
-        self.k.error_scale
+        self.model.k.error_scale
     }
 
     fn project(&self, y: &mut [f64; N_STATES]) {
@@ -272,16 +168,9 @@ impl HybridSystem<N_STATES> for Core {
         y[P2] = y[P2].max(0.0);
     }
 
-    fn rhs_key(&self) -> Option<[u64; 2]> {
-        // evaluate() reads, besides t, y and the parameters: the effective valve positions,
-        // the motion mode, the C_FV reversal latch and the external force.
-        let [v1, v2] = self.valves.effective();
-        let motion = match self.motion {
-            Motion::Stuck => 0u64,
-            Motion::Sliding { dir } => 1 + u64::from(dir > 0),
-        };
-        let bits = u64::from(v1) | u64::from(v2) << 1 | motion << 2 | u64::from(self.friction.reversed) << 4;
-        Some([self.external_force.to_bits(), bits])
+    #[inline(always)]
+    fn rhs_key(&self) -> Option<Discrete> {
+        Some(self.discrete())
     }
 }
 
@@ -291,7 +180,7 @@ pub struct Plant {
     core: Core,
     time: f64,
     state: [f64; N_STATES],
-    solver: SolverState<N_STATES>,
+    solver: SolverState<N_STATES, Discrete>,
 }
 
 variables! {
@@ -349,15 +238,12 @@ impl Plant {
             return Err(ParamError { name: "startTime", allowed: "finite".into(), value: start_time });
         }
         let state = [params.x0, 0.0, params.p1_initial, params.p2_initial, 0.0, 0.0];
-        let k = Constants::new(&params, start_time);
         let mut core = Core {
-            params,
-            start_time,
+            model: Model::new(params, start_time),
             motion: Motion::Stuck,
             valves: ValvePair::new(),
             friction: FrictionState::default(),
             external_force: 0.0,
-            k,
         };
         let mut state = state;
         core.resolve_at_rest(&mut state);
@@ -366,7 +252,7 @@ impl Plant {
 
     /// Parameters the plant was built with.
     pub fn params(&self) -> &PlantParams {
-        &self.core.params
+        &self.core.model.params
     }
 
     /// Current time, s.
@@ -397,7 +283,7 @@ impl Plant {
     /// New valve commands at the plant's current time (true = chamber to exhaust, false =
     /// chamber to supply); delays applied internally; a call with unchanged commands is a no-op.
     pub fn command_valves(&mut self, valve1_to_exhaust: bool, valve2_to_exhaust: bool) {
-        let p = &self.core.params;
+        let p = &self.core.model.params;
         let (first, switch) = (p.first_actuation_delay, p.switching_delay);
         self.core.valves.command(self.time, [valve1_to_exhaust, valve2_to_exhaust], first, switch);
     }
@@ -445,7 +331,7 @@ impl Plant {
         let (mut t, mut y) = (self.time, self.state);
         let memory = &mut self.solver;
         let settings = self.core.settings();
-        let result = match self.core.params.method {
+        let result = match self.core.model.params.method {
             params::METHOD_BOGACKI_SHAMPINE => integrator::advance::<integrator::BogackiShampine32, _, N_STATES>(
                 &mut self.core,
                 &mut t,
@@ -485,14 +371,14 @@ impl Plant {
         let y = &self.state;
         // The integrator's last stage is the right-hand side at exactly this state when
         // nothing discrete changed since (FSAL); then only the cheap parts are recomputed.
-        let key = self.core.rhs_key().unwrap_or_default();
+        let (model, discrete) = (&self.core.model, self.core.discrete());
         let e = match self.solver.last_stage {
-            Some(st) if st.matches(self.time, y, key) => {
-                let (_, a, friction) = self.core.mechanics(y);
-                let supply_p = self.core.supply_pressure(self.time);
+            Some(st) if st.matches(self.time, y, &discrete) => {
+                let (_, a, friction) = model.mechanics(&discrete, y);
+                let supply_p = model.supply_pressure(self.time);
                 Eval { supply_p, mdot: [st.dy[M1], st.dy[M2]], a, friction, deriv: st.dy }
             }
-            _ => self.core.evaluate(self.time, y),
+            _ => model.evaluate(&discrete, self.time, y),
         };
         let [sx, sv, sp1, sp2] = sensor::readings(y[X], y[V], y[P1], y[P2]);
         PlantOutputs {
@@ -516,7 +402,7 @@ impl Plant {
 
     /// Gas mass in each chamber, p V / (R T), kg.
     pub fn chamber_gas_masses(&self) -> [f64; 2] {
-        let p = &self.core.params;
+        let p = &self.core.model.params;
         let vol = chamber::volumes(self.state[X], p.piston_area, p.stroke, p.dead_volume1, p.dead_volume2);
         [
             chamber::gas_mass(self.state[P1], vol[0], p.gas_constant, p.temperature),

@@ -1,19 +1,14 @@
 //! The two 3/2 on-off valves: orifice flow and command delay line.
 //!
 //! Each chamber has one valve that connects it either to the supply (effective
-//! area A_O1) or to the exhaust (effective area A_O2) (section 3.2, closed mode;
-//! DESIGN.md section 3).
+//! area A_O1) or to the exhaust (effective area A_O2) (section 3.2, closed mode).
 //!
 //! # Flow
-//! Sanville's formula (eqs 10-11): for upstream pressure p_u, downstream p_d,
-//! r = p_d / p_u, mdot = f(r) K A p_u / sqrt(T) with
-//! f = 1 for r <= b (choked) and f = sqrt(1 - ((r - b)/(1 - b))^2) above b.
-//! The flow runs from the higher to the lower pressure whatever the valve
-//! position, so a chamber above supply pressure blows back into the supply.
-//! The ellipse has an infinite slope at r = 1; as ISO 6358 does, the last
-//! `laminar_band` of the ratio (r in [1 - band, 1]) is replaced by the straight
-//! line from f(1 - band) to 0, which is continuous at the band edge, monotone,
-//! and makes mdot linear in the pressure difference near equalisation.
+//! Sanville's formula (eqs 10-11), in [`Orifice`]. Its ellipse has an infinite slope
+//! at r = 1; as ISO 6358 does, the last `laminar_band` of the ratio (r in [1 - band, 1])
+//! is replaced by the straight line from f(1 - band) to 0, which is continuous at the
+//! band edge, monotone, and makes mdot linear in the pressure difference near
+//! equalisation.
 //!
 //! # Delay line
 //! A command is the wish "chamber i to exhaust (true) / to supply (false)". Its
@@ -44,23 +39,6 @@ pub fn flow_constant(gas_constant: f64) -> f64 {
     (g / gas_constant * (2.0 / (g + 1.0)).powf((g + 1.0) / (g - 1.0))).sqrt()
 }
 
-/// Normalised flow function f(r) in [0, 1] for pressure ratio r = p_down / p_up.
-pub fn flow_function(r: f64, b: f64, laminar_band: f64) -> f64 {
-    let r = r.clamp(0.0, 1.0);
-    let sanville = |r: f64| {
-        let s = (r - b) / (1.0 - b);
-        (1.0 - s * s).max(0.0).sqrt()
-    };
-    let r_lam = 1.0 - laminar_band;
-    if r <= b {
-        1.0
-    } else if r < r_lam {
-        sanville(r)
-    } else {
-        sanville(r_lam) * (1.0 - r) / laminar_band
-    }
-}
-
 /// Geometric and gas data for the orifice flow.
 #[derive(Clone, Copy, Debug)]
 pub struct OrificeGas {
@@ -70,30 +48,24 @@ pub struct OrificeGas {
     pub temperature: f64,
 }
 
-/// Mass flow (kg/s) through an orifice of effective `area` from the port at
-/// `p_port` into the chamber at `p_chamber`; negative when the chamber discharges.
-pub fn mass_flow_into_chamber(p_port: f64, p_chamber: f64, area: f64, gas: &OrificeGas) -> f64 {
-    let p_port = p_port.max(0.0);
-    let p_chamber = p_chamber.max(0.0);
-    let (up, down, sign) = if p_port >= p_chamber { (p_port, p_chamber, 1.0) } else { (p_chamber, p_port, -1.0) };
-    if up <= 0.0 || area <= 0.0 {
-        return 0.0;
-    }
-    let f = flow_function_of_pressures(up, down, gas.b, gas.laminar_band);
-    // K / sqrt(T) does not depend on the state, so it stays off the dependency chain.
-    let k = flow_constant(gas.gas_constant) / gas.temperature.sqrt();
-    sign * f * k * area * up
-}
-
-/// One orifice (a valve's supply or exhaust path) with its parameter-only constants
-/// precomputed, for the right-hand side: [`mass_flow_into_chamber`] without a division.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// One orifice (a valve's supply or exhaust path) of effective area A: Sanville's flow
+/// (eqs 10-11) from the upstream pressure p_up to the downstream p_down,
+///
+/// ```text
+/// mdot = K A p_up f(r) / sqrt(T),     r = p_down / p_up,
+/// f(r) = 1                                   r <= b         (choked)
+///      = sqrt(1 - ((r - b) / (1 - b))^2)     b < r < r_lam  (the Sanville ellipse)
+///      = f(r_lam) (1 - r) / band             r_lam <= r     (the laminar line)
+/// ```
+///
+/// with r_lam = 1 - band. The parameter-only factors are computed once, here.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Orifice {
     b: f64,
     /// 1 / (1 - b), so the flow's dependency chain has no division.
     inv_one_minus_b: f64,
     r_lam: f64,
-    /// f(1 - band) / band: the laminar line is f = slope (1 - r).
+    /// f(r_lam) / band: the laminar line is f = slope (1 - r).
     laminar_slope: f64,
     /// K A / sqrt(T), kg / (s Pa).
     gain: f64,
@@ -115,10 +87,15 @@ impl Orifice {
         }
     }
 
-    /// As [`mass_flow_into_chamber`] (equal to rounding): f(r) p_up is evaluated as
-    /// sqrt(p_up^2 - ((p_down - b p_up) / (1 - b))^2) on the ellipse and as
-    /// slope (p_up - p_down) on the laminar line, so the flow has one square root and no
-    /// division on its dependency chain.
+    /// Mass flow (kg/s) from the port at `p_port` into the chamber at `p_chamber`,
+    /// negative when the chamber discharges: the flow runs from the higher to the lower
+    /// pressure whatever the valve position, so a chamber above supply pressure blows
+    /// back into the supply.
+    ///
+    /// f(r) p_up is evaluated without dividing by p_up (a division or square root on the
+    /// flow's dependency chain costs ~15 cycles, and the flow is evaluated several times
+    /// per integration step): p_up when choked, sqrt(p_up^2 - ((p_down - b p_up) / (1 - b))^2)
+    /// on the ellipse, slope (p_up - p_down) on the laminar line.
     #[inline]
     pub fn mass_flow_into_chamber(&self, p_port: f64, p_chamber: f64) -> f64 {
         let p_port = p_port.max(0.0);
@@ -127,8 +104,7 @@ impl Orifice {
         if up <= 0.0 || self.gain <= 0.0 {
             return 0.0;
         }
-        // f(r) * up
-        let f_up = if down <= self.b * up {
+        let f_times_up = if down <= self.b * up {
             up
         } else if down < self.r_lam * up {
             let q = (down - self.b * up) * self.inv_one_minus_b;
@@ -136,23 +112,7 @@ impl Orifice {
         } else {
             self.laminar_slope * (up - down)
         };
-        sign * self.gain * f_up
-    }
-}
-
-/// [`flow_function`] of r = `down` / `up` (0 <= down <= up, up > 0), written with a
-/// single division: the flow is evaluated several times per integration step and each
-/// division or square root on its dependency chain costs ~15 cycles of latency.
-fn flow_function_of_pressures(up: f64, down: f64, b: f64, laminar_band: f64) -> f64 {
-    let r_lam = 1.0 - laminar_band;
-    if down <= b * up {
-        1.0
-    } else if down < r_lam * up {
-        let s = (down - b * up) / ((1.0 - b) * up);
-        (1.0 - s * s).max(0.0).sqrt()
-    } else {
-        let s = (r_lam - b) / (1.0 - b);
-        (1.0 - s * s).max(0.0).sqrt() * (up - down) / (laminar_band * up)
+        sign * self.gain * f_times_up
     }
 }
 
@@ -326,51 +286,57 @@ mod tests {
 
     const GAS: OrificeGas = OrificeGas { b: 0.3, laminar_band: 1e-3, gas_constant: 287.0, temperature: 293.0 };
 
-    #[test]
-    fn flow_function_shape() {
-        let (b, d) = (0.3, 1e-3);
-        assert_eq!(flow_function(0.0, b, d), 1.0);
-        assert_eq!(flow_function(b, b, d), 1.0);
-        assert_eq!(flow_function(1.0, b, d), 0.0);
-        // Continuous at the band edge.
-        let edge = 1.0 - d;
-        let below = flow_function(edge - 1e-12, b, d);
-        let above = flow_function(edge + 1e-12, b, d);
-        assert!((below - above).abs() < 1e-6, "{below} {above}");
-        // Monotone non-increasing on a fine grid that straddles the band.
-        let mut prev = 2.0;
-        for i in 0..=200_000 {
-            let r = i as f64 / 200_000.0;
-            let f = flow_function(r, b, d);
-            assert!(f <= prev + 1e-15, "r = {r}");
-            prev = f;
+    /// Eqs 10-11 as printed (with the laminar line): the oracle for [`Orifice`].
+    fn flow_function(r: f64, b: f64, laminar_band: f64) -> f64 {
+        let sanville = |r: f64| (1.0 - ((r - b) / (1.0 - b)).powi(2)).max(0.0).sqrt();
+        let r_lam = 1.0 - laminar_band;
+        if r <= b {
+            1.0
+        } else if r < r_lam {
+            sanville(r)
+        } else {
+            sanville(r_lam) * (1.0 - r) / laminar_band
         }
     }
 
-    #[test]
-    fn single_division_form_matches_flow_function() {
-        let (b, d) = (0.3, 1e-3);
-        for i in 0..=100_000 {
-            let r = i as f64 / 100_000.0;
-            for up in [1e5, 6.5e5] {
-                let f = flow_function_of_pressures(up, r * up, b, d);
-                assert!((f - flow_function(r, b, d)).abs() < 1e-9, "r = {r}");
-            }
+    fn reference_mass_flow(p_port: f64, p_chamber: f64, area: f64) -> f64 {
+        let (up, down, sign) = if p_port >= p_chamber { (p_port, p_chamber, 1.0) } else { (p_chamber, p_port, -1.0) };
+        if up <= 0.0 {
+            return 0.0;
         }
+        let f = flow_function(down / up, GAS.b, GAS.laminar_band);
+        sign * flow_constant(GAS.gas_constant) * area * up * f / GAS.temperature.sqrt()
+    }
+
+    fn flow(area: f64, p_port: f64, p_chamber: f64) -> f64 {
+        Orifice::new(area, &GAS).mass_flow_into_chamber(p_port, p_chamber)
     }
 
     #[test]
-    fn precomputed_orifice_matches_mass_flow() {
+    fn orifice_follows_the_printed_equations() {
         for area in [0.0, 3.1e-6, 4.6e-6] {
-            let o = Orifice::new(area, &GAS);
             for i in 0..=20_000 {
                 let pc = 7e5 * i as f64 / 20_000.0;
                 for port in [0.0, 1e5, 6.5e5] {
-                    let m = mass_flow_into_chamber(port, pc, area, &GAS);
-                    let mo = o.mass_flow_into_chamber(port, pc);
-                    assert!((m - mo).abs() <= 1e-12 * m.abs() + 1e-18, "{area} {port} {pc}: {m} {mo}");
+                    let (m, oracle) = (flow(area, port, pc), reference_mass_flow(port, pc, area));
+                    assert!((m - oracle).abs() <= 1e-12 * oracle.abs() + 1e-18, "{area} {port} {pc}: {m} {oracle}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn flow_shape_over_the_pressure_ratio() {
+        let (a, pu) = (4.6e-6, 6e5);
+        let choked = flow(a, pu, 0.0);
+        assert_eq!(flow(a, pu, GAS.b * pu), choked);
+        assert_eq!(flow(a, pu, pu), 0.0);
+        // Monotone non-increasing on a fine grid that straddles the band.
+        let mut prev = f64::INFINITY;
+        for i in 0..=200_000 {
+            let m = flow(a, pu, pu * i as f64 / 200_000.0);
+            assert!(m <= prev * (1.0 + 1e-15) && m >= 0.0, "r = {}", i as f64 / 200_000.0);
+            prev = m;
         }
     }
 
@@ -390,9 +356,9 @@ mod tests {
     #[test]
     fn flow_zero_at_equal_pressures_and_reverses() {
         let a = 3.1e-6;
-        assert_eq!(mass_flow_into_chamber(5e5, 5e5, a, &GAS), 0.0);
-        let into = mass_flow_into_chamber(6e5, 4e5, a, &GAS);
-        let out = mass_flow_into_chamber(4e5, 6e5, a, &GAS);
+        assert_eq!(flow(a, 5e5, 5e5), 0.0);
+        let into = flow(a, 6e5, 4e5);
+        let out = flow(a, 4e5, 6e5);
         assert!(into > 0.0 && out < 0.0);
         // Same pressures swapped: same magnitude.
         assert!((into + out).abs() < 1e-15);
@@ -403,8 +369,8 @@ mod tests {
         let a = 4.6e-6;
         let pu = 6e5;
         let edge = pu * (1.0 - GAS.laminar_band);
-        let m_lo = mass_flow_into_chamber(pu, edge - 1e-6, a, &GAS);
-        let m_hi = mass_flow_into_chamber(pu, edge + 1e-6, a, &GAS);
+        let m_lo = flow(a, pu, edge - 1e-6);
+        let m_hi = flow(a, pu, edge + 1e-6);
         // No jump: the change over the 2e-6 Pa straddling the edge is of the order of the
         // local slope times 2e-6 Pa (the band's mean slope is m_edge / (pu - edge)).
         let band_slope = m_lo / (pu - edge);
@@ -413,13 +379,13 @@ mod tests {
         for i in 0..=10_000 {
             // Chamber pressure from 0.99 pu up to pu: flow into the chamber decreases.
             let pc = pu * (0.99 + 0.01 * i as f64 / 10_000.0);
-            let m = mass_flow_into_chamber(pu, pc, a, &GAS);
+            let m = flow(a, pu, pc);
             assert!(m <= prev && m >= 0.0);
             prev = m;
         }
         // Finite slope at equalisation: mdot / dp bounded and equal on both sides.
-        let s1 = mass_flow_into_chamber(pu + 1.0, pu, a, &GAS);
-        let s2 = mass_flow_into_chamber(pu + 2.0, pu, a, &GAS);
+        let s1 = flow(a, pu + 1.0, pu);
+        let s2 = flow(a, pu + 2.0, pu);
         assert!((s2 / s1 - 2.0).abs() < 1e-3);
     }
 
@@ -427,13 +393,13 @@ mod tests {
     fn choked_flow_independent_of_downstream_pressure() {
         let a = 4.6e-6;
         let pc = 6e5;
-        let m1 = mass_flow_into_chamber(1e5, pc, a, &GAS); // ratio 0.167 < b
-        let m2 = mass_flow_into_chamber(1.7e5, pc, a, &GAS); // ratio 0.283 < b
-        let m3 = mass_flow_into_chamber(0.0, pc, a, &GAS);
+        let m1 = flow(a, 1e5, pc); // ratio 0.167 < b
+        let m2 = flow(a, 1.7e5, pc); // ratio 0.283 < b
+        let m3 = flow(a, 0.0, pc);
         assert_eq!(m1, m2);
         assert_eq!(m1, m3);
         // ... and lower once the ratio exceeds b.
-        assert!(mass_flow_into_chamber(2.5e5, pc, a, &GAS).abs() < m1.abs());
+        assert!(flow(a, 2.5e5, pc).abs() < m1.abs());
         // Choked magnitude is K A p / sqrt(T).
         let expected = flow_constant(287.0) * a * pc / 293f64.sqrt();
         assert!((m1.abs() - expected).abs() < 1e-12);

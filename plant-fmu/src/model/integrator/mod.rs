@@ -1,8 +1,8 @@
 //! Adaptive integration of a hybrid (piecewise smooth) system.
 //!
 //! Choice: an explicit embedded Runge-Kutta pair with the FSAL property and local
-//! extrapolation ([`EmbeddedPair`]: Dormand-Prince 5(4) or Bogacki-Shampine 3(2),
-//! parameter `solver.method`) and a standard I-controller on the step size. Reasons: the plant is not stiff with physical parameters (the
+//! extrapolation ([`EmbeddedPair`]: Bogacki-Shampine 3(2), the default, or Dormand-Prince
+//! 5(4), parameter `solver.method`) and a standard I-controller on the step size. Reasons: the plant is not stiff with physical parameters (the
 //! fastest chamber mode, a few kHz with the default laminar band, sets steps of
 //! ~0.3-1 ms), the right-hand side is cheap, and an explicit embedded pair gives
 //! tolerance-controlled accuracy that is independent of how the caller splits the
@@ -23,6 +23,10 @@
 //!   crossing is handed to the system's event handler.
 //! * Each call has a bounded number of iterations and a minimum step size; any
 //!   non-finite state or an exhausted budget is reported as an error, never a panic.
+
+mod pairs;
+
+pub use pairs::{BogackiShampine32, DormandPrince54};
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -76,13 +80,28 @@ pub trait HybridSystem<const N: usize> {
     fn error_scale(&self) -> [f64; N];
     /// Keep the state in its physical domain (e.g. pressures >= 0).
     fn project(&self, y: &mut [f64; N]);
-    /// Bits of every discrete quantity [`HybridSystem::rhs`] depends on besides `t` and
-    /// `y` (mode, valve positions, external inputs), such that two calls of `rhs` with
-    /// bitwise equal `t`, `y` and key return equal results. With a key, a derivative
-    /// already evaluated at (t, y) (the last stage of the previous step, FSAL) is reused
-    /// instead of being evaluated again; `None` (the default) disables the reuse.
-    fn rhs_key(&self) -> Option<[u64; 2]> {
+    /// The discrete state [`HybridSystem::rhs`] reads (mode, valve positions, external
+    /// inputs), as one value: `rhs` must be a function of `t`, `y`, constants and this key
+    /// only, so that two calls with bitwise equal `t`, `y` and equal keys return equal
+    /// results. A system makes that hold by construction when its `rhs` can reach no other
+    /// discrete state than the key (see the plant's `Discrete`).
+    type Key: Copy + PartialEq;
+    /// The current key. With a key, a derivative already evaluated at (t, y) (the last
+    /// stage of the previous step, FSAL) is reused instead of being evaluated again; `None`
+    /// (the default) disables the reuse.
+    fn rhs_key(&self) -> Option<Self::Key> {
         None
+    }
+}
+
+/// An `f64` in a [`HybridSystem::Key`]: compared by its bits, as the reuse needs (0.0 and
+/// -0.0 are equal numbers but not always interchangeable inputs).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct ExactF64(pub f64);
+
+impl PartialEq for ExactF64 {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.to_bits() == other.0.to_bits()
     }
 }
 
@@ -96,19 +115,22 @@ pub struct SolverSettings {
 /// A derivative `dy` = rhs(`t`, `y`) evaluated with the system's discrete state `key`
 /// ([`HybridSystem::rhs_key`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(bound(serialize = "[f64; N]: Serialize", deserialize = "[f64; N]: Deserialize<'de>"))]
-pub struct Stage<const N: usize> {
+#[serde(bound(
+    serialize = "[f64; N]: Serialize, K: Serialize",
+    deserialize = "[f64; N]: Deserialize<'de>, K: Deserialize<'de>"
+))]
+pub struct Stage<const N: usize, K> {
     pub t: f64,
     pub y: [f64; N],
-    pub key: [u64; 2],
+    pub key: K,
     pub dy: [f64; N],
 }
 
-impl<const N: usize> Stage<N> {
+impl<const N: usize, K: PartialEq> Stage<N, K> {
     /// Was this derivative evaluated at exactly (t, y) with discrete state `key`?
     #[inline]
-    pub fn matches(&self, t: f64, y: &[f64; N], key: [u64; 2]) -> bool {
-        self.key == key
+    pub fn matches(&self, t: f64, y: &[f64; N], key: &K) -> bool {
+        self.key == *key
             && self.t.to_bits() == t.to_bits()
             && self.y.iter().zip(y).all(|(a, b)| a.to_bits() == b.to_bits())
     }
@@ -117,17 +139,20 @@ impl<const N: usize> Stage<N> {
 /// Integrator memory carried between calls (part of the plant state, so a restored
 /// plant continues bit-identically).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(bound(serialize = "[f64; N]: Serialize", deserialize = "[f64; N]: Deserialize<'de>"))]
-pub struct SolverState<const N: usize> {
+#[serde(bound(
+    serialize = "[f64; N]: Serialize, K: Serialize",
+    deserialize = "[f64; N]: Deserialize<'de>, K: Deserialize<'de>"
+))]
+pub struct SolverState<const N: usize, K> {
     /// Proposed size of the next step, s.
     pub step: f64,
     /// The last derivative evaluated at the start or end of a step (the FSAL stage of the
     /// last accepted step): reused by the next step, or the next call, while it
     /// [`Stage::matches`] the state. A cache only: the results are the same without it.
-    pub last_stage: Option<Stage<N>>,
+    pub last_stage: Option<Stage<N, K>>,
 }
 
-impl<const N: usize> Default for SolverState<N> {
+impl<const N: usize, K> Default for SolverState<N, K> {
     fn default() -> Self {
         SolverState { step: INITIAL_STEP, last_stage: None }
     }
@@ -169,126 +194,6 @@ pub trait EmbeddedPair {
     fn error<const N: usize>(k1: &[f64; N], stages: &Self::Stages<N>, k_end: &[f64; N], h: f64) -> [f64; N];
 }
 
-#[inline(always)]
-fn shifted<const N: usize>(y: &[f64; N], h: f64, f: impl Fn(usize) -> f64) -> [f64; N] {
-    let mut ys = *y;
-    for (i, v) in ys.iter_mut().enumerate() {
-        *v += h * f(i);
-    }
-    ys
-}
-
-/// Dormand-Prince 5(4): 7 stages, FSAL (6 new right-hand sides per step), local
-/// extrapolation (the 5th-order solution is propagated).
-#[derive(Clone, Copy, Debug)]
-pub struct DormandPrince54;
-
-// Dormand-Prince 5(4) tableau.
-const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
-const A: [[f64; 6]; 7] = [
-    [0.0; 6],
-    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
-    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
-];
-/// 5th-order minus 4th-order weights.
-const E: [f64; 7] =
-    [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0];
-
-impl EmbeddedPair for DormandPrince54 {
-    const NAME: &'static str = "DP5(4)";
-    const ERROR_EXPONENT: f64 = 0.2;
-    /// (0.9 / 5)^5 = 1.8896e-4.
-    const GROW_LIMIT_NORM: f64 = 1.8e-4;
-    /// k3..k6 (k2 has weight 0 in the error).
-    type Stages<const N: usize> = [[f64; N]; 4];
-
-    /// Five right-hand sides; the seventh (FSAL) stage is only needed for the error estimate.
-    #[inline(always)]
-    fn solution<S: HybridSystem<N>, const N: usize>(
-        sys: &S,
-        t: f64,
-        y: &[f64; N],
-        k1: &[f64; N],
-        h: f64,
-    ) -> ([f64; N], [[f64; N]; 4]) {
-        let k2 = sys.rhs(t + C[1] * h, &shifted(y, h, |i| A[1][0] * k1[i]));
-        let k3 = sys.rhs(t + C[2] * h, &shifted(y, h, |i| A[2][0] * k1[i] + A[2][1] * k2[i]));
-        let k4 = sys.rhs(t + C[3] * h, &shifted(y, h, |i| A[3][0] * k1[i] + A[3][1] * k2[i] + A[3][2] * k3[i]));
-        let k5 = sys.rhs(
-            t + C[4] * h,
-            &shifted(y, h, |i| A[4][0] * k1[i] + A[4][1] * k2[i] + A[4][2] * k3[i] + A[4][3] * k4[i]),
-        );
-        let k6 = sys.rhs(
-            t + C[5] * h,
-            &shifted(y, h, |i| A[5][0] * k1[i] + A[5][1] * k2[i] + A[5][2] * k3[i] + A[5][3] * k4[i] + A[5][4] * k5[i]),
-        );
-        // Row 7 of A holds the 5th-order weights (A[6][1] = 0); stage 7 is evaluated there
-        // (the FSAL point).
-        let y5 =
-            shifted(y, h, |i| A[6][0] * k1[i] + A[6][2] * k3[i] + A[6][3] * k4[i] + A[6][4] * k5[i] + A[6][5] * k6[i]);
-        (y5, [k3, k4, k5, k6])
-    }
-
-    #[inline(always)]
-    fn error<const N: usize>(k1: &[f64; N], stages: &[[f64; N]; 4], k7: &[f64; N], h: f64) -> [f64; N] {
-        let [k3, k4, k5, k6] = stages;
-        let mut err = [0.0; N];
-        for (i, e) in err.iter_mut().enumerate() {
-            *e = h * (E[0] * k1[i] + E[2] * k3[i] + E[3] * k4[i] + E[4] * k5[i] + E[5] * k6[i] + E[6] * k7[i]);
-        }
-        err
-    }
-}
-
-/// Bogacki-Shampine 3(2): 4 stages, FSAL (3 new right-hand sides per step), local
-/// extrapolation (the 3rd-order solution is propagated).
-#[derive(Clone, Copy, Debug)]
-pub struct BogackiShampine32;
-
-// Bogacki-Shampine 3(2) tableau (c = 0, 1/2, 3/4, 1; row 4 of A = the 3rd-order weights).
-const BS_C: [f64; 3] = [1.0 / 2.0, 3.0 / 4.0, 1.0];
-const BS_B: [f64; 3] = [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0];
-/// 3rd-order minus 2nd-order weights (b* = 7/24, 1/4, 1/3, 1/8).
-const BS_E: [f64; 4] = [-5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0];
-
-impl EmbeddedPair for BogackiShampine32 {
-    const NAME: &'static str = "BS3(2)";
-    const ERROR_EXPONENT: f64 = 1.0 / 3.0;
-    /// (0.9 / 5)^3 = 5.832e-3.
-    const GROW_LIMIT_NORM: f64 = 5.8e-3;
-    /// k2, k3.
-    type Stages<const N: usize> = [[f64; N]; 2];
-
-    /// Two right-hand sides; the fourth (FSAL) stage is only needed for the error estimate.
-    #[inline(always)]
-    fn solution<S: HybridSystem<N>, const N: usize>(
-        sys: &S,
-        t: f64,
-        y: &[f64; N],
-        k1: &[f64; N],
-        h: f64,
-    ) -> ([f64; N], [[f64; N]; 2]) {
-        let k2 = sys.rhs(t + BS_C[0] * h, &shifted(y, h, |i| 0.5 * k1[i]));
-        let k3 = sys.rhs(t + BS_C[1] * h, &shifted(y, h, |i| 0.75 * k2[i]));
-        let y3 = shifted(y, h, |i| BS_B[0] * k1[i] + BS_B[1] * k2[i] + BS_B[2] * k3[i]);
-        (y3, [k2, k3])
-    }
-
-    #[inline(always)]
-    fn error<const N: usize>(k1: &[f64; N], stages: &[[f64; N]; 2], k4: &[f64; N], h: f64) -> [f64; N] {
-        let [k2, k3] = stages;
-        let mut err = [0.0; N];
-        for (i, e) in err.iter_mut().enumerate() {
-            *e = h * (BS_E[0] * k1[i] + BS_E[1] * k2[i] + BS_E[2] * k3[i] + BS_E[3] * k4[i]);
-        }
-        err
-    }
-}
-
 /// One step of the pair `M` of size `h` from (`t`, `y`) with `k1` = rhs(t, y): (solution,
 /// error estimate, rhs at (`t_end`, solution)). `t_end` is the end time of the step as the
 /// caller will record it (t + h up to rounding; a step clipped onto a breakpoint ends
@@ -307,19 +212,6 @@ pub fn rk_step<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
     let k_end = sys.rhs(t_end, &y1);
     let err = M::error(k1, &stages, &k_end, h);
     (y1, err, k_end)
-}
-
-/// One Dormand-Prince step ([`rk_step`] with [`DormandPrince54`]).
-#[inline]
-pub fn dp_step<S: HybridSystem<N>, const N: usize>(
-    sys: &S,
-    t: f64,
-    y: &[f64; N],
-    k1: &[f64; N],
-    h: f64,
-    t_end: f64,
-) -> ([f64; N], [f64; N], [f64; N]) {
-    rk_step::<DormandPrince54, S, N>(sys, t, y, k1, h, t_end)
 }
 
 /// Mean square of the scaled error, the square of the RMS norm the step control uses:
@@ -345,7 +237,7 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
     sys: &mut S,
     t: &mut f64,
     y: &mut [f64; N],
-    memory: &mut SolverState<N>,
+    memory: &mut SolverState<N, S::Key>,
     settings: &SolverSettings,
     t_end: f64,
 ) -> Result<Stats, IntegrationError> {
@@ -372,21 +264,7 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
 
     loop {
         let merge = MERGE_TOLERANCE * t.abs().max(1.0);
-        sys.apply_due(*t);
-        // A change due a sliver from now is applied now rather than after a sliver step.
-        let mut next = sys.next_breakpoint(*t);
-        let mut stale = false;
-        if next <= *t + merge {
-            sys.apply_due(next);
-            stale = true;
-        }
-        if sys.guard(*t, y) < 0.0 {
-            // An event is already due at the start (e.g. a force changed discontinuously).
-            stats.events += 1;
-            sys.on_event(*t, y);
-            sys.project(y);
-            stale = true;
-        }
+        let (mut next, stale) = settle_discrete(sys, *t, y, merge, &mut stats);
         if *t >= t_end {
             break;
         }
@@ -398,22 +276,12 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
         if stale {
             next = sys.next_breakpoint(*t);
         }
-
-        // First stage: reused if it was evaluated at exactly this state (the last stage of
-        // the previous accepted step, or the first stage of a rejected attempt).
         let key = sys.rhs_key();
-        let k1 = match (&*last, key) {
-            (Some(st), Some(k)) if st.matches(*t, y, k) => st.dy,
-            _ => {
-                let dy = sys.rhs(*t, y);
-                *last = key.map(|key| Stage { t: *t, y: *y, key, dy });
-                dy
-            }
-        };
+        let k1 = first_stage(sys, *t, y, key, last);
 
-        // A breakpoint a sliver before the end of the call is taken at the end (apply_due
-        // at the top of the loop applies it there), and a step that would stop a sliver
-        // short of the breakpoint is stretched onto it.
+        // A breakpoint a sliver before the end of the call is taken at the end (the top of
+        // the loop applies it there), and a step that would stop a sliver short of the
+        // breakpoint is stretched onto it.
         let t_bp = if next >= t_end - merge { t_end } else { next };
         let h_max = h_prop.min(settings.max_step);
         let (h, clipped) = if *t + h_max >= t_bp - merge { (t_bp - *t, true) } else { (h_max, false) };
@@ -424,59 +292,27 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
         } else {
             f64::INFINITY
         };
-        // The RMS error norm, sqrt(mean_square); accepted when it is <= 1. The root is
-        // skipped where the comparison cannot depend on it (mean_square <= 1 gives a root
-        // <= 1), so the decisions are exactly those taken on the root itself.
-        let norm = || mean_square.sqrt();
 
-        if mean_square <= 1.0 || norm() <= 1.0 {
+        // Accepted when the RMS error norm sqrt(mean_square) is <= 1. The root is skipped
+        // where the comparison cannot depend on it (mean_square <= 1 gives a root <= 1), so
+        // the decisions are exactly those taken on the root itself.
+        if mean_square <= 1.0 || mean_square.sqrt() <= 1.0 {
             stats.accepted += 1;
-            // Below GROW_LIMIT_NORM the clamp gives 5 anyway; skip the powf (same result).
-            // The limit sits below the exact bound with margin, so comparing the square with
-            // its square gives the same growth.
-            let grow = if mean_square < M::GROW_LIMIT_NORM * M::GROW_LIMIT_NORM {
-                5.0
-            } else {
-                (0.9 * norm().powf(-M::ERROR_EXPONENT)).clamp(0.2, 5.0)
-            };
-            let h_next = (h * grow).min(settings.max_step);
-            // A step shortened to land on a breakpoint says little about the step size the
-            // solution allows; keep the previous proposal unless the error asks for less.
-            h_prop = if !clipped {
-                h_next
-            } else if grow < 1.0 {
-                h_next.min(h_prop)
-            } else {
-                h_prop
-            };
-
+            h_prop = accepted_proposal::<M>(mean_square, h, clipped, h_prop, settings.max_step);
             // FSAL: k_end = rhs(t_new, y_new before projection) in the current mode; it is
             // the next first stage unless the projection, an event or a discrete change
             // alters the state or mode (then it no longer matches and is not used).
             if let Some(key) = key {
                 *last = Some(Stage { t: t_new, y: y_new, key, dy: k_end });
             }
-            let mut y_new = y_new;
-            sys.project(&mut y_new);
-            if sys.guard(t_new, &y_new) < 0.0 {
-                let (te, ye) = locate_event::<M, S, N>(sys, *t, y, &k1, h, t_new, y_new);
-                *t = te;
-                *y = ye;
-                sys.project(y);
-                stats.events += 1;
-                sys.on_event(*t, y);
-                sys.project(y);
-            } else {
-                *t = t_new;
-                *y = y_new;
-            }
+            end_of_step::<M, S, N>(sys, t, y, &k1, h, t_new, y_new, &mut stats);
             if !all_finite(y) {
                 memory.step = h_prop;
                 return fail("state became non-finite".into(), *t);
             }
         } else {
             stats.rejected += 1;
-            let norm = norm();
+            let norm = mean_square.sqrt();
             let shrink = if norm.is_finite() { (0.9 * norm.powf(-M::ERROR_EXPONENT)).clamp(0.1, 0.9) } else { 0.25 };
             h_prop = h * shrink;
             let h_min = 1e-14 * t.abs().max(1.0);
@@ -488,6 +324,108 @@ pub fn advance<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
     }
     memory.step = h_prop;
     Ok(stats)
+}
+
+/// The discrete changes at a step start `t`: those scheduled at `t` and those due a
+/// sliver (`merge`) later (applied now rather than after a sliver step), and an event
+/// already due at `t` (e.g. a force changed discontinuously). Returns the next breakpoint
+/// and whether anything changed (then the breakpoint is to be asked again).
+#[inline(always)]
+fn settle_discrete<S: HybridSystem<N>, const N: usize>(
+    sys: &mut S,
+    t: f64,
+    y: &mut [f64; N],
+    merge: f64,
+    stats: &mut Stats,
+) -> (f64, bool) {
+    sys.apply_due(t);
+    let next = sys.next_breakpoint(t);
+    let mut stale = false;
+    if next <= t + merge {
+        sys.apply_due(next);
+        stale = true;
+    }
+    if sys.guard(t, y) < 0.0 {
+        stats.events += 1;
+        sys.on_event(t, y);
+        sys.project(y);
+        stale = true;
+    }
+    (next, stale)
+}
+
+/// rhs(t, y), reused if it was evaluated at exactly this state with the same key (the last
+/// stage of the previous accepted step, or the first stage of a rejected attempt).
+#[inline(always)]
+fn first_stage<S: HybridSystem<N>, const N: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    key: Option<S::Key>,
+    last: &mut Option<Stage<N, S::Key>>,
+) -> [f64; N] {
+    match (&*last, key) {
+        (Some(st), Some(k)) if st.matches(t, y, &k) => st.dy,
+        _ => {
+            let dy = sys.rhs(t, y);
+            *last = key.map(|key| Stage { t, y: *y, key, dy });
+            dy
+        }
+    }
+}
+
+/// The next step-size proposal after an accepted step of size `h` with the given error
+/// (`mean_square` <= 1 or its root <= 1).
+#[inline(always)]
+fn accepted_proposal<M: EmbeddedPair>(mean_square: f64, h: f64, clipped: bool, h_prop: f64, max_step: f64) -> f64 {
+    // Below GROW_LIMIT_NORM the clamp gives 5 anyway; skip the powf (same result). The
+    // limit sits below the exact bound with margin, so comparing the square with its
+    // square gives the same growth.
+    let grow = if mean_square < M::GROW_LIMIT_NORM * M::GROW_LIMIT_NORM {
+        5.0
+    } else {
+        (0.9 * mean_square.sqrt().powf(-M::ERROR_EXPONENT)).clamp(0.2, 5.0)
+    };
+    let h_next = (h * grow).min(max_step);
+    // A step shortened to land on a breakpoint says little about the step size the
+    // solution allows; keep the previous proposal unless the error asks for less.
+    if !clipped {
+        h_next
+    } else if grow < 1.0 {
+        h_next.min(h_prop)
+    } else {
+        h_prop
+    }
+}
+
+/// Moves (t, y) to the end of an accepted step from (t, y) of size `h` ending at
+/// (`t_new`, `y_new`): projected, or, if the step crossed the guard, to just past the
+/// located event, handed to the system.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn end_of_step<M: EmbeddedPair, S: HybridSystem<N>, const N: usize>(
+    sys: &mut S,
+    t: &mut f64,
+    y: &mut [f64; N],
+    k1: &[f64; N],
+    h: f64,
+    t_new: f64,
+    mut y_new: [f64; N],
+    stats: &mut Stats,
+) {
+    sys.project(&mut y_new);
+    if sys.guard(t_new, &y_new) < 0.0 {
+        let (te, ye) = locate_event::<M, S, N>(sys, *t, y, k1, h, t_new, y_new);
+        *t = te;
+        *y = ye;
+        sys.project(y);
+        stats.events += 1;
+        sys.on_event(*t, y);
+        sys.project(y);
+    } else {
+        *t = t_new;
+        *y = y_new;
+    }
 }
 
 /// Locate the guard crossing inside an accepted step by bracketing the step length;
@@ -598,6 +536,7 @@ mod tests {
             [1.0, 1.0]
         }
         fn project(&self, _y: &mut [f64; 2]) {}
+        type Key = ();
     }
 
     #[test]
