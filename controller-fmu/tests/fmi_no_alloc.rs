@@ -23,6 +23,7 @@ fn exp12_step_loop_does_not_allocate() {
     let mut modes = Vec::with_capacity(samples.len());
     for (k, s) in samples.iter().enumerate() {
         let (mut valves, mut ints, mut error, mut in_position) = ([0; 2], [0; 2], 0.0, 0);
+        // SAFETY: a live controller instance; every array argument holds the announced count.
         let count = allocations_in(|| unsafe {
             ctrl.step(k, &s.inputs);
             let vrs = common::VALVES;

@@ -83,6 +83,7 @@ fn exp12_recorded_inputs() {
     let guid = std::ffi::CString::new(fmu_description().guid.as_str()).unwrap();
     let inputs = [vr("piston.x"), vr("piston.v"), vr("chamber1.p"), vr("chamber2.p")];
     let valves = [vr("valve1.toExhaust"), vr("valve2.toExhaust")];
+    // SAFETY: one instance made, used and freed here; every array argument holds the announced count.
     let hash = unsafe {
         let c = controller_fmu::fmi2Instantiate(
             name.as_ptr(),

@@ -111,6 +111,7 @@ impl Host {
     }
 
     fn instantiate_with(&self, name: &str, fmu_type: c_int, guid: &str) -> fmi2Component {
+        // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
         unsafe { self.0.instantiate_raw(name, fmu_type, guid, true) }
     }
 
@@ -204,6 +205,7 @@ fn every_function_in_every_reachable_state() {
     let mut checked = 0;
     for state in State::ALL {
         for &f in Function::ALL {
+            // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
             let Some(c) = (unsafe { instance_in(&host, state) }) else { continue };
             let status = unsafe { host.0.call_well_formed(c, f) };
             let messages = host.take();
@@ -215,12 +217,14 @@ fn every_function_in_every_reachable_state() {
                 assert_eq!(status, fmi2Status::fmi2Error, "{} in {state:?}", f.name());
                 assert!(illegal, "{} in {state:?} logged {messages:?}", f.name());
                 assert_eq!(
+                    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
                     unsafe { fmu::api::state_of::<Toy>(c) },
                     Some(state),
                     "an illegal call must not change the state"
                 );
             }
             if f != Function::FreeInstance {
+                // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
                 unsafe { fmi2FreeInstance(c) };
             }
             checked += 1;
@@ -242,19 +246,23 @@ fn instantiate_refuses_bad_arguments_with_a_reason() {
     assert!(host.instantiate_with("", fmi2CoSimulation, &guid).is_null());
     assert!(host.logged("instance name"));
     let g = CString::new(guid).unwrap();
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
     let c = unsafe { fmi2Instantiate(ptr::null(), fmi2CoSimulation, g.as_ptr(), ptr::null(), host.functions(), 0, 0) };
     assert!(c.is_null());
     assert!(host.logged("instance name"));
     let c =
+        // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
         unsafe { fmi2Instantiate(c"n".as_ptr(), fmi2CoSimulation, ptr::null(), ptr::null(), host.functions(), 0, 0) };
     assert!(c.is_null());
     assert!(host.logged("GUID is NULL"));
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
     let c = unsafe { fmi2Instantiate(c"n".as_ptr(), fmi2CoSimulation, g.as_ptr(), ptr::null(), ptr::null(), 0, 0) };
     assert!(c.is_null());
 }
 
 #[test]
 fn platform_and_version() {
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
     unsafe {
         assert_eq!(CStr::from_ptr(fmi2GetTypesPlatform()).to_str().unwrap(), "default");
         assert_eq!(CStr::from_ptr(fmi2GetVersion()).to_str().unwrap(), "2.0");
@@ -264,6 +272,7 @@ fn platform_and_version() {
 #[test]
 fn refused_values_name_the_variable_and_change_nothing() {
     let host = Host::new();
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
     unsafe {
         let c = host.instantiate();
         assert_eq!(set_real(c, 99, 1.0), fmi2Status::fmi2Error);
@@ -308,6 +317,7 @@ fn refused_values_name_the_variable_and_change_nothing() {
 #[test]
 fn do_step_checks_its_arguments() {
     let host = Host::new();
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
     unsafe {
         let c = initialized(&host);
         for h in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
@@ -345,6 +355,7 @@ fn do_step_checks_its_arguments() {
 #[test]
 fn panic_becomes_an_error_and_reset_recovers() {
     let host = Host::new();
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
     unsafe {
         let c = host.instantiate();
         ok(set_real(c, PANIC_AT, 0.002));
@@ -381,6 +392,7 @@ fn panic_becomes_an_error_and_reset_recovers() {
 #[test]
 fn logging_follows_set_debug_logging() {
     let host = Host::new();
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
     unsafe {
         let c = initialized(&host);
         ok(fmi2DoStep(c, 0.0, 0.001, fmi2True));
@@ -411,6 +423,7 @@ fn logging_follows_set_debug_logging() {
 #[test]
 fn fmu_state_round_trips_and_refuses_foreign_buffers() {
     let host = Host::new();
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
     unsafe {
         let c = initialized(&host);
         for i in 0..10 {
@@ -467,6 +480,7 @@ fn fmu_state_round_trips_and_refuses_foreign_buffers() {
 #[test]
 fn instances_are_independent() {
     let host = Host::new();
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
     unsafe {
         let a = initialized(&host);
         let b = host.instantiate();
@@ -497,6 +511,7 @@ fn instances_are_independent() {
 #[test]
 fn initial_outputs_are_available_in_initialization_mode() {
     let host = Host::new();
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
     unsafe {
         let c = host.instantiate();
         assert_eq!(get_real(c, Y).0, fmi2Status::fmi2Error, "no gets before initialization mode");

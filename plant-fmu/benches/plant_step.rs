@@ -94,6 +94,7 @@ fn layer(c: &mut Criterion) {
     let vrs = [common::VALVE1_TO_EXHAUST, common::VALVE2_TO_EXHAUST];
     let vals = [0, 1];
     g.bench_function("set_get", |b| {
+        // SAFETY: a live plant instance; the arrays hold the announced counts.
         b.iter(|| unsafe {
             plant_fmu::fmi2SetBoolean(p.c, vrs.as_ptr(), 2, vals.as_ptr());
             black_box(p.sensors())

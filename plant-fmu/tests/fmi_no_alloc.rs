@@ -39,6 +39,7 @@ const PISTON_STUCK: u32 = vr("piston.stuck");
 fn master_step(p: &mut FmiPlant, k: usize, cmd: [bool; 2], force: f64) -> f64 {
     let mut values = [0.0; REAL_OUTPUTS.len()];
     let mut stuck = fmi2False;
+    // SAFETY: a live plant instance; every array argument holds the announced count.
     let count = allocations_in(|| unsafe {
         assert_eq!(plant_fmu::fmi2SetReal(p.c, &LOAD_F, 1, &force), fmi2Status::fmi2OK);
         p.step(k, cmd);

@@ -94,6 +94,7 @@ fn trajectory_hash(commands: &[[bool; 2]], method: Option<i32>) -> u64 {
     let name = std::ffi::CString::new("golden").unwrap();
     let guid = std::ffi::CString::new(fmu_description().guid.as_str()).unwrap();
     let (v1, v2) = (vr("valve1.toExhaust"), vr("valve2.toExhaust"));
+    // SAFETY: one instance made, used and freed here; every array argument holds the announced count.
     unsafe {
         let c = plant_fmu::fmi2Instantiate(
             name.as_ptr(),

@@ -1,4 +1,4 @@
-//! Inertia load with end stops (eq 12, section 3.3.3; DESIGN.md section 3).
+//! Inertia load with end stops (eq 12, section 3.3.3).
 //!
 //! The driving force on piston and load is A (p1 - p2) + F_ext, where F_ext is an
 //! optional external force (N, positive toward +x). The stops at x = 0 (bump stop)

@@ -3,7 +3,7 @@
 //!
 //! It reuses the plant's right-hand side, guard, event handler, breakpoints and
 //! projection (the [`HybridSystem`] implementation of the model core) and only swaps the
-//! stepping: a fixed step `h` instead of the adaptive Dormand-Prince pair. The hybrid
+//! stepping: a fixed step `h` instead of the adaptive embedded pair. The hybrid
 //! handling mirrors `advance` one to one:
 //! * scheduled breakpoints (valve switch instants, the supply clamp kink, the end of the
 //!   call) are hit exactly by clipping the step that would pass them, merging those
