@@ -21,6 +21,17 @@ pub struct Script<'a> {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Trace(pub Vec<Vec<u64>>);
 
+impl Trace {
+    /// FNV-1a over every entry's words (little endian), in order: a fingerprint of the
+    /// whole trajectory for regression tests that compare against a committed value.
+    pub fn hash(&self) -> u64 {
+        let words = self.0.iter().flatten();
+        words.fold(0xcbf2_9ce4_8422_2325, |h, w| {
+            w.to_le_bytes().iter().fold(h, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x100_0000_01b3))
+        })
+    }
+}
+
 impl Script<'_> {
     /// Communication point k, computed from k (not accumulated).
     pub fn time(&self, k: usize) -> f64 {

@@ -27,6 +27,57 @@ pub trait ValueSink {
     fn set_string(&mut self, vr: u32, s: &str);
 }
 
+/// A plain value store, one [`Value`] per value reference from 0: what a model's tests
+/// use to read and write its declared structs the way the FMU's value store does.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ValueVec(pub Vec<Value>);
+
+impl ValueVec {
+    /// The start values of a group that has one for every field (parameters, inputs).
+    pub fn starts<G: VariableGroup>() -> ValueVec {
+        ValueVec(G::start_values().into_iter().map(|v| v.expect("every field has a start value")).collect())
+    }
+}
+
+impl ValueSource for ValueVec {
+    fn real(&self, vr: u32) -> f64 {
+        match self.0.get(vr as usize) {
+            Some(Value::Real(x)) => *x,
+            _ => f64::NAN,
+        }
+    }
+    fn integer(&self, vr: u32) -> i32 {
+        match self.0.get(vr as usize) {
+            Some(Value::Integer(i)) => *i,
+            _ => i32::MIN,
+        }
+    }
+    fn boolean(&self, vr: u32) -> bool {
+        matches!(self.0.get(vr as usize), Some(Value::Boolean(true)))
+    }
+    fn string(&self, vr: u32) -> &str {
+        match self.0.get(vr as usize) {
+            Some(Value::String(s)) => s,
+            _ => "",
+        }
+    }
+}
+
+impl ValueSink for ValueVec {
+    fn set_real(&mut self, vr: u32, x: f64) {
+        self.0[vr as usize] = Value::Real(x);
+    }
+    fn set_integer(&mut self, vr: u32, i: i32) {
+        self.0[vr as usize] = Value::Integer(i);
+    }
+    fn set_boolean(&mut self, vr: u32, b: bool) {
+        self.0[vr as usize] = Value::Boolean(b);
+    }
+    fn set_string(&mut self, vr: u32, s: &str) {
+        self.0[vr as usize] = Value::String(s.to_string());
+    }
+}
+
 /// A Rust type that can be the type of a declared field.
 pub trait FieldType: Sized {
     /// The FMI type of the variable.
@@ -493,45 +544,6 @@ mod tests {
         }
     }
 
-    #[derive(Default)]
-    struct Store(Vec<Value>);
-
-    impl ValueSource for Store {
-        fn real(&self, vr: u32) -> f64 {
-            match self.0[vr as usize] {
-                Value::Real(x) => x,
-                _ => f64::NAN,
-            }
-        }
-        fn integer(&self, vr: u32) -> i32 {
-            match self.0[vr as usize] {
-                Value::Integer(i) => i,
-                _ => 0,
-            }
-        }
-        fn boolean(&self, vr: u32) -> bool {
-            matches!(self.0[vr as usize], Value::Boolean(true))
-        }
-        fn string(&self, _vr: u32) -> &str {
-            ""
-        }
-    }
-
-    impl ValueSink for Store {
-        fn set_real(&mut self, vr: u32, x: f64) {
-            self.0[vr as usize] = Value::Real(x);
-        }
-        fn set_integer(&mut self, vr: u32, i: i32) {
-            self.0[vr as usize] = Value::Integer(i);
-        }
-        fn set_boolean(&mut self, vr: u32, b: bool) {
-            self.0[vr as usize] = Value::Boolean(b);
-        }
-        fn set_string(&mut self, vr: u32, s: &str) {
-            self.0[vr as usize] = Value::String(s.to_string());
-        }
-    }
-
     #[test]
     fn rows_give_the_struct_the_table_and_the_checks() {
         let d = Params::default();
@@ -563,8 +575,8 @@ mod tests {
 
     #[test]
     fn read_and_write_go_through_the_value_references() {
-        let mut store = Store(vec![Value::Boolean(false); 2]);
-        store.0.extend(Params::start_values().into_iter().map(Option::unwrap));
+        let mut store = ValueVec(vec![Value::Boolean(false); 2]);
+        store.0.extend(ValueVec::starts::<Params>().0);
         let p = Params::read(&store, 2).unwrap();
         assert_eq!(p, Params::default());
         let changed = Params { gain: 7.5, colour: Colour::Red, on: false, count: 1 };

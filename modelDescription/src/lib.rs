@@ -9,7 +9,7 @@ pub mod units;
 pub mod variable;
 pub mod xml;
 
-pub use declare::{FieldType, Spec, ValueSink, ValueSource, VariableGroup};
+pub use declare::{FieldType, Spec, ValueSink, ValueSource, ValueVec, VariableGroup};
 pub use range::{Bound, ParamError, Range};
 pub use units::Quantity;
 pub use variable::{

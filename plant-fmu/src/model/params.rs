@@ -200,35 +200,11 @@ impl PlantParams {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use model_description::{Value, ValueSource};
-
-    /// A value store as the FMU keeps one, filled with the start values.
-    struct Store(Vec<Value>);
-
-    impl ValueSource for Store {
-        fn real(&self, vr: u32) -> f64 {
-            match self.0[vr as usize] {
-                Value::Real(x) => x,
-                _ => f64::NAN,
-            }
-        }
-        fn integer(&self, vr: u32) -> i32 {
-            match self.0[vr as usize] {
-                Value::Integer(i) => i,
-                _ => i32::MIN,
-            }
-        }
-        fn boolean(&self, _vr: u32) -> bool {
-            false
-        }
-        fn string(&self, _vr: u32) -> &str {
-            ""
-        }
-    }
+    use model_description::{Value, ValueVec};
 
     /// The defaults with the parameter called `name` set to `value`, as the FMU reads them.
     fn with(name: &str, value: f64) -> PlantParams {
-        let mut store = Store(PlantParams::start_values().into_iter().map(Option::unwrap).collect());
+        let mut store = ValueVec::starts::<PlantParams>();
         let i = PlantParams::index_of(name).unwrap_or_else(|| panic!("no parameter {name}"));
         store.0[i] = match store.0[i] {
             Value::Integer(_) => Value::Integer(value as i32),
