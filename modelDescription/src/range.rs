@@ -62,6 +62,7 @@ impl Range {
     }
 
     /// Whether `value` is a finite number inside the range, open ends excluded.
+    #[inline]
     pub fn contains(&self, value: f64) -> bool {
         let above = match self.lo {
             Bound::Open(l) => value > l,
@@ -106,12 +107,21 @@ impl Range {
     }
 
     /// Accepts a finite `value` inside the range, else names the variable and the range.
+    /// Inlined, with the message built out of line: a range known at compile time (a
+    /// declared one) then costs its comparisons only.
+    #[inline]
     pub fn check(&self, name: &'static str, value: f64) -> Result<(), ParamError> {
         if self.contains(value) {
             Ok(())
         } else {
-            Err(ParamError { name, allowed: self.text(), value })
+            Err(self.refusal(name, value))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refusal(&self, name: &'static str, value: f64) -> ParamError {
+        ParamError { name, allowed: self.text(), value }
     }
 }
 

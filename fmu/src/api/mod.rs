@@ -12,8 +12,8 @@
 //!
 //! Every entry runs inside `catch_unwind`, so no panic ever crosses into C.
 //!
-//! The bodies live by topic: [`lifecycle`] (instantiate to reset), [`access`] (get and
-//! set), [`fmu_state`] (get, set and serialize FMU states) and [`stepping`] (doStep, the
+//! The bodies live by topic: `lifecycle` (instantiate to reset), `access` (get and
+//! set), `fmu_state` (get, set and serialize FMU states) and `stepping` (doStep, the
 //! status queries and the derivative functions this FMU does not provide).
 
 mod access;

@@ -301,6 +301,7 @@ impl Plant {
     }
 
     /// The inputs of a communication point: valve commands, then the external force.
+    #[inline]
     pub fn set_inputs(&mut self, inputs: &PlantInputs) {
         self.command_valves(inputs.valve1_to_exhaust, inputs.valve2_to_exhaust);
         self.set_external_force(inputs.external_force);
