@@ -1,6 +1,7 @@
 //! `documentation/index.html`: the variable table a user reads before wiring the FMU,
 //! written from the same [`ModelInfo`] as the XML.
 
+use crate::platform::LibraryInfo;
 use crate::variable::{Causality, ModelInfo, Value, ValueType};
 use crate::xml::{format_real, guid};
 
@@ -29,7 +30,8 @@ fn start_text(start: &Option<Value>) -> String {
     }
 }
 
-pub fn documentation_html(info: &ModelInfo) -> String {
+/// The page for an archive holding the libraries `platforms` describes.
+pub fn documentation_html(info: &ModelInfo, platforms: &[LibraryInfo]) -> String {
     let mut html = String::new();
     html.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head><meta charset=\"utf-8\">");
     html.push_str(&format!("<title>{}</title>\n", escape(&info.model_name)));
@@ -45,6 +47,7 @@ pub fn documentation_html(info: &ModelInfo) -> String {
     for paragraph in &info.documentation {
         html.push_str(&format!("<p>{}</p>\n", escape(paragraph)));
     }
+    html.push_str(&platforms_section(info, platforms));
     for causality in [Causality::Input, Causality::Output, Causality::Parameter] {
         let rows: Vec<_> = info.variables.iter().filter(|v| v.causality == causality).collect();
         if rows.is_empty() {
@@ -77,5 +80,25 @@ pub fn documentation_html(info: &ModelInfo) -> String {
         html.push_str("</table>\n");
     }
     html.push_str("</body>\n</html>\n");
+    html
+}
+
+/// Which binaries the archive holds and what a machine needs to load each, as read from
+/// the libraries' own headers.
+fn platforms_section(info: &ModelInfo, platforms: &[LibraryInfo]) -> String {
+    let mut html =
+        String::from("<h2>Platforms</h2>\n<table>\n<tr><th>platform</th><th>binary</th><th>needs</th></tr>\n");
+    for library in platforms {
+        let platform = library.platform;
+        html.push_str(&format!(
+            "<tr><td>{}</td><td><code>binaries/{}/{}.{}</code></td><td>{}</td></tr>\n",
+            platform.folder(),
+            platform.folder(),
+            escape(&info.model_identifier),
+            platform.extension(),
+            escape(&library.requirement())
+        ));
+    }
+    html.push_str("</table>\n");
     html
 }

@@ -4,6 +4,7 @@
 pub mod declare;
 pub mod html;
 pub mod package;
+pub mod platform;
 pub mod range;
 pub mod units;
 pub mod variable;

@@ -195,7 +195,7 @@ fn table_check_finds_mistakes() {
 
 #[test]
 fn documentation_lists_every_variable() {
-    let html = html::documentation_html(&sample());
+    let html = html::documentation_html(&sample(), &[]);
     for v in &sample().variables {
         assert!(html.contains(&format!("<code>{}</code>", v.name)), "{} missing", v.name);
     }
@@ -205,10 +205,10 @@ fn documentation_lists_every_variable() {
 #[test]
 fn fmu_archive_layout() {
     let dir = std::env::temp_dir().join(format!("md-pack-test-{}", std::process::id()));
-    let lib = dir.join("libsample.so");
+    // This test program is an x86-64 ELF shared object (a PIE) like an FMU's linux64 library.
+    let lib = std::env::current_exe().unwrap();
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(&lib, b"not really a library").unwrap();
-    let path = package::write_fmu(&sample(), &lib, &dir).unwrap();
+    let path = package::write_fmu(&sample(), &[lib.as_path()], &dir).unwrap();
     let mut archive = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
     let names: Vec<String> = (0..archive.len()).map(|i| archive.by_index(i).unwrap().name().to_string()).collect();
     assert_eq!(names, ["modelDescription.xml", "binaries/linux64/Sample.so", "documentation/index.html"]);
