@@ -1,12 +1,47 @@
 #!/usr/bin/env bash
-# Builds both FMUs (Cargo profile "fmu": release without debug info) and writes
-# dist/PneumaticActuator.fmu and dist/DualModeController.fmu (packaging is done by the
-# crates' own Rust binaries), then the pair as one system with EXP12's values:
-# dist/PneumaticPositioning.ssp (SSP 1.0) and dist/PneumaticPositioning.fmu (fmpy container).
+# Builds both FMUs and writes PneumaticActuator.fmu and DualModeController.fmu (packaging is
+# done by the crates' own Rust binaries, which read each library's platform and needs from
+# its headers and write them into documentation/index.html), then the pair as one system
+# with EXP12's values: PneumaticPositioning.ssp (SSP 1.0) and PneumaticPositioning.fmu
+# (fmpy container), by scripts/build-system.py.
+#
+#   scripts/build-fmus.sh                 the fast native pair in dist/: binaries/linux64 only,
+#                                         linked against this machine's glibc (scripts/run)
+#   scripts/build-fmus.sh --all-platforms [--out DIR]
+#                                         the release pair in DIR (default dist/): linux64 for
+#                                         glibc 2.17 or later and win64 in each .fmu; installs
+#                                         what the cross builds need on a fresh machine
+#                                         (scripts/platform-cargo.sh --install)
+#
+# Both use the Cargo profile "fmu" (release without debug info).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --profile fmu --locked -p plant-fmu -p controller-fmu
-target/fmu/pack-pneumatic-actuator target/fmu/libplant_fmu.so dist
-target/fmu/pack-dual-mode-controller target/fmu/libcontroller_fmu.so dist
+all_platforms=false
+out=dist
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --all-platforms) all_platforms=true ;;
+    --out) out="$2"; shift ;;
+    *) echo "usage: $0 [--all-platforms [--out DIR]]" >&2; exit 2 ;;
+  esac
+  shift
+done
+
+packages=(-p plant-fmu -p controller-fmu)
+cargo build --profile fmu --locked "${packages[@]}"
+if $all_platforms; then
+  bash scripts/platform-cargo.sh --install
+  bash scripts/platform-cargo.sh linux64 build --profile fmu --locked "${packages[@]}"
+  bash scripts/platform-cargo.sh win64 build --profile fmu --locked "${packages[@]}"
+  linux=target/x86_64-unknown-linux-gnu/fmu
+  win=target/win64/x86_64-pc-windows-gnu/fmu
+  target/fmu/pack-pneumatic-actuator "$linux/libplant_fmu.so" "$win/plant_fmu.dll" "$out"
+  target/fmu/pack-dual-mode-controller "$linux/libcontroller_fmu.so" "$win/controller_fmu.dll" "$out"
+else
+  target/fmu/pack-pneumatic-actuator target/fmu/libplant_fmu.so "$out"
+  target/fmu/pack-dual-mode-controller target/fmu/libcontroller_fmu.so "$out"
+fi
 bash scripts/ensure-venv.sh
-.venv/bin/python scripts/build-system.py
+COSIM_PLANT_FMU="$out/PneumaticActuator.fmu" COSIM_CONTROLLER_FMU="$out/DualModeController.fmu" \
+  .venv/bin/python scripts/build-system.py --ssp "$out/PneumaticPositioning.ssp" \
+  --container "$out/PneumaticPositioning.fmu"
