@@ -1,0 +1,256 @@
+/*
+ * A minimal FMI 2.0 Co-Simulation importer for the platform tests: loads one FMU binary
+ * (LoadLibrary on Windows, dlopen elsewhere), instantiates it, feeds it one line of
+ * inputs from stdin per communication step and prints every output after each step as
+ * the IEEE 754 bit pattern, so two platforms' runs can be compared bitwise with diff.
+ *
+ * The FMI types and function signatures below are written from the FMI 2.0 standard
+ * (section 2.1 and 4.2); no header is vendored.
+ *
+ * usage: fmi2_cs_harness LIBRARY GUID RESOURCE_URI STEP_SIZE [LIST]...
+ *   LIST is one of  real-in=VR,VR  bool-in=VR  real-out=VR  int-out=VR  bool-out=VR
+ *   stdin: one line per step, the real inputs as IEEE 754 bit patterns (16 hex digits,
+ *   exact on every C runtime) followed by the boolean inputs (0 or 1), in list order.
+ * stdout, one line per step:
+ *   k <doStep status> <real outputs as 16 hex digits> <integer outputs> <boolean outputs>
+ * then, if there is a real input, a probe of the error path:
+ *   nan-input <fmi2SetReal status>   (a NaN into the first real input)
+ *   free ok
+ * Exit status 0 when every call before the probe returned fmi2OK, 1 otherwise.
+ */
+#include <inttypes.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifdef _WIN32
+#include <fcntl.h>
+#include <io.h>
+#include <windows.h>
+#else
+#include <dlfcn.h>
+#endif
+
+typedef void *fmi2Component;
+typedef void *fmi2ComponentEnvironment;
+typedef unsigned int fmi2ValueReference;
+typedef double fmi2Real;
+typedef int fmi2Integer;
+typedef int fmi2Boolean;
+typedef const char *fmi2String;
+typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
+typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
+
+typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+typedef void *(*fmi2CallbackAllocateMemory)(size_t, size_t);
+typedef void (*fmi2CallbackFreeMemory)(void *);
+typedef void (*fmi2StepFinished)(fmi2ComponentEnvironment, fmi2Status);
+typedef struct {
+    fmi2CallbackLogger logger;
+    fmi2CallbackAllocateMemory allocateMemory;
+    fmi2CallbackFreeMemory freeMemory;
+    fmi2StepFinished stepFinished;
+    fmi2ComponentEnvironment componentEnvironment;
+} fmi2CallbackFunctions;
+
+typedef fmi2Component (*fmi2InstantiateTYPE)(fmi2String, fmi2Type, fmi2String, fmi2String,
+                                             const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
+typedef fmi2Status (*fmi2SetupExperimentTYPE)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean,
+                                              fmi2Real);
+typedef fmi2Status (*fmi2ComponentTYPE)(fmi2Component);
+typedef void (*fmi2FreeInstanceTYPE)(fmi2Component);
+typedef fmi2Status (*fmi2SetRealTYPE)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Real[]);
+typedef fmi2Status (*fmi2GetRealTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
+typedef fmi2Status (*fmi2GetIntegerTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Integer[]);
+typedef fmi2Status (*fmi2SetBooleanTYPE)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Boolean[]);
+typedef fmi2Status (*fmi2GetBooleanTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Boolean[]);
+typedef fmi2Status (*fmi2DoStepTYPE)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
+
+enum { MAX_VR = 64 };
+typedef struct {
+    fmi2ValueReference vr[MAX_VR];
+    size_t n;
+} VrList;
+
+static void die(const char *what) {
+    fprintf(stderr, "fmi2_cs_harness: %s\n", what);
+    exit(2);
+}
+
+static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
+                   fmi2String message, ...) {
+    va_list args;
+    (void)env;
+    fprintf(stderr, "[%s] %d %s: ", instance ? instance : "?", (int)status, category ? category : "");
+    va_start(args, message);
+    vfprintf(stderr, message, args);
+    va_end(args);
+    fputc('\n', stderr);
+}
+
+#ifdef _WIN32
+static HMODULE library;
+static void open_library(const char *path) {
+    library = LoadLibraryA(path);
+    if (!library) {
+        fprintf(stderr, "fmi2_cs_harness: LoadLibrary(%s) failed, error %lu\n", path, GetLastError());
+        exit(2);
+    }
+}
+static void *symbol(const char *name) {
+    void *f = (void *)GetProcAddress(library, name);
+    if (!f) {
+        fprintf(stderr, "fmi2_cs_harness: %s not exported\n", name);
+        exit(2);
+    }
+    return f;
+}
+#else
+static void *library;
+static void open_library(const char *path) {
+    library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!library) {
+        fprintf(stderr, "fmi2_cs_harness: dlopen: %s\n", dlerror());
+        exit(2);
+    }
+}
+static void *symbol(const char *name) {
+    void *f = dlsym(library, name);
+    if (!f) {
+        fprintf(stderr, "fmi2_cs_harness: %s not exported\n", name);
+        exit(2);
+    }
+    return f;
+}
+#endif
+
+static void parse_list(const char *text, VrList *list) {
+    char *end;
+    list->n = 0;
+    while (*text) {
+        unsigned long vr = strtoul(text, &end, 10);
+        if (end == text || list->n == MAX_VR) die("bad value reference list");
+        list->vr[list->n++] = (fmi2ValueReference)vr;
+        text = *end == ',' ? end + 1 : end;
+        if (*end && *end != ',') die("bad value reference list");
+    }
+}
+
+static double from_bits(uint64_t b) {
+    double x;
+    memcpy(&x, &b, sizeof x);
+    return x;
+}
+
+static uint64_t bits(double x) {
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return b;
+}
+
+static int ok(fmi2Status status, const char *call) {
+    if (status != fmi2OK) {
+        fprintf(stderr, "fmi2_cs_harness: %s returned status %d\n", call, (int)status);
+        return 0;
+    }
+    return 1;
+}
+
+int main(int argc, char **argv) {
+    VrList real_in = {{0}, 0}, bool_in = {{0}, 0}, real_out = {{0}, 0}, int_out = {{0}, 0}, bool_out = {{0}, 0};
+    fmi2Real reals[MAX_VR];
+    fmi2Integer ints[MAX_VR];
+    fmi2Boolean bools[MAX_VR];
+    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    double h, t = 0.0;
+    char line[4096];
+    int all_ok = 1;
+    long k = 0;
+    int i;
+
+#ifdef _WIN32
+    _setmode(_fileno(stdout), _O_BINARY); /* "\n", not "\r\n": the output is compared bytewise */
+#endif
+    if (argc < 5) die("usage: fmi2_cs_harness LIBRARY GUID RESOURCE_URI STEP_SIZE [LIST]...");
+    h = strtod(argv[4], NULL);
+    for (i = 5; i < argc; i++) {
+        const char *eq = strchr(argv[i], '=');
+        VrList *list = NULL;
+        if (!eq) die("a list must look like real-in=0,1");
+        if (!strncmp(argv[i], "real-in=", 8)) list = &real_in;
+        if (!strncmp(argv[i], "bool-in=", 8)) list = &bool_in;
+        if (!strncmp(argv[i], "real-out=", 9)) list = &real_out;
+        if (!strncmp(argv[i], "int-out=", 8)) list = &int_out;
+        if (!strncmp(argv[i], "bool-out=", 9)) list = &bool_out;
+        if (!list) die("unknown list (real-in, bool-in, real-out, int-out, bool-out)");
+        parse_list(eq + 1, list);
+    }
+
+    open_library(argv[1]);
+    fmi2InstantiateTYPE instantiate = (fmi2InstantiateTYPE)symbol("fmi2Instantiate");
+    fmi2SetupExperimentTYPE setup = (fmi2SetupExperimentTYPE)symbol("fmi2SetupExperiment");
+    fmi2ComponentTYPE enter_init = (fmi2ComponentTYPE)symbol("fmi2EnterInitializationMode");
+    fmi2ComponentTYPE exit_init = (fmi2ComponentTYPE)symbol("fmi2ExitInitializationMode");
+    fmi2ComponentTYPE terminate = (fmi2ComponentTYPE)symbol("fmi2Terminate");
+    fmi2FreeInstanceTYPE free_instance = (fmi2FreeInstanceTYPE)symbol("fmi2FreeInstance");
+    fmi2SetRealTYPE set_real = (fmi2SetRealTYPE)symbol("fmi2SetReal");
+    fmi2GetRealTYPE get_real = (fmi2GetRealTYPE)symbol("fmi2GetReal");
+    fmi2GetIntegerTYPE get_integer = (fmi2GetIntegerTYPE)symbol("fmi2GetInteger");
+    fmi2SetBooleanTYPE set_boolean = (fmi2SetBooleanTYPE)symbol("fmi2SetBoolean");
+    fmi2GetBooleanTYPE get_boolean = (fmi2GetBooleanTYPE)symbol("fmi2GetBoolean");
+    fmi2DoStepTYPE do_step = (fmi2DoStepTYPE)symbol("fmi2DoStep");
+
+    fmi2Component c = instantiate("harness", fmi2CoSimulation, argv[2], argv[3], &callbacks, 0, 1);
+    if (!c) die("fmi2Instantiate returned NULL");
+    all_ok &= ok(setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
+    all_ok &= ok(enter_init(c), "fmi2EnterInitializationMode");
+    all_ok &= ok(exit_init(c), "fmi2ExitInitializationMode");
+
+    while (all_ok && fgets(line, sizeof line, stdin)) {
+        char *p = line, *end;
+        size_t j;
+        fmi2Status step;
+        for (j = 0; j < real_in.n; j++, p = end) {
+            reals[j] = from_bits((uint64_t)strtoull(p, &end, 16));
+            if (end == p) die("too few real inputs on a line");
+        }
+        for (j = 0; j < bool_in.n; j++, p = end) {
+            bools[j] = (fmi2Boolean)strtol(p, &end, 10) != 0;
+            if (end == p) die("too few boolean inputs on a line");
+        }
+        if (real_in.n) all_ok &= ok(set_real(c, real_in.vr, real_in.n, reals), "fmi2SetReal");
+        if (bool_in.n) all_ok &= ok(set_boolean(c, bool_in.vr, bool_in.n, bools), "fmi2SetBoolean");
+        step = do_step(c, t, h, 1);
+        all_ok &= ok(step, "fmi2DoStep");
+        k++;
+        t = (double)k * h;
+        printf("%ld %d", k, (int)step);
+        if (real_out.n) {
+            all_ok &= ok(get_real(c, real_out.vr, real_out.n, reals), "fmi2GetReal");
+            for (j = 0; j < real_out.n; j++) printf(" %016" PRIx64, bits(reals[j]));
+        }
+        if (int_out.n) {
+            all_ok &= ok(get_integer(c, int_out.vr, int_out.n, ints), "fmi2GetInteger");
+            for (j = 0; j < int_out.n; j++) printf(" %d", (int)ints[j]);
+        }
+        if (bool_out.n) {
+            all_ok &= ok(get_boolean(c, bool_out.vr, bool_out.n, bools), "fmi2GetBoolean");
+            for (j = 0; j < bool_out.n; j++) printf(" %d", (int)bools[j]);
+        }
+        printf("\n");
+    }
+
+    if (real_in.n) {
+        fmi2Real nan_input = NAN;
+        printf("nan-input %d\n", (int)set_real(c, real_in.vr, 1, &nan_input));
+    }
+    all_ok &= ok(terminate(c), "fmi2Terminate");
+    free_instance(c);
+    printf("free ok\n");
+    fflush(stdout);
+    return all_ok ? 0 : 1;
+}
