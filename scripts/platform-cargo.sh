@@ -51,7 +51,7 @@ case "${1:-}" in
     export RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1
     export CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER=x86_64-w64-mingw32-gcc
     exec /usr/bin/cargo "$@" --target x86_64-pc-windows-gnu -Zbuild-std=std,panic_unwind \
-      --target-dir "$root/target/win64"
+      --target-dir "${CARGO_TARGET_DIR:-$root/target/win64}"
     ;;
   *)
     echo "usage: $0 --install | linux64 build CARGO-ARGS... | win64 build CARGO-ARGS..." >&2

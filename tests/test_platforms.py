@@ -28,8 +28,11 @@ from fmpy.validation import validate_fmu
 from cosim import paths
 
 REPO = paths.REPO
-HARNESS_SOURCE = REPO / "tests" / "platform" / "fmi2_cs_harness.c"
-STANDIN_SOURCE = REPO / "tests" / "platform" / "bcryptprimitives_standin.c"
+PLATFORM_DIR = REPO / "tests" / "platform"
+HARNESS_SOURCE = PLATFORM_DIR / "fmi2_cs_harness.c"
+STANDIN_SOURCE = PLATFORM_DIR / "bcryptprimitives_standin.c"
+PROBE_SOURCE = PLATFORM_DIR / "unwind_probe_main.c"
+PROBE_MANIFEST = PLATFORM_DIR / "unwind-probe" / "Cargo.toml"
 WORK = REPO / "target" / "platform-tests"
 MINGW_GCC = "x86_64-w64-mingw32-gcc"
 MINGW_OBJDUMP = "x86_64-w64-mingw32-objdump"
@@ -88,17 +91,21 @@ def _run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def harnesses() -> dict[str, Path]:
-    """The importer built for Linux (gcc, dlopen) and Windows (MinGW, LoadLibrary), and the
-    test-only bcryptprimitives.dll stand-in next to the Windows one (Wine 8 has none)."""
+    """The importer and the unwind probe's loader, each built for Linux (gcc, dlopen) and
+    Windows (MinGW, LoadLibrary), and the test-only bcryptprimitives.dll stand-in next to
+    the Windows programs (Wine 8 has none)."""
     WORK.mkdir(parents=True, exist_ok=True)
-    linux, windows = WORK / "fmi2_cs_harness", WORK / "win" / "fmi2_cs_harness.exe"
-    windows.parent.mkdir(exist_ok=True)
-    flags = ["-O2", "-std=c99", "-Wall", "-Wextra", "-Werror"]
-    _run(["gcc", *flags, "-D_POSIX_C_SOURCE=200809L", "-o", str(linux), str(HARNESS_SOURCE), "-ldl"])
-    _run([MINGW_GCC, *flags, "-o", str(windows), str(HARNESS_SOURCE)])
-    _run([MINGW_GCC, "-O2", "-Wall", "-Werror", "-shared", "-o", str(windows.parent / "bcryptprimitives.dll"),
+    (WORK / "win").mkdir(exist_ok=True)
+    flags = ["-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{PLATFORM_DIR}"]
+    programs = {}
+    for source in (HARNESS_SOURCE, PROBE_SOURCE):
+        linux, windows = WORK / source.stem, WORK / "win" / f"{source.stem}.exe"
+        _run(["gcc", *flags, "-D_POSIX_C_SOURCE=200809L", "-o", str(linux), str(source), "-ldl"])
+        _run([MINGW_GCC, *flags, "-o", str(windows), str(source)])
+        programs[source.stem] = {"linux": linux, "windows": windows}
+    _run([MINGW_GCC, "-O2", "-Wall", "-Werror", "-shared", "-o", str(WORK / "win" / "bcryptprimitives.dll"),
           str(STANDIN_SOURCE), "-lbcrypt"])
-    return {"linux": linux, "windows": windows}
+    return programs
 
 
 @pytest.fixture(scope="module")
@@ -173,8 +180,8 @@ def plant_runs(release_pair, harnesses, wine_env):
     fmu = release_pair["plant"]
     lists, stdin = _plant_case(fmu)
     args = _harness_args(fmu, lists)
-    linux = _simulate(harnesses["linux"], _binary(fmu, "linux64"), args, stdin)
-    windows = _simulate(harnesses["windows"], _binary(fmu, "win64"), args, stdin, env=wine_env)
+    linux = _simulate(harnesses["fmi2_cs_harness"]["linux"], _binary(fmu, "linux64"), args, stdin)
+    windows = _simulate(harnesses["fmi2_cs_harness"]["windows"], _binary(fmu, "win64"), args, stdin, env=wine_env)
     return {"fmu": fmu, "lists": lists, "linux": linux, "windows": windows, "args": args, "stdin": stdin}
 
 
@@ -249,8 +256,8 @@ def test_controller_under_wine_is_bitwise_the_linux_library(release_pair, plant_
         "bool-out": list(_vrs(fmu, "output", "Boolean").values()),
     }
     args, stdin = _harness_args(fmu, lists), "\n".join(lines) + "\n"
-    linux = _simulate(harnesses["linux"], _binary(fmu, "linux64"), args, stdin)
-    windows = _simulate(harnesses["windows"], _binary(fmu, "win64"), args, stdin, env=wine_env)
+    linux = _simulate(harnesses["fmi2_cs_harness"]["linux"], _binary(fmu, "linux64"), args, stdin)
+    windows = _simulate(harnesses["fmi2_cs_harness"]["windows"], _binary(fmu, "win64"), args, stdin, env=wine_env)
     rows = [line.split() for line in linux.splitlines() if line[0].isdigit()]
     valve_states = {tuple(row[-len(lists["bool-out"]):]) for row in rows}
     assert len(rows) == STEPS and len(valve_states) > 1, "the controller never switched"
@@ -267,8 +274,23 @@ def test_release_linux64_is_bitwise_the_native_build(plant_runs, harnesses):
     native_lib = _extract(native_fmu, f"binaries/linux64/{native_fmu.stem}.so", f"native/{native_fmu.stem}.so")
     release_lib = _binary(plant_runs["fmu"], "linux64")
     assert native_lib.read_bytes() != release_lib.read_bytes(), f"{native_fmu} is not the native build"
-    native = _simulate(harnesses["linux"], native_lib, plant_runs["args"], plant_runs["stdin"])
+    native = _simulate(harnesses["fmi2_cs_harness"]["linux"], native_lib, plant_runs["args"], plant_runs["stdin"])
     assert native == plant_runs["linux"], _first_difference(native, plant_runs["linux"], ("native", "release"))
+
+
+def test_a_panic_is_caught_inside_libraries_of_both_routes(harnesses, wine_env):
+    """The FMUs turn panics into fmi2Error with catch_unwind; no input makes them panic,
+    so a probe library built by the same route (scripts/platform-cargo.sh, the same
+    profile) panics eight frames down and must catch it there, running every frame's drop."""
+    bash = ["bash", str(REPO / "scripts" / "platform-cargo.sh")]
+    build = ["build", "--profile", "fmu", "--locked", "--manifest-path", str(PROBE_MANIFEST)]
+    _run([*bash, "win64", *build], cwd=REPO)
+    _run([*bash, "linux64", *build], cwd=REPO, env=dict(os.environ, CARGO_TARGET_DIR=str(REPO / "target")))
+    probe = harnesses["unwind_probe_main"]
+    dll = REPO / "target" / "win64" / "x86_64-pc-windows-gnu" / "fmu" / "unwind_probe.dll"
+    so = REPO / "target" / "x86_64-unknown-linux-gnu" / "fmu" / "libunwind_probe.so"
+    assert _simulate(probe["windows"], dll, [], "", env=wine_env) == "caught\n"
+    assert _simulate(probe["linux"], so, [], "") == "caught\n"
 
 
 def test_packer_refuses_two_libraries_for_one_platform(release_pair, tmp_path):

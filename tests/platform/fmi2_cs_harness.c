@@ -30,10 +30,9 @@
 #ifdef _WIN32
 #include <fcntl.h>
 #include <io.h>
-#include <windows.h>
-#else
-#include <dlfcn.h>
 #endif
+
+#include "load_library.h"
 
 typedef void *fmi2Component;
 typedef void *fmi2ComponentEnvironment;
@@ -92,41 +91,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     fputc('\n', stderr);
 }
 
-#ifdef _WIN32
-static HMODULE library;
-static void open_library(const char *path) {
-    library = LoadLibraryA(path);
-    if (!library) {
-        fprintf(stderr, "fmi2_cs_harness: LoadLibrary(%s) failed, error %lu\n", path, GetLastError());
-        exit(2);
-    }
-}
-static void *symbol(const char *name) {
-    void *f = (void *)GetProcAddress(library, name);
-    if (!f) {
-        fprintf(stderr, "fmi2_cs_harness: %s not exported\n", name);
-        exit(2);
-    }
-    return f;
-}
-#else
-static void *library;
-static void open_library(const char *path) {
-    library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!library) {
-        fprintf(stderr, "fmi2_cs_harness: dlopen: %s\n", dlerror());
-        exit(2);
-    }
-}
-static void *symbol(const char *name) {
-    void *f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "fmi2_cs_harness: %s not exported\n", name);
-        exit(2);
-    }
-    return f;
-}
-#endif
 
 static void parse_list(const char *text, VrList *list) {
     char *end;
