@@ -16,6 +16,9 @@
  * then, if there is a real input, a probe of the error path:
  *   nan-input <fmi2SetReal status>   (a NaN into the first real input)
  *   free ok
+ * With the extra argument repeat=R it prints no trajectory but times R replays of the
+ * input sequence (each on a fresh instance, set-up untimed; timed: setting the inputs and
+ * fmi2DoStep, per step) and prints "median-ns-per-step <median over the R replays>".
  * Exit status 0 when every call before the probe returned fmi2OK, 1 otherwise.
  */
 #include <inttypes.h>
@@ -26,6 +29,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #ifdef _WIN32
 #include <fcntl.h>
@@ -116,6 +120,24 @@ static uint64_t bits(double x) {
     return b;
 }
 
+static double seconds(void) {
+#ifdef _WIN32
+    LARGE_INTEGER now, frequency;
+    QueryPerformanceCounter(&now);
+    QueryPerformanceFrequency(&frequency);
+    return (double)now.QuadPart / (double)frequency.QuadPart;
+#else
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (double)now.tv_sec + 1e-9 * (double)now.tv_nsec;
+#endif
+}
+
+static int by_value(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
 static int ok(fmi2Status status, const char *call) {
     if (status != fmi2OK) {
         fprintf(stderr, "fmi2_cs_harness: %s returned status %d\n", call, (int)status);
@@ -130,21 +152,28 @@ int main(int argc, char **argv) {
     fmi2Integer ints[MAX_VR];
     fmi2Boolean bools[MAX_VR];
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    double h, t = 0.0;
+    double h;
     char line[4096];
     int all_ok = 1;
-    long k = 0;
+    long steps = 0, capacity = 1024, repeats = 0, k, r;
+    fmi2Real *step_reals;
+    fmi2Boolean *step_bools;
     int i;
 
 #ifdef _WIN32
     _setmode(_fileno(stdout), _O_BINARY); /* "\n", not "\r\n": the output is compared bytewise */
 #endif
-    if (argc < 5) die("usage: fmi2_cs_harness LIBRARY GUID RESOURCE_URI STEP_SIZE [LIST]...");
+    if (argc < 5) die("usage: fmi2_cs_harness LIBRARY GUID RESOURCE_URI STEP_SIZE [LIST]... [repeat=R]");
     h = strtod(argv[4], NULL);
     for (i = 5; i < argc; i++) {
         const char *eq = strchr(argv[i], '=');
         VrList *list = NULL;
         if (!eq) die("a list must look like real-in=0,1");
+        if (!strncmp(argv[i], "repeat=", 7)) {
+            repeats = strtol(eq + 1, NULL, 10);
+            if (repeats < 1) die("repeat must be at least 1");
+            continue;
+        }
         if (!strncmp(argv[i], "real-in=", 8)) list = &real_in;
         if (!strncmp(argv[i], "bool-in=", 8)) list = &bool_in;
         if (!strncmp(argv[i], "real-out=", 9)) list = &real_out;
@@ -152,6 +181,29 @@ int main(int argc, char **argv) {
         if (!strncmp(argv[i], "bool-out=", 9)) list = &bool_out;
         if (!list) die("unknown list (real-in, bool-in, real-out, int-out, bool-out)");
         parse_list(eq + 1, list);
+    }
+
+    /* All inputs first, so that timed replays read no file. */
+    step_reals = malloc(sizeof(fmi2Real) * (real_in.n + 1) * (size_t)capacity);
+    step_bools = malloc(sizeof(fmi2Boolean) * (bool_in.n + 1) * (size_t)capacity);
+    while (fgets(line, sizeof line, stdin)) {
+        char *p = line, *end;
+        size_t j;
+        if (steps == capacity) {
+            capacity *= 2;
+            step_reals = realloc(step_reals, sizeof(fmi2Real) * (real_in.n + 1) * (size_t)capacity);
+            step_bools = realloc(step_bools, sizeof(fmi2Boolean) * (bool_in.n + 1) * (size_t)capacity);
+        }
+        if (!step_reals || !step_bools) die("out of memory");
+        for (j = 0; j < real_in.n; j++, p = end) {
+            step_reals[(size_t)steps * real_in.n + j] = from_bits((uint64_t)strtoull(p, &end, 16));
+            if (end == p) die("too few real inputs on a line");
+        }
+        for (j = 0; j < bool_in.n; j++, p = end) {
+            step_bools[(size_t)steps * bool_in.n + j] = (fmi2Boolean)strtol(p, &end, 10) != 0;
+            if (end == p) die("too few boolean inputs on a line");
+        }
+        steps++;
     }
 
     open_library(argv[1]);
@@ -168,31 +220,50 @@ int main(int argc, char **argv) {
     fmi2GetBooleanTYPE get_boolean = (fmi2GetBooleanTYPE)symbol("fmi2GetBoolean");
     fmi2DoStepTYPE do_step = (fmi2DoStepTYPE)symbol("fmi2DoStep");
 
+    if (repeats) {
+        double *ns_per_step = malloc(sizeof(double) * (size_t)repeats);
+        if (!ns_per_step || steps == 0) die("nothing to time");
+        for (r = 0; r < repeats && all_ok; r++) {
+            fmi2Component c = instantiate("harness", fmi2CoSimulation, argv[2], argv[3], &callbacks, 0, 0);
+            double start;
+            fmi2Status status = fmi2OK;
+            if (!c) die("fmi2Instantiate returned NULL");
+            all_ok &= ok(setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
+            all_ok &= ok(enter_init(c), "fmi2EnterInitializationMode");
+            all_ok &= ok(exit_init(c), "fmi2ExitInitializationMode");
+            start = seconds();
+            for (k = 0; k < steps; k++) {
+                if (real_in.n) status |= set_real(c, real_in.vr, real_in.n, step_reals + (size_t)k * real_in.n);
+                if (bool_in.n) status |= set_boolean(c, bool_in.vr, bool_in.n, step_bools + (size_t)k * bool_in.n);
+                status |= do_step(c, (double)k * h, h, 1);
+            }
+            ns_per_step[r] = 1e9 * (seconds() - start) / (double)steps;
+            all_ok &= ok(status, "a timed fmi2SetReal, fmi2SetBoolean or fmi2DoStep");
+            all_ok &= ok(terminate(c), "fmi2Terminate");
+            free_instance(c);
+        }
+        qsort(ns_per_step, (size_t)repeats, sizeof(double), by_value);
+        printf("median-ns-per-step %.1f\n", repeats % 2 ? ns_per_step[repeats / 2]
+                                                       : 0.5 * (ns_per_step[repeats / 2 - 1] + ns_per_step[repeats / 2]));
+        return all_ok ? 0 : 1;
+    }
+
     fmi2Component c = instantiate("harness", fmi2CoSimulation, argv[2], argv[3], &callbacks, 0, 1);
     if (!c) die("fmi2Instantiate returned NULL");
     all_ok &= ok(setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
     all_ok &= ok(enter_init(c), "fmi2EnterInitializationMode");
     all_ok &= ok(exit_init(c), "fmi2ExitInitializationMode");
 
-    while (all_ok && fgets(line, sizeof line, stdin)) {
-        char *p = line, *end;
+    for (k = 0; k < steps && all_ok; k++) {
         size_t j;
         fmi2Status step;
-        for (j = 0; j < real_in.n; j++, p = end) {
-            reals[j] = from_bits((uint64_t)strtoull(p, &end, 16));
-            if (end == p) die("too few real inputs on a line");
-        }
-        for (j = 0; j < bool_in.n; j++, p = end) {
-            bools[j] = (fmi2Boolean)strtol(p, &end, 10) != 0;
-            if (end == p) die("too few boolean inputs on a line");
-        }
-        if (real_in.n) all_ok &= ok(set_real(c, real_in.vr, real_in.n, reals), "fmi2SetReal");
-        if (bool_in.n) all_ok &= ok(set_boolean(c, bool_in.vr, bool_in.n, bools), "fmi2SetBoolean");
-        step = do_step(c, t, h, 1);
+        if (real_in.n) all_ok &= ok(set_real(c, real_in.vr, real_in.n, step_reals + (size_t)k * real_in.n), "fmi2SetReal");
+        if (bool_in.n)
+            all_ok &= ok(set_boolean(c, bool_in.vr, bool_in.n, step_bools + (size_t)k * bool_in.n), "fmi2SetBoolean");
+        /* t = k h exactly as a master computing each communication point from its index */
+        step = do_step(c, (double)k * h, h, 1);
         all_ok &= ok(step, "fmi2DoStep");
-        k++;
-        t = (double)k * h;
-        printf("%ld %d", k, (int)step);
+        printf("%ld %d", k + 1, (int)step);
         if (real_out.n) {
             all_ok &= ok(get_real(c, real_out.vr, real_out.n, reals), "fmi2GetReal");
             for (j = 0; j < real_out.n; j++) printf(" %016" PRIx64, bits(reals[j]));

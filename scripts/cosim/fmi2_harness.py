@@ -1,0 +1,91 @@
+"""Driving an FMU binary through the C importer tests/platform/fmi2_cs_harness.c, for the
+platform tests (tests/test_platforms.py) and the platform benchmark
+(scripts/bench/platforms.py).
+
+The importer is built for Linux (gcc, dlopen) and, with MinGW, for Windows (LoadLibrary,
+run under Wine). Its inputs and outputs are IEEE 754 bit patterns, so runs on different
+platforms can be compared bitwise.
+"""
+
+from __future__ import annotations
+
+import shutil
+import struct
+import subprocess
+import zipfile
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from . import paths
+
+PLATFORM_DIR = paths.REPO / "tests" / "platform"
+WORK = paths.REPO / "target" / "platform-tests"
+MINGW_GCC = "x86_64-w64-mingw32-gcc"
+C_FLAGS = ["-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{PLATFORM_DIR}"]
+EXTENSIONS = {"linux64": "so", "win64": "dll"}
+
+
+def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, capture_output=True, text=True, check=True, **kw)
+
+
+def build(source: Path, windows: bool) -> Path:
+    """Compiles one C program of tests/platform/ into target/platform-tests/ (Windows
+    programs into its win/ folder)."""
+    if windows:
+        exe = WORK / "win" / f"{source.stem}.exe"
+        exe.parent.mkdir(parents=True, exist_ok=True)
+        run([MINGW_GCC, *C_FLAGS, "-o", str(exe), str(source)])
+    else:
+        exe = WORK / source.stem
+        exe.parent.mkdir(parents=True, exist_ok=True)
+        run(["gcc", *C_FLAGS, "-D_POSIX_C_SOURCE=200809L", "-o", str(exe), str(source), "-ldl"])
+    return exe
+
+
+def extract_binary(fmu: Path, platform: str, folder: str | None = None) -> Path:
+    """binaries/<platform>/<modelIdentifier>.<ext> of an .fmu, written to
+    target/platform-tests/<folder or fmu stem-platform>/."""
+    identifier = read_model_description(str(fmu)).coSimulation.modelIdentifier
+    name = f"{identifier}.{EXTENSIONS[platform]}"
+    target = WORK / (folder or f"{fmu.stem}-{platform}") / name
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_bytes(zipfile.ZipFile(fmu).read(f"binaries/{platform}/{name}"))
+    return target
+
+
+def value_references(fmu: Path, causality: str, kind: str) -> dict[str, int]:
+    """{name: value reference} of the variables of one causality and type, in file order."""
+    md = read_model_description(str(fmu))
+    return {v.name: v.valueReference for v in md.modelVariables if v.causality == causality and v.type == kind}
+
+
+def arguments(fmu: Path, step_size: float, lists: dict[str, list[int]]) -> list[str]:
+    """GUID, resource URI, step size and the value reference lists (real-in=..., ...)."""
+    md = read_model_description(str(fmu))
+    return [md.guid, "file:///", repr(step_size)] + [
+        f"{key}={','.join(map(str, vrs))}" for key, vrs in lists.items() if vrs
+    ]
+
+
+def bits(x: float) -> str:
+    return struct.pack(">d", x).hex()
+
+
+def from_bits(pattern: str) -> float:
+    return struct.unpack(">d", bytes.fromhex(pattern))[0]
+
+
+def simulate(harness: Path, library: Path, args: list[str], stdin: str, env=None, timeout: float = 300) -> str:
+    """The importer's stdout; a Windows .exe runs under Wine with the library copied next
+    to it, where Wine's loader looks first."""
+    cmd = [str(harness), str(library), *args]
+    if harness.suffix == ".exe":
+        shutil.copy(library, harness.parent / library.name)
+        cmd = ["wine", str(harness), library.name, *args]
+    result = subprocess.run(cmd, input=stdin, capture_output=True, text=True, env=env, cwd=harness.parent,
+                            timeout=timeout)
+    if result.returncode != 0:
+        raise AssertionError(f"{cmd[0]} failed ({result.returncode}):\n{result.stderr[-3000:]}")
+    return result.stdout
