@@ -146,6 +146,47 @@ static int ok(fmi2Status status, const char *call) {
     return 1;
 }
 
+/* The FMI functions the importer calls, looked up once. */
+static fmi2InstantiateTYPE instantiate;
+static fmi2SetupExperimentTYPE setup;
+static fmi2ComponentTYPE enter_init;
+static fmi2ComponentTYPE exit_init;
+static fmi2ComponentTYPE terminate;
+static fmi2FreeInstanceTYPE free_instance;
+static fmi2SetRealTYPE set_real;
+static fmi2GetRealTYPE get_real;
+static fmi2GetIntegerTYPE get_integer;
+static fmi2SetBooleanTYPE set_boolean;
+static fmi2GetBooleanTYPE get_boolean;
+static fmi2DoStepTYPE do_step;
+
+static void load_fmi2(const char *path) {
+    open_library(path);
+    instantiate = (fmi2InstantiateTYPE)symbol("fmi2Instantiate");
+    setup = (fmi2SetupExperimentTYPE)symbol("fmi2SetupExperiment");
+    enter_init = (fmi2ComponentTYPE)symbol("fmi2EnterInitializationMode");
+    exit_init = (fmi2ComponentTYPE)symbol("fmi2ExitInitializationMode");
+    terminate = (fmi2ComponentTYPE)symbol("fmi2Terminate");
+    free_instance = (fmi2FreeInstanceTYPE)symbol("fmi2FreeInstance");
+    set_real = (fmi2SetRealTYPE)symbol("fmi2SetReal");
+    get_real = (fmi2GetRealTYPE)symbol("fmi2GetReal");
+    get_integer = (fmi2GetIntegerTYPE)symbol("fmi2GetInteger");
+    set_boolean = (fmi2SetBooleanTYPE)symbol("fmi2SetBoolean");
+    get_boolean = (fmi2GetBooleanTYPE)symbol("fmi2GetBoolean");
+    do_step = (fmi2DoStepTYPE)symbol("fmi2DoStep");
+}
+
+/* fmi2Instantiate (Co-Simulation) through fmi2ExitInitializationMode, default experiment. */
+static fmi2Component start_instance(const char *guid, const char *resources, const fmi2CallbackFunctions *callbacks,
+                                    int logging, int *all_ok) {
+    fmi2Component c = instantiate("harness", fmi2CoSimulation, guid, resources, callbacks, 0, logging);
+    if (!c) die("fmi2Instantiate returned NULL");
+    *all_ok &= ok(setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
+    *all_ok &= ok(enter_init(c), "fmi2EnterInitializationMode");
+    *all_ok &= ok(exit_init(c), "fmi2ExitInitializationMode");
+    return c;
+}
+
 int main(int argc, char **argv) {
     VrList real_in = {{0}, 0}, bool_in = {{0}, 0}, real_out = {{0}, 0}, int_out = {{0}, 0}, bool_out = {{0}, 0};
     fmi2Real reals[MAX_VR];
@@ -206,32 +247,15 @@ int main(int argc, char **argv) {
         steps++;
     }
 
-    open_library(argv[1]);
-    fmi2InstantiateTYPE instantiate = (fmi2InstantiateTYPE)symbol("fmi2Instantiate");
-    fmi2SetupExperimentTYPE setup = (fmi2SetupExperimentTYPE)symbol("fmi2SetupExperiment");
-    fmi2ComponentTYPE enter_init = (fmi2ComponentTYPE)symbol("fmi2EnterInitializationMode");
-    fmi2ComponentTYPE exit_init = (fmi2ComponentTYPE)symbol("fmi2ExitInitializationMode");
-    fmi2ComponentTYPE terminate = (fmi2ComponentTYPE)symbol("fmi2Terminate");
-    fmi2FreeInstanceTYPE free_instance = (fmi2FreeInstanceTYPE)symbol("fmi2FreeInstance");
-    fmi2SetRealTYPE set_real = (fmi2SetRealTYPE)symbol("fmi2SetReal");
-    fmi2GetRealTYPE get_real = (fmi2GetRealTYPE)symbol("fmi2GetReal");
-    fmi2GetIntegerTYPE get_integer = (fmi2GetIntegerTYPE)symbol("fmi2GetInteger");
-    fmi2SetBooleanTYPE set_boolean = (fmi2SetBooleanTYPE)symbol("fmi2SetBoolean");
-    fmi2GetBooleanTYPE get_boolean = (fmi2GetBooleanTYPE)symbol("fmi2GetBoolean");
-    fmi2DoStepTYPE do_step = (fmi2DoStepTYPE)symbol("fmi2DoStep");
+    load_fmi2(argv[1]);
 
     if (repeats) {
         double *ns_per_step = malloc(sizeof(double) * (size_t)repeats);
         if (!ns_per_step || steps == 0) die("nothing to time");
         for (r = 0; r < repeats && all_ok; r++) {
-            fmi2Component c = instantiate("harness", fmi2CoSimulation, argv[2], argv[3], &callbacks, 0, 0);
-            double start;
+            fmi2Component c = start_instance(argv[2], argv[3], &callbacks, 0, &all_ok);
             fmi2Status status = fmi2OK;
-            if (!c) die("fmi2Instantiate returned NULL");
-            all_ok &= ok(setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
-            all_ok &= ok(enter_init(c), "fmi2EnterInitializationMode");
-            all_ok &= ok(exit_init(c), "fmi2ExitInitializationMode");
-            start = seconds();
+            double start = seconds();
             for (k = 0; k < steps; k++) {
                 if (real_in.n) status |= set_real(c, real_in.vr, real_in.n, step_reals + (size_t)k * real_in.n);
                 if (bool_in.n) status |= set_boolean(c, bool_in.vr, bool_in.n, step_bools + (size_t)k * bool_in.n);
@@ -248,11 +272,7 @@ int main(int argc, char **argv) {
         return all_ok ? 0 : 1;
     }
 
-    fmi2Component c = instantiate("harness", fmi2CoSimulation, argv[2], argv[3], &callbacks, 0, 1);
-    if (!c) die("fmi2Instantiate returned NULL");
-    all_ok &= ok(setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
-    all_ok &= ok(enter_init(c), "fmi2EnterInitializationMode");
-    all_ok &= ok(exit_init(c), "fmi2ExitInitializationMode");
+    fmi2Component c = start_instance(argv[2], argv[3], &callbacks, 1, &all_ok);
 
     for (k = 0; k < steps && all_ok; k++) {
         size_t j;
