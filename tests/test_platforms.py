@@ -66,7 +66,8 @@ def release_pair() -> dict[str, Path]:
     if not (_with_win64(plant) and _with_win64(controller)):
         out = paths.DIST / "all-platforms"
         plant, controller = out / paths.PLANT_FMU_NAME, out / paths.CONTROLLER_FMU_NAME
-        if not (_with_win64(plant) and _with_win64(controller)) or paths.fmus_stale():
+        built = _with_win64(plant) and _with_win64(controller)
+        if not built or min(plant.stat().st_mtime, controller.stat().st_mtime) < paths._newest_source_mtime():
             subprocess.run(["bash", str(paths.BUILD_SCRIPT), "--all-platforms", "--out", str(out)],
                            cwd=REPO, check=True)
     return {"plant": plant, "controller": controller}
