@@ -4,6 +4,10 @@
 //! equal the hashes committed here (computed before the variable-table redesign). Any
 //! change to the physics, the integrator, the FSAL reuse or the FMI layer's value
 //! handling shows up as a different hash (and so does a new variable in the table).
+//!
+//! The supply-draw outputs (`supply.mdot`, `supply.m`) came later: the committed hashes
+//! of the variables before them are checked with those two columns left out (every other
+//! variable bitwise as it was), the whole table against a second committed hash.
 
 #[path = "../benches/common/mod.rs"]
 mod common;
@@ -14,38 +18,47 @@ use fmu_testing::{Harness, Script};
 use plant_fmu::vr;
 
 /// Replays `commands` with `solver.method` = `method` (None: the default) and returns the
-/// trajectory hash.
-fn trajectory_hash(commands: &[[bool; 2]], method: Option<i32>) -> u64 {
+/// trajectory hash without the supply-draw columns and of the whole table.
+fn trajectory_hash(commands: &[[bool; 2]], method: Option<i32>) -> (u64, u64) {
     let h = Harness::new(fmu_testing::exports!(plant_fmu));
     let (v1, v2) = (vr("valve1.toExhaust"), vr("valve2.toExhaust"));
     let inputs = |k: usize| vec![(v1, Value::Boolean(commands[k][0])), (v2, Value::Boolean(commands[k][1]))];
     let parameters = method.map(|m| (vr("solver.method"), Value::Integer(m))).into_iter().collect();
     let script = Script { start: 0.0, step: H, steps: commands.len(), parameters, inputs: &inputs };
     let trace = h.instantiate("golden").run(&script);
-    trace.hash()
+    let added = [vr("supply.mdot") as usize, vr("supply.m") as usize];
+    let before = fmu_testing::Trace(
+        trace
+            .0
+            .iter()
+            .map(|row| row.iter().enumerate().filter(|(i, _)| !added.contains(i)).map(|(_, w)| *w).collect())
+            .collect(),
+    );
+    (before.hash(), trace.hash())
 }
 
-fn check(what: &str, commands: &[[bool; 2]], method: Option<i32>, expected: u64) {
-    let actual = trajectory_hash(commands, method);
+fn check(what: &str, commands: &[[bool; 2]], method: Option<i32>, expected: u64, expected_full: u64) {
+    let (actual, full) = trajectory_hash(commands, method);
     assert_eq!(actual, expected, "{what}: trajectory hash {actual:#018x}, committed {expected:#018x}");
+    assert_eq!(full, expected_full, "{what}: with supply.*: {full:#018x}, committed {expected_full:#018x}");
 }
 
 #[test]
 fn exp12_recorded_default_method() {
-    check("EXP12 recorded, default method", &exp12_recorded(), None, 0xf27b_01f2_795a_4def);
+    check("EXP12 recorded, default method", &exp12_recorded(), None, 0xf27b_01f2_795a_4def, 0x915b_eeba_b79a_ed0b);
 }
 
 #[test]
 fn exp12_chatter_default_method() {
-    check("EXP12 chatter, default method", &exp12_chatter(), None, 0x4079_5e18_30e3_3799);
+    check("EXP12 chatter, default method", &exp12_chatter(), None, 0x4079_5e18_30e3_3799, 0xf30e_9524_78f8_1c7f);
 }
 
 #[test]
 fn exp12_recorded_dormand_prince() {
-    check("EXP12 recorded, Dormand-Prince", &exp12_recorded(), Some(1), 0x0eb6_e5f0_c91b_d320);
+    check("EXP12 recorded, Dormand-Prince", &exp12_recorded(), Some(1), 0x0eb6_e5f0_c91b_d320, 0x1a53_8c85_44bd_e18b);
 }
 
 #[test]
 fn exp12_chatter_dormand_prince() {
-    check("EXP12 chatter, Dormand-Prince", &exp12_chatter(), Some(1), 0x2e78_1e75_70fc_f1c6);
+    check("EXP12 chatter, Dormand-Prince", &exp12_chatter(), Some(1), 0x2e78_1e75_70fc_f1c6, 0xa38e_d8fe_8bda_ec93);
 }

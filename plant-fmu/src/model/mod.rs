@@ -7,6 +7,7 @@
 //! * [`friction`]: sliding friction (eqs 13, 16, C_FV switch of 3.6.1), stick state, brake (5.7).
 //! * [`load`]: driving force and end stops.
 //! * [`sensor`]: quantisation of Table 3.1.
+//! * [`supply_draw`]: the air drawn from the supply, from the integrated valve masses.
 //! * [`integrator`]: adaptive embedded Runge-Kutta (Bogacki-Shampine 3(2) by default,
 //!   Dormand-Prince 5(4) on request) with breakpoints and state events.
 //! * `rhs`: the right-hand side assembled from the above, and the discrete state it reads.
@@ -26,6 +27,7 @@ pub mod reference;
 mod rhs;
 pub mod sensor;
 pub mod supply;
+pub mod supply_draw;
 pub mod valve;
 
 pub use integrator::IntegrationError;
@@ -36,6 +38,7 @@ use integrator::{ExactF64, HybridSystem, SolverSettings, SolverState};
 use model_description::variables;
 use rhs::{Discrete, Eval, Model};
 use serde::{Deserialize, Serialize};
+use supply_draw::SupplyDraw;
 use valve::ValvePair;
 
 /// Index of each continuous state.
@@ -65,6 +68,8 @@ struct Core {
     valves: ValvePair,
     friction: FrictionState,
     external_force: f64,
+    /// Air drawn from the supply (read at valve switches only, never by the right-hand side).
+    supply_draw: SupplyDraw,
 }
 
 impl Core {
@@ -155,8 +160,13 @@ impl HybridSystem<N_STATES> for Core {
         next
     }
 
-    fn apply_due(&mut self, t: f64) {
+    fn apply_due(&mut self, t: f64, y: &[f64; N_STATES]) {
+        let before = self.valves.effective();
         self.valves.apply_due(t);
+        let after = self.valves.effective();
+        if after != before {
+            self.supply_draw.on_switch(before, after, [y[M1], y[M2]]);
+        }
     }
 
     fn error_scale(&self) -> [f64; N_STATES] {
@@ -226,6 +236,11 @@ variables! {
             "Chamber 1 pressure as the rig's transducer reads it, quantised to the resolution of Table 3.1";
         pub sensor_p2: f64 => "sensor.p2" .quantity(Pressure),
             "Chamber 2 pressure as the rig's transducer reads it, quantised to the resolution of Table 3.1";
+        /// Negative while a chamber above supply pressure blows back into the supply.
+        pub supply_mdot: f64 => "supply.mdot" .quantity(MassFlowRate),
+            "Mass flow drawn from the supply through the supply paths of both valves (negative while a chamber above supply pressure blows back)";
+        pub supply_m: f64 => "supply.m" .quantity(Mass),
+            "Net air mass drawn from the supply since the start time: the integral of supply.mdot, exact at valve switches";
     }
 }
 
@@ -244,6 +259,7 @@ impl Plant {
             valves: ValvePair::new(),
             friction: FrictionState::default(),
             external_force: 0.0,
+            supply_draw: SupplyDraw::new(),
         };
         let mut state = state;
         core.resolve_at_rest(&mut state);
@@ -285,7 +301,13 @@ impl Plant {
     pub fn command_valves(&mut self, valve1_to_exhaust: bool, valve2_to_exhaust: bool) {
         let p = &self.core.model.params;
         let (first, switch) = (p.first_actuation_delay, p.switching_delay);
+        let before = self.core.valves.effective();
         self.core.valves.command(self.time, [valve1_to_exhaust, valve2_to_exhaust], first, switch);
+        let after = self.core.valves.effective();
+        if after != before {
+            // a zero delay applies the change at once
+            self.core.supply_draw.on_switch(before, after, [self.state[M1], self.state[M2]]);
+        }
     }
 
     /// External force on the load, N, positive toward +x. Non-finite values are ignored
@@ -327,6 +349,7 @@ impl Plant {
         // Integrate in place; on error the discrete state advance() may change (mode,
         // friction latch, consumed valve changes) is restored.
         let backup = (self.core.motion, self.core.friction, self.core.valves.mark(), self.solver.step);
+        let supply_draw = self.core.supply_draw;
         // The solver memory is updated in place (copying it costs more than the rest of
         // the bookkeeping); on error its step proposal is restored and its cache dropped.
         let (mut t, mut y) = (self.time, self.state);
@@ -360,6 +383,7 @@ impl Plant {
             Err(e) => {
                 (self.core.motion, self.core.friction) = (backup.0, backup.1);
                 self.core.valves.rewind(backup.2);
+                self.core.supply_draw = supply_draw;
                 self.solver.step = backup.3;
                 self.solver.last_stage = None;
                 Err(e)
@@ -382,6 +406,7 @@ impl Plant {
             _ => model.evaluate(&discrete, self.time, y),
         };
         let [sx, sv, sp1, sp2] = sensor::readings(y[X], y[V], y[P1], y[P2]);
+        let valves = self.core.valves.effective();
         PlantOutputs {
             x: y[X],
             v: y[V],
@@ -398,6 +423,8 @@ impl Plant {
             sensor_v: sv,
             sensor_p1: sp1,
             sensor_p2: sp2,
+            supply_mdot: supply_draw::supply_mass_flow(valves, e.mdot),
+            supply_m: self.core.supply_draw.total(valves, [y[M1], y[M2]]),
         }
     }
 

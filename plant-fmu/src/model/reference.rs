@@ -64,10 +64,10 @@ pub fn advance_rk4<S: HybridSystem<N>, const N: usize>(
     let mut stats = Stats::default();
     loop {
         let merge = MERGE_TOLERANCE * t.abs().max(1.0);
-        sys.apply_due(*t);
+        sys.apply_due(*t, y);
         let next = sys.next_breakpoint(*t);
         if next <= *t + merge {
-            sys.apply_due(next);
+            sys.apply_due(next, y);
         }
         if sys.guard(*t, y) < 0.0 {
             stats.events += 1;

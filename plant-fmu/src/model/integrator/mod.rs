@@ -74,8 +74,8 @@ pub trait HybridSystem<const N: usize> {
     fn on_event(&mut self, t: f64, y: &mut [f64; N]);
     /// Next scheduled discontinuity strictly after `t`, or infinity.
     fn next_breakpoint(&self, t: f64) -> f64;
-    /// Apply discrete changes scheduled at or before `t`.
-    fn apply_due(&mut self, t: f64);
+    /// Apply discrete changes scheduled at or before `t`; `y` is the state at `t`.
+    fn apply_due(&mut self, t: f64, y: &[f64; N]);
     /// Typical magnitudes for the absolute part of the error control.
     fn error_scale(&self) -> [f64; N];
     /// Keep the state in its physical domain (e.g. pressures >= 0).
@@ -338,11 +338,11 @@ fn settle_discrete<S: HybridSystem<N>, const N: usize>(
     merge: f64,
     stats: &mut Stats,
 ) -> (f64, bool) {
-    sys.apply_due(t);
+    sys.apply_due(t, y);
     let next = sys.next_breakpoint(t);
     let mut stale = false;
     if next <= t + merge {
-        sys.apply_due(next);
+        sys.apply_due(next, y);
         stale = true;
     }
     if sys.guard(t, y) < 0.0 {
@@ -527,7 +527,7 @@ mod tests {
                 f64::INFINITY
             }
         }
-        fn apply_due(&mut self, t: f64) {
+        fn apply_due(&mut self, t: f64, _y: &[f64; 2]) {
             if t >= self.switch_at {
                 self.gravity = 20.0;
             }
