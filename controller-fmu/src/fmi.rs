@@ -26,7 +26,8 @@ impl FmuModel for DualModeController {
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 2.0, step_size: 1e-3 },
             documentation: &[
                 "Sampling: the controller keeps its own clock, anchored at the start time: 200 Hz in mode 1 and 1 kHz otherwise. During fmi2DoStep(t, h) it takes every sample instant t_k with t <= t_k < t + h, using the inputs set before the call (held if several instants fall in one step). The resulting valve command is an output at t + h, so a master that passes it on at the next communication point adds one communication step of delay, as the thesis's interrupt-driven rig did with its sample period.",
-                "Valves: c = +1 puts chamber 1 on supply and chamber 2 on exhaust; c = -1 the reverse; c = 0 (before the first move and while holding) keeps both on supply.",
+                "Valves: c = +1 puts chamber 1 on supply and chamber 2 on exhaust; c = -1 the reverse; c = 0 (before the first move and while holding) keeps both on supply; scheme 4 also uses c = 2, both on exhaust.",
+                "Scheme 4 samples at mode2.rate throughout and plans with its own model of the actuator (the scheme4.model.* parameters) and of the valve delays, taking a command as applied at the end of the communication step it was decided in; use a step no longer than its sample period. It ignores holdOnArrival: it ends every move vented and still by itself.",
             ],
     };
     type Inputs = ControllerInputs;

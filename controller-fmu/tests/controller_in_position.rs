@@ -13,7 +13,7 @@ fn in_position_after_hold_time_and_dropped_at_once() {
     for n in 0..460 {
         let t = n as f64 * 1e-3;
         let inp = match n {
-            150 => u(0.1, 0.1, 0.006),    // velocity band (5 mm/s) violated
+            150 => u(0.1, 0.1, 0.006),    // a velocity reading above 5 mm/s, the piston still
             200 => u(0.1, 0.1011, 0.0),   // position band (1 mm) violated
             350.. => u(0.1005, 0.1, 0.0), // setpoint change by 0.5 mm (> 1 um)
             _ => u(0.1, 0.1, 0.0),
@@ -23,16 +23,14 @@ fn in_position_after_hold_time_and_dropped_at_once() {
         // inside the band from the start: mode 2 straight away, exact equilibrium: c = 0
         assert_eq!(c.outputs().mode, 2);
     }
-    // bands hold from the sample at 0: true from the sample at 0.100 s
+    // the band holds from the sample at 0: true from the sample at 0.100 s
     assert!(!flags[99]);
     assert!(flags[100]);
-    assert!(flags[149]);
-    assert!(!flags[150]);
-    // timer restarts at 151
-    assert!(!flags[199]);
+    // the velocity test is on the position's drift over the window, not on one reading
+    assert!(flags[150] && flags[199]);
     assert!(!flags[200]);
-    assert!(!flags[250]);
     // timer restarts at 201
+    assert!(!flags[250]);
     assert!(!flags[300]);
     assert!(flags[301]);
     assert!(flags[349]);
@@ -42,6 +40,28 @@ fn in_position_after_hold_time_and_dropped_at_once() {
     assert!(!flags[449]);
     assert!(flags[450]);
     assert_eq!(c.latched_target(), Some(0.1005));
+}
+
+#[test]
+fn a_creep_through_the_band_is_not_in_position_a_limit_cycle_is() {
+    // 8 mm/s through the 1 mm band with a quiet velocity reading: never in position
+    let mut c = Controller::new(ControllerParams::default(), 0.0).unwrap();
+    for n in 0..240 {
+        let x = 0.0991 + 8e-3 * n as f64 * 1e-3;
+        c.step(n as f64 * 1e-3, 1e-3, &u(0.1, x, 0.004)).unwrap();
+        assert!(!c.outputs().in_position, "n = {n}");
+    }
+    // a 0.3 mm peak-to-peak cycle at 40 Hz whose velocity reading reaches 38 mm/s:
+    // in position after the hold time
+    let mut c = Controller::new(ControllerParams::default(), 0.0).unwrap();
+    let w = 2.0 * std::f64::consts::PI * 40.0;
+    let mut flags = Vec::new();
+    for n in 0..300 {
+        let t = n as f64 * 1e-3;
+        c.step(t, 1e-3, &u(0.1, 0.1 + 1.5e-4 * (w * t).sin(), 1.5e-4 * w * (w * t).cos())).unwrap();
+        flags.push(c.outputs().in_position);
+    }
+    assert!(!flags[99] && flags[100..].iter().all(|&f| f));
 }
 
 #[test]

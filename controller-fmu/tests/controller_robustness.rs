@@ -121,12 +121,13 @@ fn parameter_validation_names_the_variable() {
 fn enum_integers() {
     assert_eq!(ControllerParams::scheme_from_int(1), Some(Scheme::Position));
     assert_eq!(ControllerParams::scheme_from_int(3), Some(Scheme::PositionVelocityPressure));
+    assert_eq!(ControllerParams::scheme_from_int(4), Some(Scheme::Precision));
     assert_eq!(ControllerParams::scheme_from_int(0), None);
-    assert_eq!(ControllerParams::scheme_from_int(4), None);
+    assert_eq!(ControllerParams::scheme_from_int(5), None);
     assert_eq!(ControllerParams::position_source_from_int(1), Some(PositionSource::IntegratedVelocity));
     assert_eq!(ControllerParams::position_source_from_int(2), None);
-    let e = Scheme::try_from(4).unwrap_err();
-    assert_eq!(e.to_string(), "scheme = 4: allowed values {1, 2, 3}");
+    let e = Scheme::try_from(5).unwrap_err();
+    assert_eq!(e.to_string(), "scheme = 5: allowed values {1, 2, 3, 4}");
     let e = PositionSource::try_from(-1).unwrap_err();
     assert_eq!(e.name, "positionSource");
     assert_eq!(Scheme::PositionVelocity as i32, 2);
@@ -148,7 +149,7 @@ fn defaults_are_exp12() {
 fn legal(o: &ControllerOutputs) -> bool {
     matches!(
         (o.command, o.valve1_to_exhaust, o.valve2_to_exhaust),
-        (1, false, true) | (-1, true, false) | (0, false, false)
+        (1, false, true) | (-1, true, false) | (0, false, false) | (2, true, true)
     )
 }
 
@@ -164,7 +165,7 @@ fn any_value() -> impl Strategy<Value = f64> {
 
 fn params() -> impl Strategy<Value = ControllerParams> {
     (
-        1i32..=3,
+        1i32..=4,
         0.0f64..3.0,
         0.0f64..1.0,
         0.0f64..1e-6,
@@ -185,6 +186,7 @@ fn params() -> impl Strategy<Value = ControllerParams> {
             hold_on_arrival: hold,
             position_source: if integ { PositionSource::IntegratedVelocity } else { PositionSource::Measured },
             target_tolerance: tt,
+            ..ControllerParams::default()
         })
 }
 
@@ -201,6 +203,7 @@ proptest! {
         ),
     ) {
         let hold = p.hold_on_arrival;
+        let precision = p.scheme == Scheme::Precision;
         let fastest = p.mode1_rate.max(p.mode2_rate);
         let mut c = Controller::new(p, start).unwrap();
         prop_assert_eq!(c.outputs(), ControllerOutputs::IDLE);
@@ -221,8 +224,15 @@ proptest! {
             }
             let o = c.outputs();
             prop_assert!(legal(&o), "{:?}", o);
-            prop_assert!((0..=3).contains(&o.mode));
-            if o.mode == 3 { prop_assert!(hold); prop_assert_eq!(o.command, 0); }
+            prop_assert!(o.error.is_finite());
+            if precision {
+                // scheme 4: transport, settling, holding, landing, correcting
+                prop_assert!((0..=5).contains(&o.mode));
+            } else {
+                prop_assert!((0..=3).contains(&o.mode));
+                prop_assert!(o.command != 2);
+                if o.mode == 3 { prop_assert!(hold); prop_assert_eq!(o.command, 0); }
+            }
             if o.mode == 0 { prop_assert_eq!(o, ControllerOutputs::IDLE); }
             if c.samples_processed() > 0 { prop_assert!(o.mode != 0); }
         }

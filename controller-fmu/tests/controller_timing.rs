@@ -48,7 +48,9 @@ fn one_ms_and_quarter_ms_steps_give_identical_sequences() {
         // nontrivial: mode 1, then mode 2 with many relay switchings, then in position
         assert_eq!(o1[0].mode, 1);
         assert!(o1.iter().any(|o| o.mode == 2));
-        assert!(command_changes(&o1) >= 8, "{}", command_changes(&o1));
+        // (with hold_on_arrival the switching stops once in position, after ~0.9 s here)
+        let least = if hold { 4 } else { 8 };
+        assert!(command_changes(&o1) >= least, "{}", command_changes(&o1));
         assert!(o1.last().unwrap().in_position);
         if hold {
             assert_eq!(o1.last().unwrap().mode, 3);

@@ -3,6 +3,12 @@
 //! initialisation and after every communication step, must equal the hash committed here
 //! (computed before the variable-table redesign); the valve commands must also equal the
 //! recorded ones.
+//!
+//! The in-position monitor was redesigned later (it tests the position's drift over the
+//! hold time, not the velocity reading at each sample) and scheme 4's parameters were
+//! appended: every variable that existed before except `inPosition` is checked against
+//! the hash of the same columns computed from the code before those changes, the whole
+//! table against a second committed hash.
 
 #[path = "../benches/common/mod.rs"]
 mod common;
@@ -23,6 +29,17 @@ fn exp12_recorded_inputs() {
         let valves = VALVES.map(|vr| trace.0[k + 1][vr as usize] != 0);
         assert_eq!(valves, s.valves, "valve commands at step {k}");
     }
-    let (hash, expected) = (trace.hash(), 0xca6e_5251_09ea_79fc);
+    // the variables before scheme 4 (value references 0..23), without inPosition
+    let in_position = h.vr("inPosition") as usize;
+    let before = fmu_testing::Trace(
+        trace
+            .0
+            .iter()
+            .map(|row| row[..23].iter().enumerate().filter(|(i, _)| *i != in_position).map(|(_, w)| *w).collect())
+            .collect(),
+    );
+    let (hash, expected) = (before.hash(), 0x4eed_b177_e274_b73c);
+    assert_eq!(hash, expected, "trajectory hash without inPosition {hash:#018x}, committed {expected:#018x}");
+    let (hash, expected) = (trace.hash(), 0x8b25_5f0d_4733_4c20);
     assert_eq!(hash, expected, "trajectory hash {hash:#018x}, committed {expected:#018x}");
 }

@@ -27,6 +27,8 @@ pub fn switching_function(scheme: Scheme, tau_c: f64, k_p: f64, x_d: f64, x: f64
         Scheme::Position => x_d - x,
         Scheme::PositionVelocity => x_d - (x + tau_c * v),
         Scheme::PositionVelocityPressure => x_d - (x + tau_c * v + k_p * (p1 - p2)),
+        // Scheme 4 has no relay; its nearest thesis equivalent is scheme 3's function.
+        Scheme::Precision => x_d - (x + tau_c * v + k_p * (p1 - p2)),
     }
 }
 
@@ -53,6 +55,17 @@ pub fn valves(command: i32) -> (bool, bool) {
         1 => (false, true),
         -1 => (true, false),
         _ => (false, false),
+    }
+}
+
+/// The `command` output for a valve pair: +1 / -1 for the two thrust states, 0 for both
+/// to supply, 2 for both to exhaust (used by scheme 4 only).
+pub fn command_of(valves: (bool, bool)) -> i32 {
+    match valves {
+        (false, true) => 1,
+        (true, false) => -1,
+        (false, false) => 0,
+        (true, true) => 2,
     }
 }
 

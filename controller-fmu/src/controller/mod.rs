@@ -21,9 +21,14 @@
 //!   changes. In position is still monitored (and may drop) while holding.
 //! * c = +1: chamber 1 to supply, chamber 2 to exhaust; c = -1 the reverse; c = 0 both to
 //!   supply, the closed mode of section 3.2 (before the first sample and while holding).
-//! * `inPosition`: `|x_d - x| <= xTolerance` and `|v| <= vTolerance` at every sample
-//!   for `holdTime` (section 4.2 j: 0.1 s for a lock); false at once when a band is left
-//!   or the setpoint changes (the timer restarts at the sample of the change).
+//! * `inPosition`: `|x_d - x| <= xTolerance` at every sample for `holdTime` (section 4.2 j:
+//!   0.1 s for a lock) and the position's drift over that window within `vTolerance`
+//!   ([`monitor`]: half-window means, so a limit cycle of a few tenths of a millimetre is
+//!   in position although its velocity reading is not small); false at once when the band
+//!   is left or the setpoint changes (the timer restarts at the sample of the change).
+//! * **Scheme 4** ([`scheme4`], beyond the thesis): predicted valve plans instead of modes
+//!   1 and 2; it samples at `mode2.rate` throughout, uses all four valve states (both to
+//!   exhaust: `command` 2) and ends each move with the valves still.
 //! * Position source: the `piston.x` input, or (as the rig, section 3.4.3 and 5.2) the
 //!   `piston.x` input latched once at the first sample and then the trapezoidal integral
 //!   of `piston.v`. Trapezoid because it is exact for the constant-acceleration motion
@@ -55,11 +60,14 @@
 
 mod clock;
 pub mod law;
+pub mod monitor;
 mod params;
+pub mod scheme4;
 mod state;
 
 pub use clock::REL_TOL;
 pub use params::{ControllerParams, ParamError, PositionSource, Scheme, MAX_RATE};
+pub use scheme4::Scheme4Params;
 pub use state::{
     Controller, ControllerInputs, ControllerOutputs, InputError, Mode, StepReport, MAX_SAMPLES_PER_STEP, STEP_SIZE,
     TIME,

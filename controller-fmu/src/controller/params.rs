@@ -6,8 +6,12 @@
 //! [`ParamError`] whose `name` is the FMU variable name of the offending parameter, so the
 //! binding can pass it straight to the log.
 
+use model_description::range::FmtValue;
 pub use model_description::range::ParamError;
 use model_description::{integer_enum, variables, VariableGroup};
+
+use super::scheme4::model::ModelParams;
+use super::scheme4::Scheme4Params;
 use serde::{Deserialize, Serialize};
 
 /// Highest accepted sampling rate (Hz). The thesis uses 200 Hz and 1 kHz (section 5.2);
@@ -23,16 +27,19 @@ pub enum Scheme {
     PositionVelocity = 2,
     /// Scheme 3: e = x_d - (x + tau_c v + K_p (p1 - p2)) (figure 4.13, EXP12-24).
     PositionVelocityPressure = 3,
+    /// Scheme 4 (beyond the thesis): predicted valve plans instead of modes 1 and 2;
+    /// settles within 0.1 mm and ends with the valves still ([`super::scheme4`]).
+    Precision = 4,
 }
 
-integer_enum!(Scheme { Position = 1, PositionVelocity = 2, PositionVelocityPressure = 3 });
+integer_enum!(Scheme { Position = 1, PositionVelocity = 2, PositionVelocityPressure = 3, Precision = 4 });
 
 impl TryFrom<i32> for Scheme {
     type Error = ParamError;
     fn try_from(i: i32) -> Result<Self, ParamError> {
         Scheme::from_int(i).ok_or_else(|| ParamError {
             name: ControllerParams::NAMES.scheme,
-            allowed: "values {1, 2, 3}".to_string(),
+            allowed: "values {1, 2, 3, 4}".to_string(),
             value: f64::from(i),
         })
     }
@@ -69,7 +76,7 @@ variables! {
     #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
     pub struct ControllerParams as parameters with names ControllerParamNames {
         pub scheme: Scheme = Scheme::PositionVelocityPressure => "scheme",
-            "Mode-2 feedback scheme: 1 position, 2 position + velocity, 3 position + velocity + differential pressure (sections 4.4, 5.4-5.6)";
+            "Mode-2 feedback scheme: 1 position, 2 position + velocity, 3 position + velocity + differential pressure (sections 4.4, 5.4-5.6); 4 precision positioning with predicted valve plans (beyond the thesis; docs/precision.md)";
         /// s^2/m. 0.15 in eq 4.4 and section 4.4; 0.16 for EXP8-21 and 2.56 for the shortened
         /// mode 1 of EXP22-24 in Table 5.1, whose column header prints the unit as s^-1;
         /// section 4.3.1 gives m^-1 s^2.
@@ -90,9 +97,9 @@ variables! {
         /// m, on |x_d - x|.
         pub x_tolerance: f64 = 1e-3 => "inPosition.xTolerance" .quantity(Position).above(0.0),
             "Position band for inPosition (> 0; default 1 mm, the thesis's +-1 mm target band)";
-        /// m/s, on |v|.
+        /// m/s, on the position's drift over `hold_time` (see [`super::monitor`]).
         pub v_tolerance: f64 = 5e-3 => "inPosition.vTolerance" .quantity(Velocity).above(0.0),
-            "Velocity band for inPosition (> 0; default 5 mm/s)";
+            "Band on the mean velocity over inPosition.holdTime for inPosition (> 0; default 5 mm/s)";
         /// s.
         pub hold_time: f64 = 0.1 => "inPosition.holdTime" .quantity(Time).min(0.0),
             "Time both bands must hold before inPosition (default 0.1 s, the time a lock needs to engage, section 4.2)";
@@ -107,6 +114,67 @@ variables! {
         /// the rounding noise of a double passed through a co-simulation master (~1e-17 m).
         pub target_tolerance: f64 = 1e-6 => "target.tolerance" .quantity(Position).above(0.0),
             "Smallest change of target.x that starts a new move (> 0; default 1 um, far below the 80 um position resolution of Table 3.1)";
+        // ---- scheme 4 (precision positioning): its tuning, the valve delays it plans with
+        // and its model of the actuator (defaults: the actuator of Table 4.2 as the
+        // PneumaticActuator FMU models it). Unused by schemes 1-3.
+        /// m: the move is done when the position estimate is this close.
+        pub s4_tolerance: f64 = 30e-6 => "scheme4.tolerance" .quantity(Position).above(0.0),
+            "Scheme 4: the move is done when the position estimate is this close to the target (> 0)";
+        /// m: hysteresis of the hold.
+        pub s4_release_band: f64 = 90e-6 => "scheme4.releaseBand" .quantity(Position).above(0.0),
+            "Scheme 4: while holding, corrections resume only beyond this error (>= scheme4.tolerance)";
+        /// m.
+        pub s4_new_move_band: f64 = 3e-3 => "scheme4.newMoveBand" .quantity(Position).above(0.0),
+            "Scheme 4: beyond this error at rest a new transport starts instead of a correction (>= scheme4.releaseBand)";
+        /// m: so that the correction moves toward the target instead of back.
+        pub s4_aim: f64 = 0.3e-3 => "scheme4.aim" .quantity(Position).min(0.0),
+            "Scheme 4: the landing aims this far short of the target; a correction completes the move (>= 0)";
+        pub s4_identify_load: bool = true => "scheme4.identifyLoad",
+            "Scheme 4: identify the moving mass and sliding friction during transport and plan with them";
+        /// s (Table 4.2: solenoid dead time).
+        pub s4_first_delay: f64 = 0.030 => "scheme4.valve.firstDelay" .quantity(Time).range(0.0, 10.0),
+            "Scheme 4: valve dead time of a command given in the closed mode, as its plans assume (Table 4.2: 30 ms)";
+        /// s (section 4.3.1).
+        pub s4_switch_delay: f64 = 0.010 => "scheme4.valve.switchDelay" .quantity(Time).range(0.0, 10.0),
+            "Scheme 4: valve dead time of every later command change, as its plans assume (section 4.3.1: 10 ms)";
+        pub s4_mass: f64 = 37.0 => "scheme4.model.m" .quantity(Mass).range(1e-3, 1e5),
+            "Scheme 4 model: moving mass (Table 4.2: 37 kg; refined during transport when scheme4.identifyLoad)";
+        pub s4_area: f64 = 2.9e-3 => "scheme4.model.A" .quantity(Area).range(1e-6, 1.0),
+            "Scheme 4 model: piston area (2.9e-3 m^2)";
+        pub s4_stroke: f64 = 0.3 => "scheme4.model.L" .quantity(Position).range(1e-3, 10.0),
+            "Scheme 4 model: stroke (300 mm)";
+        pub s4_dead_volume1: f64 = 1.5e-5 => "scheme4.model.V_dead1" .quantity(Volume).range(1e-8, 1.0),
+            "Scheme 4 model: dead volume of chamber 1 at x = 0";
+        pub s4_dead_volume2: f64 = 1.5e-5 => "scheme4.model.V_dead2" .quantity(Volume).range(1e-8, 1.0),
+            "Scheme 4 model: dead volume of chamber 2 at x = L";
+        pub s4_supply_area: f64 = 3.1e-6 => "scheme4.model.A_supply" .quantity(Area).above(0.0).max(1e-3),
+            "Scheme 4 model: effective area of each valve's supply path (Table 4.2: 3.1e-6 m^2)";
+        pub s4_exhaust_area: f64 = 4.6e-6 => "scheme4.model.A_exhaust" .quantity(Area).above(0.0).max(1e-3),
+            "Scheme 4 model: effective area of each valve's exhaust path (Table 4.2: 4.6e-6 m^2)";
+        /// Below 1 - the model's linear band (1e-3), with a margin.
+        pub s4_critical_ratio: f64 = 0.3 => "scheme4.model.b" .quantity(Ratio).min(0.0).below(0.998),
+            "Scheme 4 model: critical pressure ratio of the Sanville flow formula";
+        pub s4_polytropic: f64 = 1.27 => "scheme4.model.n" .quantity(Ratio).range(1.0, 1.67),
+            "Scheme 4 model: polytropic exponent of the chambers (Table 4.2: 1.27)";
+        pub s4_temperature: f64 = 293.0 => "scheme4.model.T" .quantity(Temperature).range(1.0, 2000.0),
+            "Scheme 4 model: gas temperature (293 K)";
+        pub s4_exhaust_pressure: f64 = 1.0e5 => "scheme4.model.p_exhaust" .quantity(Pressure).above(0.0).max(1e8),
+            "Scheme 4 model: absolute exhaust pressure (1.0 bar)";
+        /// Pa abs; only when the first sample does not show the closed mode.
+        pub s4_supply_pressure: f64 = 6.5e5 => "scheme4.model.p_supply" .quantity(Pressure).above(0.0).max(1e8),
+            "Scheme 4 model: absolute supply pressure, used only when the first sample does not find both chambers at one pressure (closed mode), which is then taken as the supply (> scheme4.model.p_exhaust)";
+        pub s4_supply_rate: f64 = 0.17e5 => "scheme4.model.k_supply" .quantity(PressureRate).range(0.0, 1e8),
+            "Scheme 4 model: fall rate of the supply pressure (Table 4.2: 0.17 bar/s)";
+        pub s4_coulomb: f64 = 22.0 => "scheme4.model.F_C" .quantity(Force).range(0.0, 1e5),
+            "Scheme 4 model: Coulomb friction (22 N; refined during transport when scheme4.identifyLoad)";
+        pub s4_viscous_first: f64 = 75.0 => "scheme4.model.C_FV" .quantity(ViscousDamping).range(0.0, 1e6),
+            "Scheme 4 model: velocity friction before the first reversal (75 N s/m)";
+        pub s4_viscous: f64 = 375.0 => "scheme4.model.C_FV_reversed" .quantity(ViscousDamping).range(0.0, 1e6),
+            "Scheme 4 model: velocity friction after the first reversal (375 N s/m)";
+        pub s4_pressure_friction: f64 = 30e-5 => "scheme4.model.C_FP" .quantity(Area).range(0.0, 1.0),
+            "Scheme 4 model: pressure-difference friction coefficient (30e-5 m^2)";
+        pub s4_static_friction: f64 = 22.0 => "scheme4.model.F_static" .quantity(Force).range(0.0, 1e5),
+            "Scheme 4 model: static (break-away) friction (22 N)";
     }
 }
 
@@ -123,11 +191,62 @@ impl ControllerParams {
 
     /// Refuses every value outside its declared range: negative gains, non-positive or
     /// non-finite rates (or rates above [`MAX_RATE`]), non-positive tolerances, a negative
-    /// hold time and anything non-finite. No rule spans several parameters. The enums are
-    /// valid by construction; an out-of-range integer is refused by `Scheme::try_from` /
-    /// `PositionSource::try_from`.
+    /// hold time and anything non-finite. Three rules span several parameters, all of
+    /// scheme 4: its bands nest (tolerance <= release band <= new-move band) and its model's
+    /// supply is above its exhaust. The enums are valid by construction; an out-of-range
+    /// integer is refused by `Scheme::try_from` / `PositionSource::try_from`.
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.check_ranges()
+        self.check_ranges()?;
+        let names = &ControllerParams::NAMES;
+        let at_least = |name: &'static str, value: f64, lo: f64, what: &str| {
+            if value >= lo {
+                Ok(())
+            } else {
+                Err(ParamError { name, allowed: format!("range [{}, inf) ({what})", FmtValue(lo)), value })
+            }
+        };
+        at_least(names.s4_release_band, self.s4_release_band, self.s4_tolerance, "at least scheme4.tolerance")?;
+        at_least(names.s4_new_move_band, self.s4_new_move_band, self.s4_release_band, "at least scheme4.releaseBand")?;
+        if self.s4_supply_pressure <= self.s4_exhaust_pressure {
+            return Err(ParamError {
+                name: names.s4_supply_pressure,
+                allowed: format!("range ({}, 1e8] (above scheme4.model.p_exhaust)", FmtValue(self.s4_exhaust_pressure)),
+                value: self.s4_supply_pressure,
+            });
+        }
+        Ok(())
+    }
+
+    /// Scheme 4's parameters as its planner uses them.
+    pub fn scheme4(&self) -> Scheme4Params {
+        Scheme4Params {
+            model: ModelParams {
+                mass: self.s4_mass,
+                area: self.s4_area,
+                stroke: self.s4_stroke,
+                dead_volume: [self.s4_dead_volume1, self.s4_dead_volume2],
+                supply_area: self.s4_supply_area,
+                exhaust_area: self.s4_exhaust_area,
+                critical_ratio: self.s4_critical_ratio,
+                polytropic: self.s4_polytropic,
+                temperature: self.s4_temperature,
+                exhaust_pressure: self.s4_exhaust_pressure,
+                supply_pressure: self.s4_supply_pressure,
+                supply_rate: self.s4_supply_rate,
+                coulomb: self.s4_coulomb,
+                viscous_first: self.s4_viscous_first,
+                viscous: self.s4_viscous,
+                pressure_friction: self.s4_pressure_friction,
+                static_friction: self.s4_static_friction,
+            },
+            first_delay: self.s4_first_delay,
+            switch_delay: self.s4_switch_delay,
+            tolerance: self.s4_tolerance,
+            release_band: self.s4_release_band,
+            new_move_band: self.s4_new_move_band,
+            aim: self.s4_aim,
+            identify_load: self.s4_identify_load,
+        }
     }
 
     pub(crate) fn mode1_period(&self) -> f64 {

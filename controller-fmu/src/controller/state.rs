@@ -6,9 +6,11 @@ use serde::{Deserialize, Serialize};
 
 use super::clock::SampleClock;
 use super::law;
+use super::monitor::{Bands, InPositionMonitor};
+use super::scheme4::{self, Scheme4};
 use model_description::range::FmtValue;
 
-use super::params::{ControllerParams, ParamError, PositionSource};
+use super::params::{ControllerParams, ParamError, PositionSource, Scheme};
 use model_description::{variables, VariableGroup};
 
 /// [`InputError::name`] of the communication point argument.
@@ -31,8 +33,13 @@ pub enum Mode {
     /// Mode 2: relay on the switching function of the chosen scheme (section 4.3.2).
     Feedback = 2,
     /// Mode 3 (only with `hold_on_arrival`): in position, both valves at supply until the
-    /// setpoint changes (the lock of section 4.2 j).
+    /// setpoint changes (the lock of section 4.2 j). Scheme 4: within its tolerance,
+    /// both chambers vented.
     Holding = 3,
+    /// Scheme 4: brake and counter-thrust of the landing.
+    Landing = 4,
+    /// Scheme 4: a correction pulse pair.
+    Correcting = 5,
 }
 
 variables! {
@@ -60,15 +67,18 @@ variables! {
             "Valve 1 command: true connects chamber 1 to exhaust, false to supply (section 3.2)";
         pub valve2_to_exhaust: bool => "valve2.toExhaust",
             "Valve 2 command: true connects chamber 2 to exhaust, false to supply (section 3.2)";
+        /// 2 (both to exhaust) only with scheme 4.
         pub command: i32 => "command",
-            "Relay command c: +1 chamber 1 to supply and 2 to exhaust, -1 the reverse, 0 both to supply (closed mode)";
+            "Relay command c: +1 chamber 1 to supply and 2 to exhaust, -1 the reverse, 0 both to supply (closed mode), 2 both to exhaust (scheme 4 only)";
         /// See [`Mode`].
-        pub mode: i32 => "mode", "Controller mode: 0 idle, 1 time-optimal (mode 1), 2 feedback (mode 2), 3 holding";
+        pub mode: i32 => "mode",
+            "Controller mode: 0 idle, 1 time-optimal (mode 1; scheme 4: transport), 2 feedback (mode 2; scheme 4: settling), 3 holding, 4 landing and 5 correcting (scheme 4)";
         /// Idle: 0.
         pub error: f64 => "error" .discrete().quantity(Position),
-            "Switching function e of the active law: x_d - x in mode 1; e of scheme 1, 2 or 3 in mode 2 (section 4.4)";
+            "Switching function e of the active law: x_d - x in mode 1; e of scheme 1, 2 or 3 in mode 2 (section 4.4); scheme 4: x_d - x of its position estimate";
+        /// See [`super::monitor`].
         pub in_position: bool => "inPosition",
-            "True once |x_d - x| and |v| have stayed within their tolerances for inPosition.holdTime (section 4.2)";
+            "True once |x_d - x| has stayed within inPosition.xTolerance for inPosition.holdTime and the mean velocity over that time is within inPosition.vTolerance (section 4.2): a move-done signal";
     }
 }
 
@@ -141,8 +151,10 @@ pub struct Controller {
     /// Velocity and instant of the last sample (trapezoidal integration).
     v_prev: f64,
     t_prev: f64,
-    /// First sample of the current unbroken run inside both in-position bands.
-    in_position_since: Option<f64>,
+    /// The in-position monitor.
+    monitor: InPositionMonitor,
+    /// Scheme 4's planner state (`Some` only for scheme 4).
+    scheme4: Option<Box<Scheme4>>,
     outputs: ControllerOutputs,
     samples_processed: u64,
 }
@@ -157,6 +169,7 @@ impl Controller {
             return Err(ParamError { name: "startTime", allowed: "range (-inf, inf)".to_string(), value: start_time });
         }
         let period = params.mode2_period();
+        let scheme4 = (params.scheme == Scheme::Precision).then(|| Box::new(Scheme4::new(params.scheme4())));
         Ok(Controller {
             params,
             clock: SampleClock::new(start_time, period),
@@ -167,7 +180,8 @@ impl Controller {
             x_est: 0.0,
             v_prev: 0.0,
             t_prev: start_time,
-            in_position_since: None,
+            monitor: InPositionMonitor::default(),
+            scheme4,
             outputs: ControllerOutputs::IDLE,
             samples_processed: 0,
         })
@@ -257,6 +271,10 @@ impl Controller {
                 break; // no float progress; cannot happen within the limits checked above
             }
         }
+        if let Some(s4) = self.scheme4.as_deref_mut() {
+            // the valves see the command from the end of this call on
+            s4.commit(end);
+        }
         Ok(StepReport { samples })
     }
 
@@ -289,7 +307,36 @@ impl Controller {
         self.started = true;
         if new_move {
             self.target = u.target_x;
-            self.in_position_since = None;
+            self.monitor.restart();
+        }
+        if let Some(s4) = self.scheme4.as_deref_mut() {
+            let period = p.mode2_period();
+            let d = s4.sample(tk, period, self.target, x, u.v, u.p1, u.p2, new_move);
+            self.mode = match d.phase {
+                scheme4::Phase::Transport => Mode::TimeOptimal,
+                scheme4::Phase::Settling => Mode::Feedback,
+                scheme4::Phase::Holding => Mode::Holding,
+                scheme4::Phase::Landing => Mode::Landing,
+                scheme4::Phase::Correcting => Mode::Correcting,
+            };
+            let bands = Bands { x_tolerance: p.x_tolerance, v_tolerance: p.v_tolerance, hold_time: p.hold_time };
+            let in_position = self.monitor.update(tk, x, self.target - x, u.v, &bands, tol);
+            if new_move || self.mode != prev_mode {
+                self.clock.reanchor(tk, period);
+            } else {
+                self.clock.advance();
+            }
+            self.outputs = ControllerOutputs {
+                valve1_to_exhaust: d.valves.0,
+                valve2_to_exhaust: d.valves.1,
+                command: law::command_of(d.valves),
+                mode: self.mode as i32,
+                error: d.error,
+                in_position,
+            };
+            return;
+        }
+        if new_move {
             let d = self.target - x;
             if d.abs() <= p.x_tolerance {
                 // Already inside the position band: no time-optimal phase, straight to
@@ -320,15 +367,9 @@ impl Controller {
             error = e;
         }
 
-        // In-position monitor (section 4.2 j): both bands, continuously, for hold_time.
-        let inside = remaining.abs() <= p.x_tolerance && u.v.abs() <= p.v_tolerance;
-        let in_position = if inside {
-            let since = *self.in_position_since.get_or_insert(tk);
-            tk - since >= p.hold_time - tol
-        } else {
-            self.in_position_since = None;
-            false
-        };
+        // In-position monitor (section 4.2 j, see [`InPositionMonitor`]).
+        let bands = Bands { x_tolerance: p.x_tolerance, v_tolerance: p.v_tolerance, hold_time: p.hold_time };
+        let in_position = self.monitor.update(tk, x, remaining, u.v, &bands, tol);
 
         if p.hold_on_arrival && in_position && self.mode != Mode::Holding {
             self.mode = Mode::Holding;

@@ -1,0 +1,156 @@
+//! Identification of the moving mass and the sliding friction during the transport phase
+//! of a move, so that the braking and correction plans of scheme 4 use the load actually
+//! driven rather than the nominal one.
+//!
+//! While the piston slides in the direction of the move, eq 12/16 give
+//! `m a = A dp - C_FP |dp| - F - C v`, i.e. with regressors `phi = (A dp - C_FP |dp|, -1, -v)`
+//! the acceleration is `a = phi . theta` with `theta = (1/m, F/m, C/m)`. The acceleration
+//! is the central difference of the velocity reading over [`WINDOW`] samples (the reading
+//! is quantised to 0.5 mm/s, Table 3.1, so one sample would be far too noisy), paired with
+//! the mean pressure difference and velocity over the same window. Least squares over all
+//! the pairs of the move (3x3 normal equations, no allocation).
+
+use serde::{Deserialize, Serialize};
+
+/// Samples spanned by one acceleration estimate.
+pub const WINDOW: usize = 10;
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LoadIdentifier {
+    /// Recent (velocity, driving term, velocity) history: ring of WINDOW + 1 samples.
+    v: [f64; WINDOW + 1],
+    drive: [f64; WINDOW + 1],
+    head: usize,
+    filled: usize,
+    /// Normal equations.
+    ata: [[f64; 3]; 3],
+    atb: [f64; 3],
+    pairs: u32,
+}
+
+impl Default for LoadIdentifier {
+    fn default() -> Self {
+        LoadIdentifier {
+            v: [0.0; WINDOW + 1],
+            drive: [0.0; WINDOW + 1],
+            head: 0,
+            filled: 0,
+            ata: [[0.0; 3]; 3],
+            atb: [0.0; 3],
+            pairs: 0,
+        }
+    }
+}
+
+/// An estimate of the load.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoadEstimate {
+    pub mass: f64,
+    /// Velocity-independent sliding friction (Coulomb part), N.
+    pub coulomb: f64,
+    /// Velocity friction, N s/m.
+    pub viscous: f64,
+}
+
+impl LoadIdentifier {
+    /// Forget everything (a new move).
+    pub fn reset(&mut self) {
+        *self = LoadIdentifier::default();
+    }
+
+    /// Forget the velocity history only (a sample that must not be paired with the next).
+    pub fn break_sequence(&mut self) {
+        self.filled = 0;
+    }
+
+    /// One sample of a sliding piston: velocity reading `v` (m/s, in the direction of the
+    /// move made positive by `dir`), driving term `A dp - C_FP |dp|` in the direction of
+    /// the move (N), sample period `h`.
+    pub fn add(&mut self, v: f64, drive: f64, h: f64) {
+        self.head = (self.head + 1) % (WINDOW + 1);
+        self.v[self.head] = v;
+        self.drive[self.head] = drive;
+        self.filled = (self.filled + 1).min(WINDOW + 1);
+        if self.filled <= WINDOW {
+            return;
+        }
+        let oldest = (self.head + 1) % (WINDOW + 1);
+        let a = (self.v[self.head] - self.v[oldest]) / (WINDOW as f64 * h);
+        let (mut d, mut vm) = (0.0, 0.0);
+        for i in 0..=WINDOW {
+            // trapezoid over the window: half weight at both ends
+            let w = if i == self.head || i == oldest { 0.5 } else { 1.0 };
+            d += w * self.drive[i];
+            vm += w * self.v[i];
+        }
+        d /= WINDOW as f64;
+        vm /= WINDOW as f64;
+        let phi = [d, -1.0, -vm];
+        for i in 0..3 {
+            for j in 0..3 {
+                self.ata[i][j] += phi[i] * phi[j];
+            }
+            self.atb[i] += phi[i] * a;
+        }
+        self.pairs += 1;
+    }
+
+    /// The least-squares estimate once at least `min_pairs` pairs are in and the
+    /// equations are well conditioned; `None` otherwise.
+    pub fn estimate(&self, min_pairs: u32) -> Option<LoadEstimate> {
+        if self.pairs < min_pairs {
+            return None;
+        }
+        let theta = solve3(&self.ata, &self.atb)?;
+        // NaN-safe: a non-positive or NaN 1/m is no estimate
+        if theta[0].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !theta.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let mass = 1.0 / theta[0];
+        Some(LoadEstimate { mass, coulomb: theta[1] * mass, viscous: theta[2] * mass })
+    }
+}
+
+/// Solves the 3x3 system by Cramer's rule; `None` if it is (nearly) singular.
+fn solve3(a: &[[f64; 3]; 3], b: &[f64; 3]) -> Option<[f64; 3]> {
+    let det = |m: &[[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(a);
+    let scale = a[0][0].abs() * a[1][1].abs() * a[2][2].abs();
+    if d.abs().partial_cmp(&(1e-12 * scale)) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    let mut x = [0.0; 3];
+    for (k, xk) in x.iter_mut().enumerate() {
+        let mut m = *a;
+        for i in 0..3 {
+            m[i][k] = b[i];
+        }
+        *xk = det(&m) / d;
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recovers_mass_and_friction_of_a_simulated_load() {
+        // m a = drive - F - C v with a varying drive
+        let (m, f, c, h) = (37.0, 122.0, 75.0, 1e-3);
+        let mut id = LoadIdentifier::default();
+        let mut v: f64 = 0.0;
+        for k in 0..400 {
+            let t = k as f64 * h;
+            let drive = 900.0 + 500.0 * (20.0 * t).sin();
+            id.add((v / 0.5e-3).round() * 0.5e-3, drive, h);
+            v += h * (drive - f - c * v) / m;
+        }
+        let e = id.estimate(50).unwrap();
+        assert!((e.mass - m).abs() < 0.05 * m, "{e:?}");
+        assert!((e.coulomb - f).abs() < 15.0, "{e:?}");
+    }
+}

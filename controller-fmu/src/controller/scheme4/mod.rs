@@ -1,0 +1,766 @@
+//! Scheme 4: precision positioning with predicted valve plans (beyond the thesis).
+//!
+//! The thesis controller (schemes 1-3) keeps switching in mode 2 for ever; scheme 4 plans
+//! each phase of a move with its own model of the actuator ([`model`]), its own account of
+//! the solenoid delays ([`valves`]) and the load it identifies on the way ([`ident`]), and
+//! ends the move with the valves still.
+//!
+//! 1. **Transport** (mode 1): full thrust toward the target, sampled at `mode2.rate`. At
+//!    every sample near the end it predicts a landing manoeuvre started now: brake (both
+//!    valves to exhaust, or reverse thrust), then counter-thrust until the pressure
+//!    difference is back at zero, then both chambers to exhaust. The first sample at which
+//!    such a landing no longer stops short of the target by more than `scheme4.aim`
+//!    starts the brake (the braking law comes from the model's own deceleration, not from
+//!    a parabola).
+//! 2. **Landing** (mode 4): during the brake it starts the counter-thrust at the latest
+//!    sample whose prediction still ends in a clean stop, and during the counter-thrust it
+//!    vents at the sample where the predicted pressure difference crosses zero.
+//! 3. **Correction** (mode 5): at rest outside `scheme4.tolerance`, a pulse pair (thrust
+//!    toward the target for d1 samples, counter-thrust for d2) chosen from a grid by the
+//!    landing it predicts: a pulse sized from the remaining error.
+//! 4. **Settling and holding** (modes 2 and 3): both chambers to exhaust. A 3/2 valve pair
+//!    has no sealed state; vented, the smaller chamber empties faster and the pressure
+//!    difference would push the piston off target long before both reach the exhaust
+//!    pressure (the air spring of the issue, tau_s ~ 0.35 s). The vent balancer predicts
+//!    the pressure difference at the effect time of a command and gives the faster-draining
+//!    chamber short supply pulses, keeping it inside the band static friction holds, until
+//!    both chambers are at exhaust pressure and nothing is left to balance: then the valves
+//!    stay still. A piston pushed outside `scheme4.releaseBand` gets corrections again
+//!    (hysteresis), outside `scheme4.newMoveBand` a new transport.
+
+pub mod ident;
+pub mod model;
+pub mod plan;
+pub mod valves;
+
+use serde::{Deserialize, Serialize};
+
+use self::ident::LoadIdentifier;
+use self::model::{thrust, ActuatorModel, ModelParams, ModelState, Valves, VENT};
+use self::plan::{Landing, Plan, Predictor};
+use self::valves::ValveTimeline;
+
+/// Resolution of the position reading the sub-count estimate works within, m (Table 3.1).
+pub const POSITION_RESOLUTION: f64 = 80e-6;
+
+/// Corrections per move before scheme 4 settles for the error it has: a friction it
+/// cannot predict well enough (stick-slip of a heavy brake) would otherwise keep the
+/// valves busy for ever.
+pub const MAX_CORRECTIONS: u32 = 12;
+
+/// Corrections in a row that did not reduce the error, after which scheme 4 holds.
+pub const MAX_FUTILE: u32 = 3;
+
+/// Tuning of scheme 4 (SI), built from the `scheme4.*` rows of
+/// [`ControllerParams`](crate::controller::ControllerParams) (`ControllerParams::scheme4`).
+/// The defaults are used unchanged for every case of `docs/precision.md`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scheme4Params {
+    /// The controller's model of the actuator.
+    pub model: ModelParams,
+    /// Valve dead times the plans account for, s (Table 4.2, section 4.3.1).
+    pub first_delay: f64,
+    pub switch_delay: f64,
+    /// The move is done when the position estimate is this close to the target, m.
+    pub tolerance: f64,
+    /// While holding, corrections resume only beyond this error, m.
+    pub release_band: f64,
+    /// Beyond this error at rest a new transport starts instead of a correction, m.
+    pub new_move_band: f64,
+    /// The landing aims this far short of the target, m (the correction then moves toward
+    /// the target instead of back).
+    pub aim: f64,
+    /// Identify mass and friction during transport and use them in the plans.
+    pub identify_load: bool,
+}
+
+impl Default for Scheme4Params {
+    /// The defaults of the `scheme4.*` parameters (declared in
+    /// [`ControllerParams`](crate::controller::ControllerParams)).
+    fn default() -> Self {
+        crate::controller::ControllerParams::default().scheme4()
+    }
+}
+
+/// Phase of a scheme-4 move, reported as the controller's `mode` output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Phase {
+    /// Full thrust toward the target (mode 1).
+    Transport = 1,
+    /// Vented, balancing, not yet within the tolerance (mode 2).
+    Settling = 2,
+    /// Within the tolerance, vented; valves still once balanced (mode 3).
+    Holding = 3,
+    /// Brake and counter-thrust of the landing (mode 4).
+    Landing = 4,
+    /// A correction pulse pair in progress (mode 5).
+    Correcting = 5,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+enum Stage {
+    Brake,
+    Counter,
+}
+
+/// What one sample decided.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision {
+    pub valves: Valves,
+    pub phase: Phase,
+    /// Position error of the estimate, x_d - x, m.
+    pub error: f64,
+}
+
+/// Scheme-4 state (all plain data: cloned or serialized with the controller).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Scheme4 {
+    params: Scheme4Params,
+    model: ActuatorModel,
+    valves: ValveTimeline,
+    phase: Phase,
+    stage: Stage,
+    /// Direction of the current move (+1 / -1).
+    dir: f64,
+    brake_state: Valves,
+    /// Commands still to send (a correction or a balancing pulse).
+    plan: Plan,
+    plan_is_balance: bool,
+    commanded: Valves,
+    started: bool,
+    /// Position estimate inside the quantisation interval of the reading.
+    x_est: f64,
+    v_prev: f64,
+    t_prev: f64,
+    reversed: bool,
+    last_vsign: f64,
+    supply0: f64,
+    t_supply0: f64,
+    rest_samples: u32,
+    /// No correction before this time (its effect must be seen first).
+    correction_lock: f64,
+    /// Balancing: flows counted from this time; accrued asymmetry (Pa).
+    balance_from: f64,
+    debt: f64,
+    balance_pulse_until: f64,
+    ident: LoadIdentifier,
+    /// During the brake a clean landing was predicted at least once.
+    clean_window_seen: bool,
+    /// The piston has been at rest since the last vent began.
+    landed: bool,
+    /// Consecutive correction searches without a clean landing.
+    failed_plans: u32,
+    /// The last readings were implausible (the next plausible sample starts a new move).
+    implausible: bool,
+    /// The last correction: (estimate before it, predicted landing).
+    correction: Option<(f64, f64)>,
+    /// Corrections in this move, and how many in a row did not reduce the error.
+    corrections: u32,
+    futile: u32,
+    /// Where the clean landing windows were at the last sample (search hints).
+    brake_hints: [Option<usize>; 2],
+    counter_hint: Option<usize>,
+}
+
+impl Scheme4 {
+    pub fn new(params: Scheme4Params) -> Self {
+        Scheme4 {
+            model: ActuatorModel::new(params.model),
+            valves: ValveTimeline::new(params.first_delay, params.switch_delay),
+            phase: Phase::Transport,
+            stage: Stage::Brake,
+            dir: 1.0,
+            brake_state: VENT,
+            plan: Plan::new(),
+            plan_is_balance: false,
+            commanded: (false, false),
+            started: false,
+            x_est: 0.0,
+            v_prev: 0.0,
+            t_prev: 0.0,
+            reversed: false,
+            last_vsign: 0.0,
+            supply0: params.model.supply_pressure,
+            t_supply0: 0.0,
+            rest_samples: 0,
+            correction_lock: f64::NEG_INFINITY,
+            balance_from: f64::INFINITY,
+            debt: 0.0,
+            balance_pulse_until: f64::NEG_INFINITY,
+            ident: LoadIdentifier::default(),
+            clean_window_seen: false,
+            landed: false,
+            failed_plans: 0,
+            implausible: false,
+            brake_hints: [None, None],
+            counter_hint: None,
+            correction: None,
+            corrections: 0,
+            futile: 0,
+            params,
+        }
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The controller's position estimate (sub-count), m.
+    pub fn position(&self) -> f64 {
+        self.x_est
+    }
+
+    fn supply_at(&self, t: f64) -> f64 {
+        (self.supply0 - self.params.model.supply_rate * (t - self.t_supply0)).max(self.params.model.exhaust_pressure)
+    }
+
+    fn predictor(&self, t: f64, period: f64) -> Predictor<'_> {
+        Predictor {
+            model: &self.model,
+            valves: &self.valves,
+            period,
+            supply: self.supply_at(t),
+            settle_window: 0.03,
+            max_coast: 0.04,
+        }
+    }
+
+    fn state(&self, v: f64, p1: f64, p2: f64) -> ModelState {
+        let mut s =
+            ModelState { x: self.x_est, v, p1, p2, stuck: false, reversed: self.reversed, last_dir: self.last_vsign };
+        s.stuck = v == 0.0 && self.model.holds(&s);
+        s
+    }
+
+    /// Start a move toward `target` from the present estimate.
+    fn start_move(&mut self, target: f64) {
+        self.dir = if target >= self.x_est { 1.0 } else { -1.0 };
+        self.phase = Phase::Transport;
+        self.plan = Plan::new();
+        self.balance_from = f64::INFINITY;
+        self.ident.reset();
+        self.brake_hints = [None, None];
+        self.corrections = 0;
+        self.futile = 0;
+        self.correction = None;
+    }
+
+    /// One sample at `t` (period `period`) with the readings `x, v, p1, p2` and the target.
+    /// `new_move`: the target changed (or this is the first sample).
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample(
+        &mut self,
+        t: f64,
+        period: f64,
+        target: f64,
+        x: f64,
+        v: f64,
+        p1: f64,
+        p2: f64,
+        new_move: bool,
+    ) -> Decision {
+        self.track(t, x, v, p1, p2);
+        if !self.plausible(x, v, p1, p2) {
+            // Readings no actuator of this model can produce: no prediction is meaningful.
+            // Vent (no force on the piston) and start afresh once they make sense again.
+            self.implausible = true;
+            self.phase = Phase::Settling;
+            self.plan = Plan::new();
+            self.balance_from = f64::INFINITY;
+            self.commanded = VENT;
+            return Decision { valves: VENT, phase: self.phase, error: target - self.x_est };
+        }
+        let new_move = new_move || std::mem::take(&mut self.implausible);
+        if new_move {
+            // A target within the new-move band is reached by corrections, not a transport.
+            let near = (target - self.x_est).abs() <= self.params.new_move_band;
+            self.start_move(target);
+            if near {
+                self.enter_settling(t, period);
+            }
+        }
+        self.valves.fold(t);
+        let s0 = self.state(v, p1, p2);
+        let mut want = self.commanded;
+        match self.phase {
+            Phase::Transport => {
+                want = thrust(self.dir);
+                self.identify(v, p1, p2, period);
+                if let Some(b) = self.brake_now(t, period, target, s0) {
+                    self.phase = Phase::Landing;
+                    self.stage = Stage::Brake;
+                    self.clean_window_seen = false;
+                    // the brake search's window is the counter search's, shifted by the brake
+                    self.counter_hint = None;
+                    self.brake_state = b;
+                    want = b;
+                }
+            }
+            Phase::Landing => match self.stage {
+                Stage::Brake => {
+                    want = self.brake_state;
+                    if self.counter_now(t, period, s0) {
+                        self.stage = Stage::Counter;
+                        want = thrust(self.dir);
+                    }
+                }
+                Stage::Counter => {
+                    want = thrust(self.dir);
+                    if self.neutral_now(t, period, s0) {
+                        want = VENT;
+                        self.enter_settling(t, period);
+                    }
+                }
+            },
+            Phase::Settling | Phase::Holding | Phase::Correcting => {}
+        }
+        if matches!(self.phase, Phase::Settling | Phase::Holding | Phase::Correcting) {
+            want = self.settle(t, period, target, s0);
+        }
+        self.commanded = want;
+        Decision { valves: want, phase: self.phase, error: target - self.x_est }
+    }
+
+    /// The valves receive the last decided state at `t` (the end of the communication
+    /// step: where a master passes the output on). Only what reaches the valves enters the
+    /// account of commands in flight.
+    pub fn commit(&mut self, t: f64) {
+        if self.valves.commanded() != self.commanded {
+            self.valves.command(t, self.commanded);
+        }
+    }
+
+    /// Readings within what the model can describe: pressures from 0 to four times the
+    /// supply, speeds up to 10 m/s, positions within a stroke of the cylinder.
+    fn plausible(&self, x: f64, v: f64, p1: f64, p2: f64) -> bool {
+        let p_max = 4.0 * self.params.model.supply_pressure;
+        let l = self.params.model.stroke;
+        (0.0..=p_max).contains(&p1) && (0.0..=p_max).contains(&p2) && v.abs() <= 10.0 && x >= -l && x <= 2.0 * l
+    }
+
+    /// Position estimate, velocity sign history, supply estimate, rest detection.
+    fn track(&mut self, t: f64, x: f64, v: f64, p1: f64, p2: f64) {
+        let q = POSITION_RESOLUTION;
+        if !self.started {
+            self.started = true;
+            self.x_est = x;
+            // Closed mode at the start: both chambers read the supply pressure.
+            let p = p1.max(p2);
+            let m = &self.params.model;
+            if (p1 - p2).abs() < 0.1e5 && v == 0.0 && p > m.exhaust_pressure && p < 4.0 * m.supply_pressure {
+                self.supply0 = p1.max(p2);
+            }
+            self.t_supply0 = t;
+        } else {
+            self.x_est += 0.5 * (self.v_prev + v) * (t - self.t_prev);
+        }
+        // The true position lies within half a count of the reading.
+        self.x_est = self.x_est.clamp(x - 0.5 * q, x + 0.5 * q);
+        self.v_prev = v;
+        self.t_prev = t;
+        if v != 0.0 {
+            let sg = v.signum();
+            if self.last_vsign != 0.0 && sg != self.last_vsign {
+                self.reversed = true;
+            }
+            self.last_vsign = sg;
+            self.rest_samples = 0;
+        } else {
+            self.rest_samples = self.rest_samples.saturating_add(1);
+        }
+    }
+
+    fn identify(&mut self, v: f64, p1: f64, p2: f64, period: f64) {
+        if !self.params.identify_load {
+            return;
+        }
+        let dp = p1 - p2;
+        let m = &self.params.model;
+        let drive = self.dir * (m.area * dp) - m.pressure_friction * dp.abs();
+        if v * self.dir > 0.02 {
+            self.ident.add(v * self.dir, drive, period);
+            if let Some(e) = self.ident.estimate(60) {
+                let nominal = &self.params.model;
+                if e.mass > 0.3 * nominal.mass && e.mass < 3.0 * nominal.mass && e.coulomb >= 0.0 && e.coulomb < 1e4 {
+                    let mut p = *nominal;
+                    p.mass = e.mass;
+                    p.static_friction = nominal.static_friction - nominal.coulomb + e.coulomb;
+                    p.coulomb = e.coulomb;
+                    self.model = ActuatorModel::new(p);
+                }
+            }
+        } else {
+            self.ident.break_sequence();
+        }
+    }
+
+    /// Transport: brake now? Returns the brake state (vent or reverse thrust) if so.
+    fn brake_now(&mut self, t: f64, period: f64, target: f64, s0: ModelState) -> Option<Valves> {
+        let dir = self.dir;
+        let rem = (target - self.x_est) * dir;
+        let v = s0.v;
+        // Far from the target no landing can be close: skip the predictions (a bound well
+        // above any stopping distance of this actuator: eq 4.4's 0.15 s^2/m, its delay).
+        if rem > 0.4 * v * v + 0.04 * v.abs() + 3e-3 {
+            return None;
+        }
+        let pred = self.predictor(t, period);
+        let mut hints = self.brake_hints;
+        let mut chosen = None;
+        for (i, b) in [VENT, thrust(-dir)].into_iter().enumerate() {
+            let make = |k: usize| Plan::new().with(t, b).with(t + k as f64 * period, thrust(dir));
+            let found = latest_clean_landing(&pred, t, s0, make, (2, 120), dir, hints[i]);
+            hints[i] = found.map(|(k, _)| k);
+            if let Some((_, l)) = found {
+                if (target - l.x) * dir <= self.params.aim {
+                    chosen = Some(b);
+                    break;
+                }
+            }
+        }
+        self.brake_hints = hints;
+        if chosen.is_some() {
+            return chosen;
+        }
+        // Passed the target without a plan: brake hard.
+        (rem < 0.5e-3).then_some(thrust(-dir))
+    }
+
+    /// Landing, brake stage: counter-thrust now if now is the latest sample whose landing
+    /// is clean, or if the clean window has passed.
+    fn counter_now(&mut self, t: f64, period: f64, s0: ModelState) -> bool {
+        let dir = self.dir;
+        // one sample later, the window end is one sample nearer
+        let hint = self.counter_hint.map(|k| k.saturating_sub(1));
+        let latest = {
+            let pred = self.predictor(t, period);
+            let make = |k: usize| Plan::new().with(t + k as f64 * period, thrust(dir));
+            latest_clean_landing(&pred, t, s0, make, (0, 80), dir, hint)
+        };
+        self.counter_hint = latest.map(|(k, _)| k);
+        match latest {
+            Some((k, _)) => {
+                self.clean_window_seen = true;
+                k == 0
+            }
+            None => s0.v * dir <= 0.0 || self.clean_window_seen,
+        }
+    }
+
+    /// Landing, counter stage: vent now if the pressure difference at the effect time
+    /// crosses zero toward the move direction.
+    fn neutral_now(&self, t: f64, period: f64, s0: ModelState) -> bool {
+        if t + 1e-9 < self.valves.last_change() {
+            return false;
+        }
+        let pred = self.predictor(t, period);
+        let sched = self.valves.schedule(t);
+        let (dp0, dp1) = pred.dp_at_effect(t, s0, &sched);
+        let d = self.dir;
+        ((dp1 - dp0) * d > 0.0 && (dp0 + 0.5 * (dp1 - dp0)) * d >= 0.0) || t > self.valves.last_change() + 0.1
+    }
+
+    fn enter_settling(&mut self, t: f64, period: f64) {
+        self.phase = Phase::Settling;
+        self.landed = false;
+        self.balance_from = t + period + self.params.switch_delay;
+        self.debt = 0.0;
+    }
+
+    /// Settling, holding and corrections: returns the valve state to command.
+    fn settle(&mut self, t: f64, period: f64, target: f64, s0: ModelState) -> Valves {
+        let (p1, p2) = (s0.p1, s0.p2);
+        self.accrue_debt(t, period, p1, p2);
+        // A plan in progress (correction or balancing pulse)
+        if let Some(due) = self.plan.take_due(t) {
+            if self.plan.is_empty() {
+                if self.plan_is_balance {
+                    self.plan_is_balance = false;
+                } else {
+                    self.correction_lock = t + period + self.params.switch_delay;
+                    self.phase = Phase::Settling;
+                }
+            }
+            return due;
+        }
+        if !self.plan.is_empty() {
+            return self.commanded;
+        }
+        let err = target - self.x_est;
+        let at_rest = self.rest_samples >= 3;
+        if at_rest && t >= self.correction_lock {
+            if let Some((x_from, x_predicted)) = self.correction.take() {
+                self.learn_breakaway(x_from, x_predicted);
+                // A correction that did not reduce the error is futile; a few in a row
+                // mean the friction's stick-slip is coarser than the remaining error.
+                if (target - self.x_est).abs() >= (target - x_from).abs() {
+                    self.futile = self.futile.saturating_add(1);
+                } else {
+                    self.futile = 0;
+                }
+            }
+        }
+        if self.rest_samples >= 1 {
+            self.landed = true;
+        }
+        if at_rest && t >= self.correction_lock {
+            let band = if self.phase == Phase::Holding { self.params.release_band } else { self.params.tolerance };
+            if err.abs() > self.params.new_move_band {
+                self.start_move(target);
+                return thrust(self.dir);
+            } else if err.abs() > band && self.corrections < MAX_CORRECTIONS && self.futile < MAX_FUTILE {
+                if let Some((plan, x_landing)) =
+                    self.plan_correction(t, period, target, s0).filter(|&(_, x)| (x - target).abs() < 0.5 * err.abs())
+                {
+                    self.failed_plans = 0;
+                    self.correction = Some((self.x_est, x_landing));
+                    self.corrections = self.corrections.saturating_add(1);
+                    self.plan = plan;
+                    self.plan_is_balance = false;
+                    self.phase = Phase::Correcting;
+                    self.balance_from = plan.last_time().unwrap_or(t) + period + self.params.switch_delay;
+                    self.debt = 0.0;
+                    self.landed = false;
+                    return self.plan.take_due(t).unwrap_or(VENT);
+                }
+                // Nothing predicted to land cleanly: try again later, less often each time.
+                self.failed_plans = self.failed_plans.saturating_add(1);
+                self.correction_lock = t + (5u32 << self.failed_plans.min(5)) as f64 * period;
+            } else if self.phase == Phase::Settling {
+                self.phase = Phase::Holding;
+            }
+        }
+        if let Some(plan) = self.plan_balance(t, period, s0, self.landed, p1, p2) {
+            self.plan = plan;
+            self.plan_is_balance = true;
+            self.balance_pulse_until = plan.last_time().unwrap_or(t) + period + self.params.switch_delay;
+            return self.plan.take_due(t).unwrap_or(VENT);
+        }
+        VENT
+    }
+
+    /// Asymmetry of the vent flows accrued over the last sample (Pa): what the balancer
+    /// must give back for the vent to act like the balanced one the landings assumed.
+    fn accrue_debt(&mut self, t: f64, period: f64, p1: f64, p2: f64) {
+        let t0 = t - period;
+        if t0 < self.balance_from - 1e-9 {
+            return;
+        }
+        let eff = self.valves.at(t0);
+        if eff == VENT || t0 < self.balance_pulse_until {
+            let r = self.model.flow_rates(self.x_est, p1, p2, eff, self.supply_at(t0));
+            self.debt += (r[0] - r[1]) * period;
+        }
+    }
+
+    /// A supply pulse on the faster-draining chamber if the predicted imbalance at the
+    /// effect time of a command now reaches the threshold. Until the piston has come to
+    /// rest after the last vent the imbalance is the accrued flow asymmetry (the landing
+    /// was planned with a balanced vent and its air spring); from then on it is the
+    /// measured pressure difference carried forward by the model.
+    fn plan_balance(&self, t: f64, period: f64, s0: ModelState, anchored: bool, p1: f64, p2: f64) -> Option<Plan> {
+        if self.commanded != VENT || t < self.balance_from - self.params.switch_delay - period - 1e-9 {
+            return None;
+        }
+        let te = t + period + self.params.switch_delay;
+        let supply = self.supply_at(t);
+        // The predicted imbalance at the effect time: at rest the measured pressure
+        // difference carried forward by the model; moving, the accrued flow asymmetry.
+        let imbalance = if anchored {
+            let sched = self.valves.schedule(t);
+            let mut s = s0;
+            self.model.simulate(&mut s, &sched, t, te, supply, f64::INFINITY);
+            s.p1 - s.p2
+        } else {
+            let sched = self.valves.schedule(t);
+            let mut d = self.debt;
+            let mut tt = t;
+            while tt < te - 1e-9 {
+                let st = sched.at(tt);
+                if tt >= self.balance_from - 1e-9 && (st == VENT || tt < self.balance_pulse_until) {
+                    let r = self.model.flow_rates(self.x_est, p1, p2, st, supply);
+                    d += (r[0] - r[1]) * period;
+                }
+                tt += period;
+            }
+            d
+        };
+        let e = self.model.flow_rates(self.x_est, p1, p2, VENT, supply);
+        let drift = (e[0] - e[1]) * period;
+        let next = imbalance + drift;
+        let (pulse, gain) = if next < 0.0 {
+            ((false, true), (self.model.flow_rates(self.x_est, p1, p2, (false, true), supply)[0] - e[0]) * period)
+        } else {
+            ((true, false), (self.model.flow_rates(self.x_est, p1, p2, (true, false), supply)[1] - e[1]) * period)
+        };
+        if gain.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        // Fire at half the holding band, or at 0.6 of a pulse where one pulse is more than
+        // that (the residual after a pulse, at most half a pulse, then never fires the
+        // other chamber back). Between decisions the pressure difference stays within the
+        // band static friction holds.
+        let threshold = (0.5 * self.model.holding_band()).max(0.6 * gain);
+        if next.abs() < threshold {
+            return None;
+        }
+        // At rest, a pulse is only worth it if the free vent from here would move the
+        // piston: once it cannot, the valves stay still.
+        if anchored && self.free_vent_holds(t, s0) {
+            return None;
+        }
+        let d = ((next.abs() / gain).round() as usize).clamp(1, 10);
+        Some(Plan::new().with(t, pulse).with(t + d as f64 * period, VENT))
+    }
+
+    /// After a correction: the piston moved `x_est - x_from` where the model predicted
+    /// `x_predicted - x_from`. Much less means the break-away force is higher than the
+    /// model's (a brake's static friction above its sliding level): raise it by a tenth of
+    /// the sliding friction; much more, lower it again (never below the model's own).
+    fn learn_breakaway(&mut self, x_from: f64, x_predicted: f64) {
+        let moved = (self.x_est - x_from).abs();
+        let planned = (x_predicted - x_from).abs();
+        if planned < POSITION_RESOLUTION {
+            return;
+        }
+        let mut p = self.model.p;
+        let floor = self.base_static(&p);
+        if moved < 0.5 * planned {
+            p.static_friction += 0.1 * p.coulomb;
+        } else if moved > 1.5 * planned {
+            p.static_friction = (p.static_friction - 0.05 * p.coulomb).max(floor);
+        } else {
+            return;
+        }
+        self.model = ActuatorModel::new(p);
+    }
+
+    /// The static friction the model starts from for its present sliding friction.
+    fn base_static(&self, p: &ModelParams) -> f64 {
+        let nominal = &self.params.model;
+        p.coulomb + (nominal.static_friction - nominal.coulomb)
+    }
+
+    /// Would the piston stay put if both chambers vented freely from `s0` on?
+    fn free_vent_holds(&self, t: f64, s0: ModelState) -> bool {
+        let band = 0.95 * self.model.holding_band();
+        let mut s = s0;
+        s.stuck = true;
+        s.v = 0.0;
+        let sched = self.valves.schedule(t);
+        let supply = self.supply_at(t);
+        let step = 0.01;
+        let mut tt = t;
+        for _ in 0..150 {
+            self.model.simulate(&mut s, &sched, tt, tt + step, supply, f64::INFINITY);
+            tt += step;
+            if (s.p1 - s.p2).abs() > band || !s.stuck {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// A correction from rest: thrust toward the target for d1 samples, counter-thrust for
+    /// d2, vent; of a coarse grid and then its neighbours, the pair whose predicted clean
+    /// landing is closest to the target. The grid spans the pulse lengths that reach the
+    /// break-away pressure difference, so a heavier friction gets longer pulses.
+    fn plan_correction(&self, t: f64, period: f64, target: f64, s0: ModelState) -> Option<(Plan, f64)> {
+        let sg = if target >= self.x_est { 1.0 } else { -1.0 };
+        let pred = self.predictor(t, period);
+        let supply = self.supply_at(t);
+        let r = self.model.flow_rates(s0.x, s0.p1, s0.p2, thrust(sg), supply);
+        let slope = (r[0] - r[1]).abs() * period; // Pa per sample of thrust
+        let to_break = if slope > 0.0 { self.model.holding_band() / slope } else { 30.0 };
+        let d1_max = (2.5 * to_break).clamp(30.0, 400.0) as usize;
+        let d2_max = (0.8 * d1_max as f64) as usize;
+        let plan_of = |d1: usize, d2: usize| {
+            let mut plan = Plan::new().with(t, thrust(sg));
+            if d2 > 0 {
+                plan.push(t + d1 as f64 * period, thrust(-sg));
+            }
+            plan.push(t + (d1 + d2) as f64 * period, VENT);
+            plan
+        };
+        let horizon = 0.25f64.max(3.0 * (d1_max + d2_max) as f64 * period);
+        let cost = |d1: usize, d2: usize| -> Option<(f64, f64)> {
+            let l = pred.land(t, s0, &plan_of(d1, d2), None, horizon);
+            l.valid.then(|| ((l.x - target).abs() + 1e-7 * (d1 + d2) as f64, l.x))
+        };
+        let (s1, s2) = ((d1_max / 15).max(1), (d2_max / 8).max(1));
+        let mut best: Option<(f64, usize, usize, f64)> = None;
+        let consider = |d1: usize, d2: usize, best: &mut Option<(f64, usize, usize, f64)>| {
+            if d1 == 0 || d1 > d1_max || d2 > d2_max {
+                return;
+            }
+            if let Some((c, x)) = cost(d1, d2) {
+                if best.is_none_or(|b| c < b.0) {
+                    *best = Some((c, d1, d2, x));
+                }
+            }
+        };
+        for d1 in (1..=d1_max).step_by(s1) {
+            for d2 in (0..=d2_max).step_by(s2) {
+                consider(d1, d2, &mut best);
+            }
+        }
+        let (_, c1, c2, _) = best?;
+        for d1 in c1.saturating_sub(s1 - 1).max(1)..=c1 + s1 - 1 {
+            for d2 in c2.saturating_sub(s2 - 1)..=c2 + s2 - 1 {
+                if (d1, d2) != (c1, c2) {
+                    consider(d1, d2, &mut best);
+                }
+            }
+        }
+        best.map(|(_, d1, d2, x)| (plan_of(d1, d2), x))
+    }
+}
+
+/// Among the plans `make(k)` for k in `k0..k1`, the latest k whose landing is clean and
+/// that landing (the clean ones form one window of k: counter-thrust too early coasts
+/// into the air spring, too late reverses the piston). The window moves by about one
+/// sample per sample, so the search starts at `hint` (the previous answer) and walks to
+/// the window's end; without a hint, or if the window is not near it, all k are tried.
+fn latest_clean_landing<F: Fn(usize) -> Plan>(
+    pred: &Predictor<'_>,
+    t: f64,
+    s0: ModelState,
+    make: F,
+    (k0, k1): (usize, usize),
+    dir: f64,
+    hint: Option<usize>,
+) -> Option<(usize, Landing)> {
+    let land = |k: usize| pred.land(t, s0, &make(k), Some(dir), 0.3);
+    if let Some(h) = hint {
+        let h = h.clamp(k0, k1 - 1);
+        let lh = land(h);
+        if lh.valid {
+            let mut latest = (h, lh);
+            for k in h + 1..k1 {
+                let l = land(k);
+                if !l.valid {
+                    return Some(latest);
+                }
+                latest = (k, l);
+            }
+            return Some(latest);
+        }
+        for k in (h.saturating_sub(3).max(k0)..h).rev() {
+            let l = land(k);
+            if l.valid {
+                // the end of the window is just below the hint
+                return Some((k, l));
+            }
+        }
+    }
+    let mut latest = None;
+    for k in k0..k1 {
+        let l = land(k);
+        if l.valid {
+            latest = Some((k, l));
+        } else if latest.is_some() {
+            break;
+        }
+    }
+    latest
+}

@@ -1,0 +1,406 @@
+//! The controller's own model of the actuator, used by scheme 4 to predict what a valve
+//! plan will do before committing to it.
+//!
+//! It is the physics of thesis chapter 3 reduced to what a prediction over a few hundred
+//! milliseconds needs: two chambers with polytropic pressure dynamics (eqs 1-7), Sanville
+//! orifice flow with a linear band next to equal pressures (eqs 10-11), a rigid load with
+//! Coulomb, velocity and pressure-difference friction (eq 16) and a stick state, and a
+//! supply pressure falling along a straight line (section 3.5.1). It is integrated with a
+//! fixed-step Heun (second-order Runge-Kutta) rule at [`MODEL_STEP`], which is well inside
+//! the stability limit of the fastest chamber time constant near equal pressures and
+//! accurate to a few micrometres over a braking manoeuvre.
+//!
+//! Everything is plain `Copy` data: a prediction never allocates.
+
+use serde::{Deserialize, Serialize};
+
+/// Integration step of the predictions, s.
+pub const MODEL_STEP: f64 = 0.5e-3;
+
+/// A valve pair state: `(valve 1 to exhaust, valve 2 to exhaust)`.
+pub type Valves = (bool, bool);
+
+/// Both chambers to exhaust: the vented neutral of scheme 4.
+pub const VENT: Valves = (true, true);
+
+/// Drive toward +x (`dir > 0`: chamber 1 to supply, chamber 2 to exhaust) or -x.
+pub fn thrust(dir: f64) -> Valves {
+    if dir > 0.0 {
+        (false, true)
+    } else {
+        (true, false)
+    }
+}
+
+/// Physical parameters of the model (SI, absolute pressures): the `scheme4.model.*`
+/// parameters. Their defaults are the actuator of Table 4.2 with the dead volumes and
+/// orifice characteristics documented for the PneumaticActuator FMU.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelParams {
+    /// Moving mass, kg.
+    pub mass: f64,
+    /// Piston area, m^2.
+    pub area: f64,
+    /// Stroke, m.
+    pub stroke: f64,
+    /// Dead volume of chamber 1 (at x = 0) and of chamber 2 (at x = L), m^3.
+    pub dead_volume: [f64; 2],
+    /// Effective orifice area of the supply and of the exhaust path of each valve, m^2.
+    pub supply_area: f64,
+    pub exhaust_area: f64,
+    /// Critical pressure ratio of the Sanville flow formula.
+    pub critical_ratio: f64,
+    /// Polytropic exponent of the chambers.
+    pub polytropic: f64,
+    /// Gas temperature, K.
+    pub temperature: f64,
+    /// Exhaust pressure, Pa abs.
+    pub exhaust_pressure: f64,
+    /// Supply pressure at the controller's first sample when the chambers do not show it
+    /// (the first sample finds both chambers at one pressure, the closed mode of section
+    /// 3.2: then that reading is used), Pa abs.
+    pub supply_pressure: f64,
+    /// Fall rate of the supply pressure, Pa/s.
+    pub supply_rate: f64,
+    /// Coulomb friction while sliding, N.
+    pub coulomb: f64,
+    /// Velocity friction before and after the first reversal of motion, N s/m.
+    pub viscous_first: f64,
+    pub viscous: f64,
+    /// Pressure-difference friction coefficient, m^2.
+    pub pressure_friction: f64,
+    /// Static (break-away) friction, N.
+    pub static_friction: f64,
+}
+
+impl Default for ModelParams {
+    /// The defaults of the `scheme4.model.*` parameters (declared in
+    /// [`ControllerParams`](crate::controller::ControllerParams)).
+    fn default() -> Self {
+        crate::controller::ControllerParams::default().scheme4().model
+    }
+}
+
+/// Specific gas constant of air, J/(kg K).
+const GAS_CONSTANT: f64 = 287.0;
+/// Ratio of specific heats used in the orifice flow constant.
+const GAMMA: f64 = 1.4;
+/// Width (in pressure ratio) of the linear flow band next to equal pressures.
+const LINEAR_BAND: f64 = 1e-3;
+
+/// State of the model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelState {
+    pub x: f64,
+    pub v: f64,
+    pub p1: f64,
+    pub p2: f64,
+    /// Held by static friction.
+    pub stuck: bool,
+    /// A reversal of motion has happened (the higher velocity friction applies).
+    pub reversed: bool,
+    /// Direction of the last motion (+1, -1, 0 before any).
+    pub last_dir: f64,
+}
+
+/// Effective valve states over time: `base` until the first change, then each change in
+/// time order. Fixed capacity; changes beyond it are dropped (predictions never need more).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Schedule {
+    pub base: Valves,
+    changes: [(f64, Valves); Schedule::CAPACITY],
+    len: usize,
+}
+
+impl Schedule {
+    pub const CAPACITY: usize = 24;
+
+    pub fn constant(base: Valves) -> Self {
+        Schedule { base, changes: [(0.0, base); Schedule::CAPACITY], len: 0 }
+    }
+
+    /// Append a change at `t` (not before the last one).
+    pub fn push(&mut self, t: f64, state: Valves) {
+        if self.len < Schedule::CAPACITY {
+            self.changes[self.len] = (t, state);
+            self.len += 1;
+        }
+    }
+
+    /// The state in effect at `t` (a change at exactly `t` is in effect).
+    pub fn at(&self, t: f64) -> Valves {
+        let mut s = self.base;
+        for &(tc, v) in &self.changes[..self.len] {
+            if tc <= t + TIME_EPS {
+                s = v;
+            } else {
+                break;
+            }
+        }
+        s
+    }
+
+    /// The first change strictly after `t`, or infinity.
+    pub fn next_change_after(&self, t: f64) -> f64 {
+        self.changes[..self.len].iter().map(|c| c.0).find(|&tc| tc > t + TIME_EPS).unwrap_or(f64::INFINITY)
+    }
+}
+
+/// Times closer than this are the same instant (well below any sample period).
+pub const TIME_EPS: f64 = 1e-9;
+
+/// Constants derived once from [`ModelParams`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ActuatorModel {
+    pub p: ModelParams,
+    /// n R T, J/kg.
+    n_rt: f64,
+    /// Mass flow per upstream pascal through each path when choked, kg/(s Pa).
+    supply_gain: f64,
+    exhaust_gain: f64,
+    /// Value of the flow function at the edge of the linear band, divided by the band.
+    linear_slope: f64,
+}
+
+impl ActuatorModel {
+    pub fn new(p: ModelParams) -> Self {
+        let k = (GAMMA / GAS_CONSTANT * (2.0 / (GAMMA + 1.0)).powf((GAMMA + 1.0) / (GAMMA - 1.0))).sqrt()
+            / p.temperature.sqrt();
+        let edge = ellipse(1.0 - LINEAR_BAND, p.critical_ratio);
+        ActuatorModel {
+            p,
+            n_rt: p.polytropic * GAS_CONSTANT * p.temperature,
+            supply_gain: k * p.supply_area,
+            exhaust_gain: k * p.exhaust_area,
+            linear_slope: edge / LINEAR_BAND,
+        }
+    }
+
+    /// Chamber volumes at `x`, m^3 (never below a tenth of the dead volume).
+    pub fn volumes(&self, x: f64) -> [f64; 2] {
+        let p = &self.p;
+        [
+            (p.dead_volume[0] + p.area * x).max(0.1 * p.dead_volume[0]),
+            (p.dead_volume[1] + p.area * (p.stroke - x)).max(0.1 * p.dead_volume[1]),
+        ]
+    }
+
+    /// Mass flow into a chamber at `p_chamber` from a port at `p_port` with `gain`, kg/s.
+    fn flow(&self, gain: f64, p_port: f64, p_chamber: f64) -> f64 {
+        let (up, down, sign) = if p_port >= p_chamber { (p_port, p_chamber, 1.0) } else { (p_chamber, p_port, -1.0) };
+        if up <= 0.0 {
+            return 0.0;
+        }
+        let r = down / up;
+        let f = if r <= self.p.critical_ratio {
+            1.0
+        } else if r < 1.0 - LINEAR_BAND {
+            ellipse(r, self.p.critical_ratio)
+        } else {
+            self.linear_slope * (1.0 - r)
+        };
+        sign * gain * up * f
+    }
+
+    /// Mass flows into both chambers through their valves, kg/s.
+    pub fn mass_flows(&self, p1: f64, p2: f64, valves: Valves, supply: f64) -> [f64; 2] {
+        let pe = self.p.exhaust_pressure;
+        let m1 = if valves.0 { self.flow(self.exhaust_gain, pe, p1) } else { self.flow(self.supply_gain, supply, p1) };
+        let m2 = if valves.1 { self.flow(self.exhaust_gain, pe, p2) } else { self.flow(self.supply_gain, supply, p2) };
+        [m1, m2]
+    }
+
+    /// Pressure rates of both chambers due to the valve flows alone (piston at rest), Pa/s.
+    pub fn flow_rates(&self, x: f64, p1: f64, p2: f64, valves: Valves, supply: f64) -> [f64; 2] {
+        let vol = self.volumes(x);
+        let m = self.mass_flows(p1, p2, valves, supply);
+        [self.n_rt * m[0] / vol[0], self.n_rt * m[1] / vol[1]]
+    }
+
+    /// Break-away force at pressure difference `dp`, N.
+    pub fn breakaway(&self, dp: f64) -> f64 {
+        self.p.static_friction.max(self.p.coulomb) + self.p.pressure_friction * dp.abs()
+    }
+
+    /// Largest |p1 - p2| a piston at rest withstands, Pa.
+    pub fn holding_band(&self) -> f64 {
+        let net = self.p.area - self.p.pressure_friction;
+        if net > 0.0 {
+            self.p.static_friction.max(self.p.coulomb) / net
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// A state at rest is held if the drive is within the break-away force (or pushes into
+    /// an end stop).
+    pub fn holds(&self, s: &ModelState) -> bool {
+        let dp = s.p1 - s.p2;
+        let drive = self.p.area * dp;
+        drive.abs() <= self.breakaway(dp) || (s.x <= 0.0 && drive < 0.0) || (s.x >= self.p.stroke && drive > 0.0)
+    }
+
+    /// (dx, dv, dp1, dp2). `balanced`: the vent's flows are replaced by their mean, the
+    /// ideal of scheme 4's vent balancer (the flows no longer change p1 - p2).
+    fn derivative(&self, s: &ModelState, valves: Valves, supply: f64, balanced: bool) -> [f64; 4] {
+        let vol = self.volumes(s.x);
+        let m = self.mass_flows(s.p1, s.p2, valves, supply);
+        let mut r = [self.n_rt * m[0] / vol[0], self.n_rt * m[1] / vol[1]];
+        if balanced && valves == VENT {
+            let mean = 0.5 * (r[0] + r[1]);
+            r = [mean, mean];
+        }
+        let v = if s.stuck { 0.0 } else { s.v };
+        let n = self.p.polytropic;
+        let dp1 = r[0] - n * s.p1 * self.p.area * v / vol[0];
+        let dp2 = r[1] + n * s.p2 * self.p.area * v / vol[1];
+        let a = if s.stuck {
+            0.0
+        } else {
+            let dp = s.p1 - s.p2;
+            let dir = if s.v != 0.0 { s.v.signum() } else { dp.signum() };
+            let viscous = if s.reversed { self.p.viscous } else { self.p.viscous_first };
+            let friction = dir * (self.p.coulomb + self.p.pressure_friction * dp.abs()) + viscous * s.v;
+            (self.p.area * dp - friction) / self.p.mass
+        };
+        [v, a, dp1, dp2]
+    }
+
+    /// Advance `s` by `h` with the valves held.
+    pub fn step(&self, s: &mut ModelState, valves: Valves, supply: f64, h: f64, balanced: bool) {
+        if s.stuck && !self.holds(s) {
+            s.stuck = false;
+            s.v = 0.0;
+            let dir = (s.p1 - s.p2).signum();
+            if s.last_dir != 0.0 && dir != s.last_dir {
+                s.reversed = true;
+            }
+            s.last_dir = dir;
+        } else if !s.stuck && s.v == 0.0 && self.holds(s) {
+            s.stuck = true;
+        }
+        let k1 = self.derivative(s, valves, supply, balanced);
+        let mut mid = *s;
+        mid.x += h * k1[0];
+        mid.v += h * k1[1];
+        mid.p1 += h * k1[2];
+        mid.p2 += h * k1[3];
+        let k2 = self.derivative(&mid, valves, supply, balanced);
+        let v_new = s.v + 0.5 * h * (k1[1] + k2[1]);
+        s.p1 = (s.p1 + 0.5 * h * (k1[2] + k2[2])).max(1.0);
+        s.p2 = (s.p2 + 0.5 * h * (k1[3] + k2[3])).max(1.0);
+        if !s.stuck && s.v != 0.0 && v_new * s.v < 0.0 {
+            // The motion stops inside the step: place the stop, then stick or reverse.
+            let fraction = s.v / (s.v - v_new);
+            s.x += 0.5 * fraction * h * s.v;
+            s.last_dir = s.v.signum();
+            s.v = 0.0;
+            s.stuck = self.holds(s);
+            if !s.stuck {
+                s.reversed = true;
+                s.last_dir = -s.last_dir;
+            }
+        } else {
+            if !s.stuck && s.v == 0.0 {
+                s.last_dir = v_new.signum();
+            }
+            s.x += 0.5 * h * (k1[0] + k2[0]);
+            s.v = if s.stuck { 0.0 } else { v_new };
+        }
+        if s.x <= 0.0 {
+            s.x = 0.0;
+            if s.v < 0.0 {
+                s.v = 0.0;
+                s.stuck = true;
+            }
+        } else if s.x >= self.p.stroke {
+            s.x = self.p.stroke;
+            if s.v > 0.0 {
+                s.v = 0.0;
+                s.stuck = true;
+            }
+        }
+    }
+
+    /// Integrate from `t0` to `t1` along `schedule`, with the supply at `supply0` at `t0`.
+    /// The vent is ideally balanced from `balanced_from` on.
+    pub fn simulate(
+        &self,
+        s: &mut ModelState,
+        schedule: &Schedule,
+        t0: f64,
+        t1: f64,
+        supply0: f64,
+        balanced_from: f64,
+    ) {
+        let mut t = t0;
+        while t < t1 - TIME_EPS {
+            let next = schedule.next_change_after(t).min(t1);
+            let h = MODEL_STEP.min(next - t);
+            let supply = supply0 - self.p.supply_rate * (t - t0);
+            self.step(s, schedule.at(t), supply, h, t >= balanced_from - TIME_EPS);
+            t += h;
+        }
+    }
+}
+
+/// Sanville's ellipse f(r) for b < r < 1.
+fn ellipse(r: f64, b: f64) -> f64 {
+    let z = (r - b) / (1.0 - b);
+    (1.0 - z * z).max(0.0).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at_rest(p: f64) -> ModelState {
+        ModelState { x: 0.15, v: 0.0, p1: p, p2: p, stuck: true, reversed: false, last_dir: 0.0 }
+    }
+
+    #[test]
+    fn vent_drains_toward_exhaust_and_supply_fills_toward_supply() {
+        let m = ActuatorModel::new(ModelParams::default());
+        let mut s = at_rest(4e5);
+        m.simulate(&mut s, &Schedule::constant(VENT), 0.0, 2.0, 6.5e5, f64::INFINITY);
+        assert!(s.p1 < 1.05e5 && s.p2 < 1.05e5, "{s:?}");
+        let mut s = at_rest(4e5);
+        let sup = ModelParams { supply_rate: 0.0, ..ModelParams::default() };
+        ActuatorModel::new(sup).simulate(&mut s, &Schedule::constant((false, false)), 0.0, 3.0, 6.5e5, f64::INFINITY);
+        assert!((s.p1 - 6.5e5).abs() < 2e3 && (s.p2 - 6.5e5).abs() < 2e3, "{s:?}");
+    }
+
+    #[test]
+    fn symmetric_vent_at_mid_stroke_holds_and_balanced_vent_holds_anywhere() {
+        let m = ActuatorModel::new(ModelParams::default());
+        // mid-stroke: equal volumes, the vent keeps p1 = p2 and the piston stays put
+        let mut s = at_rest(4e5);
+        m.simulate(&mut s, &Schedule::constant(VENT), 0.0, 0.5, 6.5e5, f64::INFINITY);
+        assert!(s.stuck && (s.x - 0.15).abs() < 1e-12);
+        // near the end: the small chamber drains faster and the piston is pushed away...
+        let mut s = ModelState { x: 0.25, ..at_rest(4e5) };
+        m.simulate(&mut s, &Schedule::constant(VENT), 0.0, 0.5, 6.5e5, f64::INFINITY);
+        assert!((s.x - 0.25).abs() > 1e-3, "{s:?}");
+        // ...unless the vent is balanced
+        let mut s = ModelState { x: 0.25, ..at_rest(4e5) };
+        m.simulate(&mut s, &Schedule::constant(VENT), 0.0, 0.5, 6.5e5, 0.0);
+        assert!(s.stuck && (s.x - 0.25).abs() < 1e-12, "{s:?}");
+    }
+
+    #[test]
+    fn thrust_accelerates_and_reverse_thrust_stops() {
+        let m = ActuatorModel::new(ModelParams::default());
+        let mut s = ModelState { x: 0.03, p1: 6.5e5, p2: 6.5e5, ..at_rest(6.5e5) };
+        m.simulate(&mut s, &Schedule::constant(thrust(1.0)), 0.0, 0.3, 6.5e5, f64::INFINITY);
+        assert!(s.v > 0.1 && s.x > 0.04, "{s:?}");
+        let x_brake = s.x;
+        let mut sched = Schedule::constant(thrust(-1.0));
+        sched.push(1.0, VENT);
+        let mut t = 0.0;
+        while s.v > 0.0 && t < 0.5 {
+            m.simulate(&mut s, &sched, t, t + 1e-3, 6.5e5, f64::INFINITY);
+            t += 1e-3;
+        }
+        assert!(s.v <= 0.0 && s.x > x_brake && s.x < x_brake + 0.03, "{s:?}");
+    }
+}

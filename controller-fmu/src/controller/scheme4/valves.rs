@@ -1,0 +1,201 @@
+//! What the valves will do with the commands already sent: scheme 4 keeps its own account
+//! of the solenoid delays so that its predictions start from the valve states that are
+//! really on their way.
+//!
+//! The rule is the one the thesis measured (section 3.5.1, Table 4.2, section 4.3.1): a
+//! command change given while both valves are at supply with nothing pending (the closed
+//! mode) takes effect after the first-actuation delay, every other change after the
+//! switching delay, and a valve never applies its changes out of order. A command the
+//! controller decides at sample `t` reaches the valves at the next communication point,
+//! one sample period later.
+
+use serde::{Deserialize, Serialize};
+
+use super::model::{Schedule, Valves, TIME_EPS};
+
+/// Changes remembered per valve. A valve with a 10 ms delay switched at every 1 ms sample
+/// has 10 changes in flight; more than this many are never pending.
+const CAPACITY: usize = 32;
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct Line {
+    /// Position before the first remembered change (true = exhaust).
+    base: bool,
+    /// Remembered changes (effect time, new position), in time order.
+    times: [f64; CAPACITY],
+    values: [bool; CAPACITY],
+    len: usize,
+}
+
+impl Line {
+    fn new() -> Self {
+        Line { base: false, times: [0.0; CAPACITY], values: [false; CAPACITY], len: 0 }
+    }
+
+    fn at(&self, t: f64) -> bool {
+        let mut v = self.base;
+        for i in 0..self.len {
+            if self.times[i] <= t + TIME_EPS {
+                v = self.values[i];
+            }
+        }
+        v
+    }
+
+    fn commanded(&self) -> bool {
+        if self.len > 0 {
+            self.values[self.len - 1]
+        } else {
+            self.base
+        }
+    }
+
+    fn pending_after(&self, t: f64) -> bool {
+        self.len > 0 && self.times[self.len - 1] > t + TIME_EPS
+    }
+
+    fn push(&mut self, time: f64, value: bool) {
+        if self.len == CAPACITY {
+            // Full (cannot happen with the delays and sample rates accepted): forget the
+            // oldest change, which is long in effect.
+            self.fold(self.times[0]);
+        }
+        let earliest = if self.len > 0 { self.times[self.len - 1] } else { f64::NEG_INFINITY };
+        self.times[self.len] = time.max(earliest);
+        self.values[self.len] = value;
+        self.len += 1;
+    }
+
+    /// Forget the changes in effect at `t` (fold them into the base).
+    fn fold(&mut self, t: f64) {
+        let mut n = 0;
+        while n < self.len && self.times[n] <= t + TIME_EPS {
+            self.base = self.values[n];
+            n += 1;
+        }
+        if n > 0 {
+            self.times.copy_within(n..self.len, 0);
+            self.values.copy_within(n..self.len, 0);
+            self.len -= n;
+        }
+    }
+}
+
+/// Both valves' commands in flight.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ValveTimeline {
+    lines: [Line; 2],
+    first_delay: f64,
+    switch_delay: f64,
+    /// Effect time of the last change ever scheduled.
+    last_change: f64,
+}
+
+impl ValveTimeline {
+    /// Both valves at supply, nothing pending (the closed mode of section 3.2).
+    pub fn new(first_delay: f64, switch_delay: f64) -> Self {
+        ValveTimeline { lines: [Line::new(), Line::new()], first_delay, switch_delay, last_change: f64::NEG_INFINITY }
+    }
+
+    pub fn switch_delay(&self) -> f64 {
+        self.switch_delay
+    }
+
+    /// State in effect at `t`.
+    pub fn at(&self, t: f64) -> Valves {
+        (self.lines[0].at(t), self.lines[1].at(t))
+    }
+
+    /// The latest commanded state.
+    pub fn commanded(&self) -> Valves {
+        (self.lines[0].commanded(), self.lines[1].commanded())
+    }
+
+    /// Does any change take effect after `t`?
+    pub fn pending_after(&self, t: f64) -> bool {
+        self.lines.iter().any(|l| l.pending_after(t))
+    }
+
+    /// Effect time of the last change scheduled so far (-inf before any).
+    pub fn last_change(&self) -> f64 {
+        self.last_change
+    }
+
+    /// The valves receive `state` at `t` (a communication point).
+    pub fn command(&mut self, t: f64, state: Valves) {
+        let now = self.at(t);
+        let at_rest = !now.0 && !now.1 && !self.pending_after(t);
+        let delay = if at_rest { self.first_delay } else { self.switch_delay };
+        let wanted = [state.0, state.1];
+        for (line, &want) in self.lines.iter_mut().zip(wanted.iter()) {
+            if want != line.commanded() {
+                line.push(t + delay, want);
+                self.last_change = self.last_change.max(line.times[line.len - 1]);
+            }
+        }
+    }
+
+    /// Forget what is in effect at `t` (keeps the account small).
+    pub fn fold(&mut self, t: f64) {
+        for l in &mut self.lines {
+            l.fold(t);
+        }
+    }
+
+    /// Effective states from `t` on, as a model schedule.
+    pub fn schedule(&self, t: f64) -> Schedule {
+        let mut s = Schedule::constant(self.at(t));
+        let (mut i, mut j) = (0, 0);
+        let (a, b) = (&self.lines[0], &self.lines[1]);
+        let mut cur = s.base;
+        while i < a.len || j < b.len {
+            let ta = if i < a.len { a.times[i] } else { f64::INFINITY };
+            let tb = if j < b.len { b.times[j] } else { f64::INFINITY };
+            let tc = ta.min(tb);
+            if ta <= tc {
+                cur.0 = a.values[i];
+                i += 1;
+            }
+            if tb <= tc {
+                cur.1 = b.values[j];
+                j += 1;
+            }
+            if tc > t + TIME_EPS {
+                s.push(tc, cur);
+            }
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_actuation_then_switching_delay() {
+        let mut v = ValveTimeline::new(0.030, 0.010);
+        v.command(0.001, (false, true));
+        assert_eq!(v.at(0.030), (false, false));
+        assert_eq!(v.at(0.031), (false, true));
+        v.command(0.040, (true, false));
+        assert_eq!(v.at(0.0499), (false, true));
+        assert_eq!(v.at(0.050), (true, false));
+        // a pulse shorter than the delay keeps its length and order
+        v.command(0.060, (true, true));
+        v.command(0.062, (true, false));
+        let s = v.schedule(0.060);
+        assert_eq!(s.at(0.0695), (true, false));
+        assert_eq!(s.at(0.0705), (true, true));
+        assert_eq!(s.at(0.0725), (true, false));
+        v.fold(0.1);
+        assert_eq!(v.at(0.1), (true, false));
+        assert!(!v.pending_after(0.1));
+        // back at supply with nothing pending: the next change waits the first-actuation delay
+        v.command(0.2, (false, false));
+        v.fold(0.3);
+        v.command(0.3, (true, false));
+        assert_eq!(v.at(0.329), (false, false));
+        assert_eq!(v.at(0.330), (true, false));
+    }
+}
