@@ -19,7 +19,7 @@ use conformance::{fmus, take_messages, Fmu};
 fn model_descriptions_parse_and_match_the_binaries() {
     let f = fmus();
     eprintln!("FMUs from {}", f.source);
-    for (import, id, outputs) in [(&f.plant, "PneumaticActuator", 15usize), (&f.controller, "DualModeController", 6)] {
+    for (import, id, outputs) in [(&f.plant, "PneumaticActuator", 17usize), (&f.controller, "DualModeController", 6)] {
         let md = import.model_description();
         assert_eq!(md.fmi_version, "2.0");
         assert!(md.guid.starts_with('{') && md.guid.len() == 38, "GUID {}", md.guid);

@@ -48,6 +48,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="run everything and regenerate docs/reproduction.md and docs/reproduction/*.png")
     ap.add_argument("--sensitivity", action="store_true",
                     help="halve and double each undetermined plant default on EXP12; writes docs/sensitivity.md")
+    ap.add_argument("--precision", action="store_true",
+                    help="scheme 3 against scheme 4 on the precision steps; writes docs/precision.md")
     ap.add_argument("--no-build", action="store_true", help="do not (re)build the FMUs")
     args = ap.parse_args(argv)
 
@@ -64,6 +66,13 @@ def main(argv: list[str] | None = None) -> int:
         from .sensitivity import write as write_sensitivity
 
         print(f"wrote {write_sensitivity(master=args.master)}")
+        if not (args.cases or args.all or args.report or args.precision):
+            return 0
+
+    if args.precision:
+        from .precision import write as write_precision
+
+        print(f"wrote {write_precision(master=args.master)}")
         if not (args.cases or args.all or args.report):
             return 0
 
