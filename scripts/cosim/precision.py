@@ -97,6 +97,7 @@ class Precision:
     max_error_last: float
     switches: int
     switches_last: int
+    last_switch: float | None
     air: float
     in_position: float | None
 
@@ -122,6 +123,7 @@ def measure(res: Result, target: float, band: float = 1e-3) -> Precision:
         max_error_last=float(np.max(np.abs(err[last]))),
         switches=int(np.sum(changes)),
         switches_last=int(np.sum(changes[last[1:]])),
+        last_switch=float(t[1:][changes > 0][-1]) if np.any(changes > 0) else None,
         air=float(res.columns["supply.m"][-1]),
         in_position=_entered(t, in_pos),
     )
@@ -142,7 +144,7 @@ def misses(p: Precision, limit: float | None, air_reference: float | None) -> li
     elif limit is not None and p.settle > limit + SETTLE_MARGIN:
         out.append(f"settles {p.settle - limit:.3f} s after the speed limit (target {SETTLE_MARGIN} s)")
     if p.switches_last:
-        out.append(f"{p.switches_last} switches in the last 1 s (target 0)")
+        out.append(f"{p.switches_last} switches in the last 1 s, the last at {p.last_switch:.3f} s (target 0)")
     if p.max_error_last > SETTLE_BAND:
         out.append(f"|error| up to {p.max_error_last * 1e3:.3f} mm in the last 1 s (target 0.1 mm)")
     if air_reference is not None and p.air > AIR_RATIO * air_reference:
@@ -164,7 +166,7 @@ def robust_misses(p: Precision) -> list[str]:
     if abs(p.final_error) > ROBUST_ERROR:
         out.append(f"final error {p.final_error * 1e3:+.3f} mm (target 0.2 mm)")
     if p.switches_last:
-        out.append(f"{p.switches_last} switches in the last 1 s (target 0)")
+        out.append(f"{p.switches_last} switches in the last 1 s, the last at {p.last_switch:.3f} s (target 0)")
     return out
 
 
