@@ -22,7 +22,7 @@ pub use model_description;
 pub use state_machine::{Function, State};
 pub use values::Values;
 
-use model_description::{DefaultExperiment, ModelInfo, VariableGroup};
+use model_description::{DefaultExperiment, Doc, ModelInfo, Publisher, VariableGroup};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
@@ -34,10 +34,11 @@ pub struct About {
     pub model_identifier: &'static str,
     pub description: &'static str,
     pub version: &'static str,
-    pub author: &'static str,
+    /// Author, copyright and licence.
+    pub publisher: Publisher,
     pub default_experiment: DefaultExperiment,
-    /// Paragraphs of `documentation/index.html`, after the generated header.
-    pub documentation: &'static [&'static str],
+    /// Blocks of `documentation/index.html`, after the generated header.
+    pub documentation: &'static [Doc],
 }
 
 /// What a model provides. Its variables are the fields of three structs declared with
@@ -82,10 +83,11 @@ pub fn model_info<M: FmuModel>() -> ModelInfo {
         model_identifier: about.model_identifier.into(),
         description: about.description.into(),
         version: about.version.into(),
-        author: about.author.into(),
+        publisher: about.publisher,
         variables,
         default_experiment: about.default_experiment,
-        documentation: about.documentation.iter().map(|p| p.to_string()).collect(),
+        documentation: about.documentation.to_vec(),
+        generation_date_and_time: None,
     }
 }
 

@@ -105,7 +105,7 @@ mod tests {
             model_identifier: "S".into(),
             description: "s".into(),
             version: "1".into(),
-            author: "t".into(),
+            publisher: model_description::PROJECT,
             variables: vec![model_description::Variable::real(0, "x", "x").parameter().start_real(1.5)],
             default_experiment: model_description::DefaultExperiment {
                 start_time: 0.0,
@@ -113,6 +113,7 @@ mod tests {
                 step_size: 1e-3,
             },
             documentation: vec![],
+            generation_date_and_time: None,
         };
         let mut values = Values::from_start(&info);
         values.put(0, Value::Real(0.1 + 0.2));

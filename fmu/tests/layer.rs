@@ -67,7 +67,7 @@ impl FmuModel for Toy {
         model_identifier: "Toy",
         description: "integrator used to test the export layer",
         version: "1",
-        author: "tests",
+        publisher: fmu::model_description::PROJECT,
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 },
         documentation: &[],
     };

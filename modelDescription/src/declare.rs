@@ -9,7 +9,7 @@
 
 use crate::range::{Bound, ParamError, Range};
 use crate::units::Quantity;
-use crate::variable::{Causality, Value, ValueType, Variability, Variable};
+use crate::variable::{Causality, Dependencies, Value, ValueType, Variability, Variable};
 
 /// Where a group reads its fields from: an FMU's current values by value reference.
 pub trait ValueSource {
@@ -231,11 +231,27 @@ pub struct Spec {
     pub range: Range,
     /// `None`: what the causality implies (fixed parameters, continuous Reals, discrete others).
     pub variability: Option<Variability>,
+    /// Outputs: the inputs that reach it within one communication point.
+    pub feedthrough: &'static [&'static str],
+    /// Outputs: further inputs it is computed from in Initialization Mode.
+    pub initial_feedthrough: &'static [&'static str],
+    /// Outputs: starts at one value whatever the parameters and inputs.
+    pub constant_at_start: bool,
 }
 
 impl Spec {
     pub const fn of<T: FieldType>(name: &'static str, description: &'static str) -> Spec {
-        Spec { name, description, value_type: T::VALUE_TYPE, quantity: None, range: T::RANGE, variability: None }
+        Spec {
+            name,
+            description,
+            value_type: T::VALUE_TYPE,
+            quantity: None,
+            range: T::RANGE,
+            variability: None,
+            feedthrough: &[],
+            initial_feedthrough: &[],
+            constant_at_start: false,
+        }
     }
 
     /// The physical quantity: unit, display unit and declared type of the XML.
@@ -277,6 +293,32 @@ impl Spec {
         self.variability = Some(Variability::Constant);
         self
     }
+    /// A parameter a master may also set between communication steps (FMI 2.0
+    /// `variability="tunable"`); the model takes the new value from its next step on.
+    pub const fn tunable(mut self) -> Spec {
+        self.variability = Some(Variability::Tunable);
+        self
+    }
+    /// An output that follows these inputs within one communication point (direct
+    /// feedthrough: a new input value changes it before the next fmi2DoStep). Without this
+    /// property an output depends on no input at a communication point.
+    pub const fn feedthrough(mut self, inputs: &'static [&'static str]) -> Spec {
+        self.feedthrough = inputs;
+        self
+    }
+    /// An output computed from these inputs in Initialization Mode (where the FMU computes
+    /// its outputs from the parameters and inputs set so far), while at communication
+    /// points it changes only through fmi2DoStep.
+    pub const fn initial_feedthrough(mut self, inputs: &'static [&'static str]) -> Spec {
+        self.initial_feedthrough = inputs;
+        self
+    }
+    /// An output whose value after initialization is the same whatever the parameters and
+    /// inputs (an idle command, a piston at rest); by default it depends on the parameters.
+    pub const fn constant_at_start(mut self) -> Spec {
+        self.constant_at_start = true;
+        self
+    }
 
     /// The table entry at value reference `vr`.
     pub fn variable(&self, vr: u32, causality: Causality, start: Option<Value>) -> Variable {
@@ -295,6 +337,11 @@ impl Spec {
             value_type: self.value_type,
             quantity: self.quantity,
             range: self.range,
+            dependencies: Dependencies {
+                feedthrough: self.feedthrough.iter().map(|n| n.to_string()).collect(),
+                initial_inputs: self.initial_feedthrough.iter().map(|n| n.to_string()).collect(),
+                initial_parameters: !self.constant_at_start,
+            },
         }
     }
 
@@ -365,7 +412,10 @@ pub trait VariableGroup: Sized {
 ///   for `parameters` and `inputs`, which implement `Default`; optional for `outputs`);
 /// * the properties are the builder methods of [`Spec`]: `quantity(Position)` (the
 ///   variants of [`Quantity`] are in scope), `range(lo, hi)`, `min(lo)`, `above(lo)`,
-///   `max(hi)`, `below(hi)`, `discrete()`, `constant()`;
+///   `max(hi)`, `below(hi)`, `discrete()`, `constant()`, `tunable()` (parameters);
+///   `feedthrough(&[inputs])`, `initial_feedthrough(&[inputs])`, `constant_at_start()`
+///   (outputs: what ModelStructure says they depend on; by default no input at a
+///   communication point and only the parameters in Initialization Mode);
 /// * the description goes into the XML and the documentation page, and heads the
 ///   field's rustdoc, followed by the row's own doc comments.
 ///

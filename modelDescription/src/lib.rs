@@ -3,17 +3,21 @@
 
 pub mod declare;
 pub mod html;
+pub mod naming;
 pub mod package;
 pub mod platform;
+pub mod publisher;
 pub mod range;
 pub mod units;
 pub mod variable;
 pub mod xml;
 
 pub use declare::{FieldType, Spec, ValueSink, ValueSource, ValueVec, VariableGroup};
+pub use publisher::PROJECT;
 pub use range::{Bound, ParamError, Range};
 pub use units::Quantity;
 pub use variable::{
-    Causality, DefaultExperiment, Initial, ModelInfo, Value, ValueType, Variability, Variable, LOG_CATEGORIES,
+    Causality, DefaultExperiment, Dependencies, Doc, Initial, ModelInfo, Publisher, Value, ValueType, Variability,
+    Variable, LOG_CATEGORIES,
 };
 pub use xml::{guid, model_description_xml};

@@ -1,6 +1,9 @@
 //! Writing the `.fmu` archive: a zip with `modelDescription.xml`, one
-//! `binaries/<platform>/<modelIdentifier>.<so|dll>` per platform it is given and
-//! `documentation/index.html` (FMI 2.0 section 2.4).
+//! `binaries/<platform>/<modelIdentifier>.<so|dll>` per platform it is given,
+//! `documentation/index.html` and the licence texts it links (FMI 2.0 section 2.4).
+//! Entries carry the zip format's fixed default time and the description's
+//! `generationDateAndTime` comes from `SOURCE_DATE_EPOCH` (the commit time of the sources,
+//! set by scripts/build-fmus.sh), so two packs of one commit are byte-identical.
 
 use std::fs::File;
 use std::io::Write;
@@ -33,6 +36,29 @@ impl Library {
     }
 }
 
+/// `generationDateAndTime` for a `SOURCE_DATE_EPOCH` value (seconds since 1970, UTC), as
+/// the `YYYY-MM-DDThh:mm:ssZ` form of xs:dateTime; `None` for anything else.
+pub fn date_time_of_epoch(epoch: &str) -> Option<String> {
+    let seconds: i64 = epoch.trim().parse().ok().filter(|s| *s >= 0)?;
+    let (days, rest) = (seconds.div_euclid(86_400), seconds.rem_euclid(86_400));
+    // Civil date of a day count (Howard Hinnant's days_from_civil, inverted).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    Some(format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        rest / 3600,
+        rest % 3600 / 60,
+        rest % 60
+    ))
+}
+
 /// Writes `<out_dir>/<modelIdentifier>.fmu` with every library given, at most one per
 /// platform, in platform order.
 pub fn write_fmu(info: &ModelInfo, libraries: &[&Path], out_dir: &Path) -> Result<PathBuf, String> {
@@ -55,6 +81,9 @@ pub fn write_fmu(info: &ModelInfo, libraries: &[&Path], out_dir: &Path) -> Resul
     let mut entries = vec![("modelDescription.xml".to_string(), model_description_xml(info).into_bytes())];
     entries.extend(libraries.into_iter().map(|library| (library.entry_name(info), library.bytes)));
     entries.push(("documentation/index.html".to_string(), documentation_html(info, &platforms).into_bytes()));
+    for (file, text) in info.publisher.license_files {
+        entries.push((format!("documentation/{file}"), text.as_bytes().to_vec()));
+    }
     for (name, bytes) in entries {
         zip.start_file(name.as_str(), options).map_err(|e| format!("zip {name}: {e}"))?;
         zip.write_all(&bytes).map_err(|e| format!("zip {name}: {e}"))?;
@@ -74,7 +103,18 @@ pub fn pack_main(info: &ModelInfo) -> std::process::ExitCode {
     }
     let (out_dir, libraries) = args[1..].split_last().expect("at least two arguments");
     let libraries: Vec<&Path> = libraries.iter().map(Path::new).collect();
-    match write_fmu(info, &libraries, Path::new(out_dir)) {
+    let mut info = info.clone();
+    match std::env::var("SOURCE_DATE_EPOCH") {
+        Ok(epoch) => match date_time_of_epoch(&epoch) {
+            Some(date) => info.generation_date_and_time = Some(date),
+            None => {
+                eprintln!("error: SOURCE_DATE_EPOCH = {epoch:?} is not a number of seconds since 1970");
+                return std::process::ExitCode::from(2);
+            }
+        },
+        Err(_) => eprintln!("note: SOURCE_DATE_EPOCH is not set; the description has no generationDateAndTime"),
+    }
+    match write_fmu(&info, &libraries, Path::new(out_dir)) {
         Ok(path) => {
             println!("wrote {}", path.display());
             std::process::ExitCode::SUCCESS

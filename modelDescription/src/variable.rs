@@ -73,6 +73,32 @@ pub struct Variable {
     pub quantity: Option<Quantity>,
     /// Allowed values; the XML's `min` and `max` are its ends.
     pub range: Range,
+    /// What an output depends on (its entries in ModelStructure); unused for the others.
+    pub dependencies: Dependencies,
+}
+
+/// The knowns an output depends on, as FMI 2.0's ModelStructure states them (section
+/// 2.2.8). At a communication point the knowns are the inputs: an output that depends on
+/// none changes only through fmi2DoStep. In Initialization Mode the knowns are the inputs
+/// and the variables with `initial = "exact"` (every parameter of these FMUs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dependencies {
+    /// Inputs whose value set at a communication point reaches the output at that same
+    /// point (direct feedthrough); they are its dependencies in `Outputs`, and also in
+    /// `InitialUnknowns`.
+    pub feedthrough: Vec<String>,
+    /// Further inputs the output is computed from in Initialization Mode only.
+    pub initial_inputs: Vec<String>,
+    /// Whether the value after initialization is computed from the parameters; false for
+    /// an output that starts at one value whatever they are.
+    pub initial_parameters: bool,
+}
+
+impl Default for Dependencies {
+    /// No feedthrough; after initialization computed from the parameters only.
+    fn default() -> Self {
+        Dependencies { feedthrough: Vec::new(), initial_inputs: Vec::new(), initial_parameters: true }
+    }
 }
 
 impl Variable {
@@ -87,6 +113,7 @@ impl Variable {
             value_type,
             quantity: None,
             range: Range::ANY,
+            dependencies: Dependencies::default(),
         }
     }
 
@@ -154,6 +181,16 @@ impl Variable {
     pub fn range(self, min: f64, max: f64) -> Self {
         self.min(min).max(max)
     }
+    /// A tunable parameter: settable between communication steps too.
+    pub fn tunable(mut self) -> Self {
+        self.variability = Variability::Tunable;
+        self
+    }
+    /// An output that follows `input` within a communication point.
+    pub fn feedthrough(mut self, input: &str) -> Self {
+        self.dependencies.feedthrough.push(input.to_string());
+        self
+    }
 
     /// The `initial` attribute FMI 2.0 requires for this causality/variability, derived
     /// rather than declared: variables with a start value are `exact`, outputs without
@@ -198,11 +235,35 @@ pub struct ModelInfo {
     pub model_identifier: String,
     pub description: String,
     pub version: String,
-    pub author: String,
+    /// Author, copyright and licence.
+    pub publisher: Publisher,
     pub variables: Vec<Variable>,
     pub default_experiment: DefaultExperiment,
-    /// Extra paragraphs (HTML-escaped by the writer) for documentation/index.html.
-    pub documentation: Vec<String>,
+    /// Blocks of documentation/index.html after its generated header.
+    pub documentation: Vec<Doc>,
+    /// `generationDateAndTime` (ISO 8601, UTC), set by the packer from the commit time;
+    /// not part of the GUID, so the GUID of an unchanged model stays the same.
+    pub generation_date_and_time: Option<String>,
+}
+
+/// Who publishes a model and under which terms: the description's `author`,
+/// `copyright` and `license`, and the licence texts the packer puts into the FMU's
+/// `documentation/` folder, where index.html links them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Publisher {
+    pub author: &'static str,
+    pub copyright: &'static str,
+    pub license: &'static str,
+    /// (file name inside `documentation/`, text).
+    pub license_files: &'static [(&'static str, &'static str)],
+}
+
+/// One block of documentation/index.html; text is HTML-escaped by the writer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Doc {
+    Heading(&'static str),
+    Paragraph(&'static str),
+    Table { caption: &'static str, header: &'static [&'static str], rows: &'static [&'static [&'static str]] },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -273,6 +334,31 @@ impl ModelInfo {
             if v.description.trim().is_empty() {
                 return Err(format!("{} has no description", v.name));
             }
+            if v.variability == Variability::Tunable && v.causality != Causality::Parameter {
+                return Err(format!("{}: only parameters can be tunable", v.name));
+            }
+            self.check_dependencies(v)?;
+        }
+        crate::naming::check_naming(&self.variables)
+    }
+
+    /// Dependencies name inputs of this model, and only outputs have any.
+    fn check_dependencies(&self, v: &Variable) -> Result<(), String> {
+        let d = &v.dependencies;
+        if v.causality != Causality::Output {
+            if !d.feedthrough.is_empty() || !d.initial_inputs.is_empty() || !d.initial_parameters {
+                return Err(format!("{}: only outputs declare dependencies", v.name));
+            }
+            return Ok(());
+        }
+        for name in d.feedthrough.iter().chain(&d.initial_inputs) {
+            match self.variable_by_name(name) {
+                Some(input) if input.causality == Causality::Input => {}
+                _ => return Err(format!("{}: depends on {name}, which is not an input of this model", v.name)),
+            }
+        }
+        if v.variability == Variability::Constant && !d.feedthrough.is_empty() {
+            return Err(format!("{}: a constant cannot follow an input", v.name));
         }
         Ok(())
     }

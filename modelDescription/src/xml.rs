@@ -24,8 +24,14 @@ struct FmiModelDescription {
     author: String,
     #[serde(rename = "@version")]
     version: String,
+    #[serde(rename = "@copyright")]
+    copyright: &'static str,
+    #[serde(rename = "@license")]
+    license: &'static str,
     #[serde(rename = "@generationTool")]
     generation_tool: &'static str,
+    #[serde(rename = "@generationDateAndTime", skip_serializing_if = "Option::is_none")]
+    generation_date_and_time: Option<String>,
     #[serde(rename = "@variableNamingConvention")]
     variable_naming_convention: &'static str,
     #[serde(rename = "@numberOfEventIndicators")]
@@ -243,6 +249,12 @@ struct Unknowns {
 struct Unknown {
     #[serde(rename = "@index")]
     index: usize,
+    /// Indices of the knowns it depends on, ascending, space-separated ("" = none).
+    #[serde(rename = "@dependencies")]
+    dependencies: String,
+    /// One kind per dependency; always "dependent" (no structure is claimed).
+    #[serde(rename = "@dependenciesKind")]
+    dependencies_kind: String,
 }
 
 /// Shortest text that reads back as the same f64 (Rust's `Display` round-trips).
@@ -345,21 +357,63 @@ fn scalar_variable(v: &Variable) -> ScalarVariable {
     }
 }
 
-/// Outputs and initial unknowns; indices are 1-based positions in ModelVariables.
+/// One Unknown of ModelStructure: the output at 1-based `index` and the 1-based indices
+/// of the knowns it depends on.
+fn unknown(index: usize, mut knowns: Vec<usize>) -> Unknown {
+    knowns.sort_unstable();
+    knowns.dedup();
+    let list = |item: &dyn Fn(usize) -> String| knowns.iter().map(|&k| item(k)).collect::<Vec<_>>().join(" ");
+    Unknown { index, dependencies: list(&|k| k.to_string()), dependencies_kind: list(&|_| "dependent".to_string()) }
+}
+
+/// Outputs and initial unknowns (FMI 2.0 section 2.2.8); indices are 1-based positions in
+/// ModelVariables.
+///
+/// * `Outputs`: every output, depending on the inputs it declares as feedthrough (the
+///   knowns at a communication point are the inputs).
+/// * `InitialUnknowns`: the outputs with `initial` approx or calculated, and the
+///   calculated parameters (this Co-Simulation FMU exposes no states or derivatives), in
+///   index order. The knowns of Initialization Mode are the inputs and the variables with
+///   `initial="exact"`: an output depends on its feedthrough and initial-feedthrough
+///   inputs and, unless it starts at one value whatever they are, on every exact variable
+///   that is not an output (the parameters).
 fn model_structure(info: &ModelInfo) -> ModelStructure {
-    let unknowns = |pick: &dyn Fn(&Variable) -> bool| -> Option<Unknowns> {
-        let unknowns: Vec<Unknown> =
-            info.variables.iter().enumerate().filter(|(_, v)| pick(v)).map(|(i, _)| Unknown { index: i + 1 }).collect();
-        (!unknowns.is_empty()).then_some(Unknowns { unknowns })
-    };
-    ModelStructure {
-        outputs: unknowns(&|v| v.causality == Causality::Output),
-        initial_unknowns: unknowns(&|v| {
-            (v.causality == Causality::Output
-                && matches!(v.initial(), Some(Initial::Approx) | Some(Initial::Calculated)))
+    let index_of = |name: &str| info.variables.iter().position(|v| v.name == name).map(|i| i + 1);
+    let inputs = |names: &[String]| -> Vec<usize> { names.iter().filter_map(|n| index_of(n)).collect() };
+    let exact_knowns: Vec<usize> = info
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality != Causality::Output && v.initial() == Some(Initial::Exact))
+        .map(|(i, _)| i + 1)
+        .collect();
+    let listed = |unknowns: Vec<Unknown>| (!unknowns.is_empty()).then_some(Unknowns { unknowns });
+    let outputs = info
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, v)| unknown(i + 1, inputs(&v.dependencies.feedthrough)))
+        .collect();
+    let initial_unknowns = info
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| {
+            (v.causality == Causality::Output && matches!(v.initial(), Some(Initial::Approx) | Some(Initial::Calculated)))
                 || v.causality == Causality::CalculatedParameter
-        }),
-    }
+        })
+        .map(|(i, v)| {
+            let d = &v.dependencies;
+            let mut knowns = inputs(&d.feedthrough);
+            knowns.extend(inputs(&d.initial_inputs));
+            if d.initial_parameters {
+                knowns.extend(&exact_knowns);
+            }
+            unknown(i + 1, knowns)
+        })
+        .collect();
+    ModelStructure { outputs: listed(outputs), initial_unknowns: listed(initial_unknowns) }
 }
 
 fn build(info: &ModelInfo, guid: String) -> FmiModelDescription {
@@ -369,9 +423,12 @@ fn build(info: &ModelInfo, guid: String) -> FmiModelDescription {
         model_name: info.model_name.clone(),
         guid,
         description: info.description.clone(),
-        author: info.author.clone(),
+        author: info.publisher.author.to_string(),
         version: info.version.clone(),
+        copyright: info.publisher.copyright,
+        license: info.publisher.license,
         generation_tool: GENERATION_TOOL,
+        generation_date_and_time: info.generation_date_and_time.clone(),
         variable_naming_convention: "structured",
         number_of_event_indicators: 0,
         co_simulation: CoSimulation {
@@ -411,10 +468,13 @@ fn render(description: &FmiModelDescription) -> String {
     format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n")
 }
 
-/// The GUID is a digest of the description written with an empty GUID, so it changes
-/// exactly when anything an importer could rely on changes, and never otherwise.
+/// The GUID is a digest of the description written with an empty GUID and without
+/// `generationDateAndTime`, so it changes exactly when anything an importer could rely on
+/// changes, and never otherwise (not with the commit time of an unchanged model).
 pub fn guid(info: &ModelInfo) -> String {
-    let digest = Sha256::digest(render(&build(info, String::new())).as_bytes());
+    let mut undated = build(info, String::new());
+    undated.generation_date_and_time = None;
+    let digest = Sha256::digest(render(&undated).as_bytes());
     let hex: String = digest.iter().take(16).map(|b| format!("{b:02x}")).collect();
     format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
 }

@@ -11,7 +11,7 @@ fn sample() -> ModelInfo {
         model_identifier: "Sample".into(),
         description: "a sample".into(),
         version: "1".into(),
-        author: "tests".into(),
+        publisher: PROJECT,
         variables: vec![
             Variable::real(0, "load.m", "mass m (Table 4.2)")
                 .parameter()
@@ -25,6 +25,7 @@ fn sample() -> ModelInfo {
         ],
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 2.0, step_size: 1e-3 },
         documentation: vec![],
+        generation_date_and_time: None,
     }
 }
 
@@ -162,6 +163,102 @@ fn variables_and_model_structure() {
     assert_eq!(idx(initial, els.len()), vec![3, 4, 5]);
 }
 
+/// The Unknowns of ModelStructure with their dependency lists: (section, index, deps, kinds).
+fn unknowns(xml: &str) -> Vec<(String, usize, String, String)> {
+    let els = elements(xml);
+    let mut section = String::new();
+    let mut out = Vec::new();
+    for e in &els {
+        match e.0.as_str() {
+            "Outputs" | "InitialUnknowns" => section = e.0.clone(),
+            "Unknown" => out.push((
+                section.clone(),
+                attr(e, "index").unwrap().parse().unwrap(),
+                attr(e, "dependencies").expect("dependencies declared").to_string(),
+                attr(e, "dependenciesKind").expect("dependenciesKind declared").to_string(),
+            )),
+            _ => {}
+        }
+    }
+    out
+}
+
+#[test]
+fn dependencies_follow_the_declarations() {
+    let mut info = sample();
+    // chamber1.p (index 5) follows the valve input (index 2) within a step; mode (4) is
+    // fixed at the start; piston.x (3) depends on no input and, at the start, on the
+    // parameter load.m (1)
+    info.variables[4] = info.variables[4].clone().feedthrough("valve1.toExhaust");
+    info.variables[3].dependencies.initial_parameters = false;
+    info.variables[2].dependencies.initial_inputs.push("valve1.toExhaust".into());
+    assert_eq!(info.check(), Ok(()));
+    let u = unknowns(&model_description_xml(&info));
+    let row = |section: &str, index: usize| {
+        let r = u.iter().find(|r| r.0 == section && r.1 == index).unwrap();
+        (r.2.as_str(), r.3.as_str())
+    };
+    assert_eq!(row("Outputs", 3), ("", ""));
+    assert_eq!(row("Outputs", 4), ("", ""));
+    assert_eq!(row("Outputs", 5), ("2", "dependent"));
+    assert_eq!(row("InitialUnknowns", 3), ("1 2", "dependent dependent"));
+    assert_eq!(row("InitialUnknowns", 4), ("", ""));
+    assert_eq!(row("InitialUnknowns", 5), ("1 2", "dependent dependent"));
+    // a dependency must name an input of the model
+    let mut wrong = sample();
+    wrong.variables[2] = wrong.variables[2].clone().feedthrough("load.m");
+    assert!(wrong.check().unwrap_err().contains("not an input"), "{:?}", wrong.check());
+    let mut wrong = sample();
+    wrong.variables[0] = wrong.variables[0].clone().feedthrough("valve1.toExhaust");
+    assert!(wrong.check().unwrap_err().contains("only outputs"));
+}
+
+#[test]
+fn naming_rule_and_tunable_parameters_are_checked() {
+    let mut clash = sample();
+    clash.variables.push(Variable::real(5, "mode.rate", "rate").parameter().start_real(1.0));
+    assert_eq!(clash.check(), Err("mode is a variable and the prefix of mode.rate".into()));
+    let mut mixed = sample();
+    mixed.variables.push(Variable::real(5, "piston.x0", "start").parameter().start_real(0.0));
+    assert!(mixed.check().unwrap_err().starts_with("prefix piston. mixes causalities"));
+    let mut tunable = sample();
+    tunable.variables[0] = tunable.variables[0].clone().tunable();
+    assert_eq!(tunable.check(), Ok(()));
+    let els = elements(&model_description_xml(&tunable));
+    let first = els.iter().find(|e| e.0 == "ScalarVariable").unwrap();
+    assert_eq!((attr(first, "variability"), attr(first, "initial")), (Some("tunable"), Some("exact")));
+    assert!(tunable.variables[0].settable_in_step_mode());
+    let mut tunable_output = sample();
+    tunable_output.variables[2].variability = Variability::Tunable;
+    assert!(tunable_output.check().unwrap_err().contains("only parameters can be tunable"));
+}
+
+#[test]
+fn metadata_and_generation_date() {
+    let mut info = sample();
+    let root = |info: &ModelInfo| elements(&model_description_xml(info)).swap_remove(0);
+    let undated = root(&info);
+    assert_eq!(attr(&undated, "author"), Some(PROJECT.author));
+    assert!(attr(&undated, "copyright").unwrap().starts_with("Copyright (c) 2026"));
+    assert!(attr(&undated, "license").unwrap().starts_with("MIT OR Apache-2.0"));
+    assert_eq!(attr(&undated, "generationDateAndTime"), None);
+    info.generation_date_and_time = package::date_time_of_epoch("1797354557");
+    let dated = root(&info);
+    assert_eq!(attr(&dated, "generationDateAndTime"), Some("2026-12-15T17:09:17Z"));
+    assert_eq!(attr(&dated, "guid"), attr(&undated, "guid"), "the date is not part of the GUID");
+    for (epoch, date) in [
+        ("0", "1970-01-01T00:00:00Z"),
+        ("951782400", "2000-02-29T00:00:00Z"),
+        ("4107542399", "2100-02-28T23:59:59Z"),
+        (" 86400\n", "1970-01-02T00:00:00Z"),
+    ] {
+        assert_eq!(package::date_time_of_epoch(epoch).as_deref(), Some(date), "{epoch}");
+    }
+    for bad in ["", "-1", "1.5", "yesterday"] {
+        assert_eq!(package::date_time_of_epoch(bad), None, "{bad}");
+    }
+}
+
 #[test]
 fn guid_is_stable_and_tracks_content() {
     let a = guid(&sample());
@@ -202,16 +299,56 @@ fn documentation_lists_every_variable() {
     assert!(html.contains("kg"));
 }
 
+fn pack(info: &ModelInfo, dir: &std::path::Path) -> Vec<u8> {
+    // This test program is an x86-64 ELF shared object (a PIE) like an FMU's linux64 library.
+    let lib = std::env::current_exe().unwrap();
+    std::fs::create_dir_all(dir).unwrap();
+    let path = package::write_fmu(info, &[lib.as_path()], dir).unwrap();
+    std::fs::read(path).unwrap()
+}
+
 #[test]
 fn fmu_archive_layout() {
     let dir = std::env::temp_dir().join(format!("md-pack-test-{}", std::process::id()));
-    // This test program is an x86-64 ELF shared object (a PIE) like an FMU's linux64 library.
-    let lib = std::env::current_exe().unwrap();
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = package::write_fmu(&sample(), &[lib.as_path()], &dir).unwrap();
-    let mut archive = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
+    let bytes = pack(&sample(), &dir);
+    let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
     let names: Vec<String> = (0..archive.len()).map(|i| archive.by_index(i).unwrap().name().to_string()).collect();
-    assert_eq!(names, ["modelDescription.xml", "binaries/linux64/Sample.so", "documentation/index.html"]);
+    assert_eq!(
+        names,
+        [
+            "modelDescription.xml",
+            "binaries/linux64/Sample.so",
+            "documentation/index.html",
+            "documentation/LICENSE-MIT.txt",
+            "documentation/LICENSE-APACHE.txt"
+        ]
+    );
     assert!(names.iter().all(|n| !n.starts_with("./") && !n.contains('\\')));
+    // the page links only files next to it in documentation/
+    let mut html = String::new();
+    std::io::Read::read_to_string(&mut archive.by_name("documentation/index.html").unwrap(), &mut html).unwrap();
+    let links: Vec<&str> = html.split("href=\"").skip(1).map(|rest| &rest[..rest.find('"').unwrap()]).collect();
+    assert_eq!(links, ["LICENSE-MIT.txt", "LICENSE-APACHE.txt"]);
+    for link in links {
+        assert!(names.contains(&format!("documentation/{link}")), "{link} is not in the FMU");
+    }
+    assert!(!html.contains("src=") && !html.contains(".md"), "the page refers to nothing outside the FMU");
+    let mut mit = String::new();
+    std::io::Read::read_to_string(&mut archive.by_name("documentation/LICENSE-MIT.txt").unwrap(), &mut mit).unwrap();
+    assert!(mit.contains("Permission is hereby granted"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn two_packs_of_one_commit_are_byte_identical() {
+    let dir = std::env::temp_dir().join(format!("md-repro-test-{}", std::process::id()));
+    let mut info = sample();
+    info.generation_date_and_time = package::date_time_of_epoch("1797362957");
+    let first = pack(&info, &dir.join("a"));
+    std::thread::sleep(std::time::Duration::from_millis(1100)); // a wall-clock second later
+    let second = pack(&info, &dir.join("b"));
+    assert!(first == second, "two packs of the same inputs differ");
+    info.generation_date_and_time = package::date_time_of_epoch("1797362958");
+    assert!(pack(&info, &dir.join("c")) != first, "the commit time is in the archive");
     std::fs::remove_dir_all(&dir).unwrap();
 }
