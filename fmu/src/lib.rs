@@ -69,7 +69,20 @@ pub trait FmuModel: Sized + Clone + Serialize + DeserializeOwned + 'static {
     /// Advances from `t` to `t + h` with `inputs`. A [`StepError::Refused`] must leave the
     /// model unchanged (the instance stays usable); a [`StepError::Failed`] puts the
     /// instance into the Error state.
+    /// A warning logged here makes fmi2DoStep return fmi2Warning (when it reaches the
+    /// importer's logger).
     fn do_step(&mut self, inputs: &Self::Inputs, t: f64, h: f64, log: &Log) -> Result<(), StepError>;
+
+    /// Tunable parameters set between steps (fmi2Set* in StepComplete). `parameters` holds
+    /// every parameter as set now; the layer has refused any change of a fixed one. Check
+    /// the rules that span several parameters and use the new values from the next
+    /// `do_step` on. An `Err` names the parameter and its allowed range and must leave the
+    /// model unchanged: the layer then puts the previous values back, so a refused set
+    /// changes nothing. Only called for models that declare tunable parameters.
+    fn retune(&mut self, parameters: Self::Parameters, log: &Log) -> Result<(), String> {
+        let _ = (parameters, log);
+        Err("this model has no tunable parameters".into())
+    }
 }
 
 /// The model's variable table and metadata: inputs, outputs, parameters.

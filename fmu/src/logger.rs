@@ -130,16 +130,30 @@ impl Logger {
 /// What a model may say while it runs; it never sees the FMI types.
 pub struct Log<'a> {
     logger: &'a Logger,
+    /// A warning reached the importer's logger during this call: the function then
+    /// returns fmi2Warning (FMI 2.0 section 2.1.3: "things are not quite right, but the
+    /// computation can continue; the logger was called").
+    warned: std::cell::Cell<bool>,
 }
 
 impl<'a> Log<'a> {
     pub(crate) fn new(logger: &'a Logger) -> Self {
-        Log { logger }
+        Log { logger, warned: std::cell::Cell::new(false) }
+    }
+    /// Whether a warning of this call went out to the importer.
+    pub(crate) fn warned(&self) -> bool {
+        self.warned.get()
+    }
+    fn note_warning(&self) {
+        if self.logger.passes(fmi2Status::fmi2Warning, "logStatusWarning") {
+            self.warned.set(true);
+        }
     }
     pub fn event(&self, message: &str) {
         self.logger.event(message);
     }
     pub fn warning(&self, message: &str) {
+        self.note_warning();
         self.logger.warning(message);
     }
     /// As [`Log::event`], but the message is formatted only if it reaches the importer
@@ -150,6 +164,7 @@ impl<'a> Log<'a> {
     }
     /// As [`Log::warning`], formatted only if it reaches the importer.
     pub fn warning_args(&self, message: std::fmt::Arguments<'_>) {
+        self.note_warning();
         self.logger.log_args(fmi2Status::fmi2Warning, "logStatusWarning", message);
     }
 }

@@ -38,6 +38,9 @@ variables! {
         label: String = "toy".into() => "label", "a string parameter";
         count: i32 = 3 => "count" .range(0.0, 10.0), "an integer parameter";
         flag: bool = false => "flag", "a boolean parameter";
+        rate: f64 = 1.0 => "rate" .tunable().range(0.0, 10.0),
+            "a tunable factor on y's rate; rate * count <= 20 (a rule across parameters)";
+        warn_step: f64 = 1.0 => "warnStep", "a step longer than this logs a warning";
     }
 }
 
@@ -51,10 +54,13 @@ const PANIC_AT: u32 = vr("panicAt");
 const FAIL_AT: u32 = vr("failAt");
 const LABEL: u32 = vr("label");
 const COUNT: u32 = vr("count");
+const RATE: u32 = vr("rate");
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct Toy {
     gain: f64,
+    rate: f64,
+    warn_step: f64,
     panic_at: f64,
     fail_at: f64,
     y: f64,
@@ -79,7 +85,22 @@ impl FmuModel for Toy {
         if p.count == 7 {
             return Err("count = 7: allowed range [0, 10] without 7".into());
         }
-        Ok(Toy { gain: p.gain, panic_at: p.panic_at, fail_at: p.fail_at, y: 0.0, steps: 0 })
+        check_rate(&p)?;
+        Ok(Toy {
+            gain: p.gain,
+            rate: p.rate,
+            warn_step: p.warn_step,
+            panic_at: p.panic_at,
+            fail_at: p.fail_at,
+            y: 0.0,
+            steps: 0,
+        })
+    }
+
+    fn retune(&mut self, p: ToyParameters, _log: &Log) -> Result<(), String> {
+        check_rate(&p)?;
+        self.rate = p.rate;
+        Ok(())
     }
 
     fn outputs(&self) -> ToyOutputs {
@@ -93,11 +114,22 @@ impl FmuModel for Toy {
         if self.fail_at >= 0.0 && t >= self.fail_at {
             return Err(format!("deliberate failure at t = {t}").into());
         }
-        self.y += self.gain * inputs.u * h;
+        self.y += self.gain * self.rate * inputs.u * h;
         self.steps += 1;
         log.event("stepped");
+        if h > self.warn_step {
+            log.warning("step longer than warnStep");
+        }
         Ok(())
     }
+}
+
+fn check_rate(p: &ToyParameters) -> Result<(), String> {
+    let limit = 20.0 / f64::from(p.count.max(1));
+    if p.rate > limit {
+        return Err(format!("rate = {}: allowed range [0, {limit}] with count = {}", p.rate, p.count));
+    }
+    Ok(())
 }
 
 fmu::export_fmu!(Toy);
@@ -310,6 +342,55 @@ fn refused_values_name_the_variable_and_change_nothing() {
         ok(fmi2GetReal(c, ptr::null(), 0, ptr::null_mut()));
         assert_eq!(fmi2GetReal(c, ptr::null(), 1, ptr::null_mut()), fmi2Status::fmi2Error);
         assert!(host.logged("NULL"));
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn a_tunable_parameter_takes_effect_from_the_next_step_and_a_refused_one_changes_nothing() {
+    let host = Host::new();
+    // SAFETY: the components are instances of the Toy FMU this test made; every array argument points to a local of the announced length.
+    unsafe {
+        let c = initialized(&host);
+        ok(fmi2DoStep(c, 0.0, 0.5, fmi2True));
+        assert_eq!(get_real(c, Y), (fmi2Status::fmi2OK, 1.0), "gain 2 * rate 1 * u 1 * 0.5");
+        ok(set_real(c, RATE, 3.0));
+        assert_eq!(get_real(c, Y).1, 1.0, "no output changes before the next step");
+        assert_eq!(get_real(c, RATE).1, 3.0);
+        ok(fmi2DoStep(c, 0.5, 0.5, fmi2True));
+        assert_eq!(get_real(c, Y).1, 4.0, "the step after the set uses rate 3");
+        // declared range [0, 10] passes, the rule across parameters refuses: nothing changes,
+        // in a batch with an input too
+        let (vrs, values) = ([U, RATE], [5.0, 7.0]);
+        assert_eq!(fmi2SetReal(c, vrs.as_ptr(), 2, values.as_ptr()), fmi2Status::fmi2Error);
+        assert!(host.logged("rate = 7: allowed range [0, 6.666666666666667] with count = 3"));
+        assert_eq!(fmu::api::state_of::<Toy>(c), Some(State::StepComplete), "the instance stays usable");
+        assert_eq!((get_real(c, RATE).1, get_real(c, U).1), (3.0, 1.0));
+        ok(fmi2DoStep(c, 1.0, 0.5, fmi2True));
+        assert_eq!(get_real(c, Y).1, 7.0, "still rate 3 and u 1");
+        // the same parameter twice in one refused batch keeps its first value
+        let (vrs, values) = ([RATE, RATE], [1.0, 9.0]);
+        assert_eq!(fmi2SetReal(c, vrs.as_ptr(), 2, values.as_ptr()), fmi2Status::fmi2Error);
+        assert_eq!(get_real(c, RATE).1, 3.0);
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn a_warning_that_reaches_the_logger_makes_do_step_return_warning() {
+    let host = Host::new();
+    // SAFETY: as above.
+    unsafe {
+        let c = initialized(&host);
+        ok(fmi2DoStep(c, 0.0, 0.5, fmi2True));
+        assert_eq!(fmi2DoStep(c, 0.5, 1.5, fmi2True), fmi2Status::fmi2Warning);
+        assert!(host.take().iter().any(|r| r.status == fmi2Status::fmi2Warning as i32 as i32
+            && r.category == "logStatusWarning"
+            && r.message.contains("step longer than warnStep")));
+        // with debug logging off the message does not go out, and doStep says all is well
+        ok(fmi2SetDebugLogging(c, fmi2False, 0, ptr::null()));
+        ok(fmi2DoStep(c, 2.0, 1.5, fmi2True));
+        assert!(host.take().is_empty());
         fmi2FreeInstance(c);
     }
 }

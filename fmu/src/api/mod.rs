@@ -326,16 +326,45 @@ impl<M: FmuModel> Instance<M> {
         values: impl Fn(usize) -> Value,
         expected: ValueType,
     ) -> CallResult {
+        let mut retunes = false;
         for (i, &vr) in vrs.iter().enumerate() {
             let variable = self.variable(vr, expected)?;
             self.check_settable(variable)?;
             self.check_value(variable, &values(i))?;
+            retunes |= variable.causality == Causality::Parameter && self.state == State::StepComplete;
+        }
+        if retunes {
+            return self.retune(vrs, values);
         }
         for (i, &vr) in vrs.iter().enumerate() {
             self.values.put(vr, values(i));
         }
         if !vrs.is_empty() {
             self.outputs_fresh = false;
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// Tunable parameters set in step mode (the batch passed the checks of `set_values`):
+    /// the model checks the whole new parameter set and takes it from its next step on; if
+    /// it refuses, the previous values go back into the store, so the call changes nothing.
+    fn retune(&mut self, vrs: &[fmi2ValueReference], values: impl Fn(usize) -> Value) -> CallResult {
+        let previous: Vec<Value> = vrs.iter().map(|&vr| self.values.get(vr).cloned().expect("checked")).collect();
+        for (i, &vr) in vrs.iter().enumerate() {
+            self.values.put(vr, values(i));
+        }
+        let outcome = M::Parameters::read(&self.values, first_parameter::<M>()).map_err(|e| e.to_string()).and_then(
+            |parameters| match self.model.as_mut() {
+                Some(model) => model.retune(parameters, &Log::new(&self.logger)),
+                None => Err("no model is initialized".into()),
+            },
+        );
+        if let Err(message) = outcome {
+            // in reverse, so a value reference given twice gets its first previous value
+            for (&vr, value) in vrs.iter().zip(previous).rev() {
+                self.values.put(vr, value);
+            }
+            return refused(message);
         }
         Ok(fmi2Status::fmi2OK)
     }

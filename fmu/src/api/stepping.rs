@@ -95,7 +95,7 @@ pub unsafe fn do_step<M: FmuModel>(
         })?;
         Instance::write_outputs(&mut inst.values, model);
         inst.time = end;
-        Ok(fmi2Status::fmi2OK)
+        Ok(if log.warned() { fmi2Status::fmi2Warning } else { fmi2Status::fmi2OK })
     };
     // SAFETY: the caller's contract.
     unsafe { with_instance::<M>(component, Function::DoStep, body) }
