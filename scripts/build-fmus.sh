@@ -27,6 +27,13 @@ while [ $# -gt 0 ]; do
   shift
 done
 
+# generationDateAndTime of both model descriptions: the commit time of their sources
+# (scripts/source-date-epoch), so a build of one commit is byte-identical whenever it runs;
+# a given SOURCE_DATE_EPOCH wins, and without git and without it the descriptions carry no date.
+if [[ -z "${SOURCE_DATE_EPOCH:-}" ]] && commit_time="$(bash scripts/source-date-epoch)"; then
+    export SOURCE_DATE_EPOCH="$commit_time"
+fi
+
 packages=(-p plant-fmu -p controller-fmu)
 cargo build --profile fmu --locked "${packages[@]}"
 if $all_platforms; then

@@ -101,7 +101,7 @@ def libs(fmus):
 
 # Variables used to exercise each FMU: (Real input, fixed Real parameter, Real output)
 PROBE = {
-    "plant": ("load.F", "load.m", "piston.x"),
+    "plant": ("external.F", "load.m", "piston.x"),
     "controller": ("piston.x", "Ksw", "error"),
 }
 
@@ -171,7 +171,7 @@ def _trajectory(lib, which, variant, n=300, partner=None):
         assert c
         if which == "plant":
             if v == 1:
-                for name in ("supply.p0", "chamber1.p0", "chamber2.p0"):
+                for name in ("source.p0", "initial.p1", "initial.p2"):
                     assert lib.set_real(c, name, 4.8e5) == fmi2OK
             assert lib.set_bool(c, "valve2.toExhaust", True) == fmi2OK
         else:

@@ -94,7 +94,7 @@ def test_scripts_run_exp12(fmus):
     assert csv.is_file() and csv.stat().st_mtime >= t0
     assert png.is_file() and png.stat().st_mtime >= t0 and png.stat().st_size > 10_000
     header = csv.read_text().splitlines()[0].split(",")
-    for col in ("time", "piston.x", "piston.v", "chamber1.p", "chamber2.p", "friction.F",
+    for col in ("time", "piston.x", "piston.v", "chamber1.p", "chamber2.p", "piston.F_friction",
                 "valve1.toExhaust", "valve2.toExhaust", "controller.mode", "controller.command"):
         assert col in header, col
     assert "settle" in proc.stdout and "overshoot" in proc.stdout and "final error" in proc.stdout

@@ -149,7 +149,7 @@ PROJECT = {
     "project defaults": {},
     "project 17 kg": {"load.m": 17},
     "project 80 kg, 3x orifices": {"load.m": 80, "valve.A_supply": 9.3e-6, "valve.A_exhaust": 13.8e-6},
-    "project 4.8 bar gauge": {"supply.p0": 5.8e5, "chamber1.p0": 5.8e5, "chamber2.p0": 5.8e5},
+    "project 4.8 bar gauge": {"source.p0": 5.8e5, "initial.p1": 5.8e5, "initial.p2": 5.8e5},
 }
 THIRD_PARTY = {"ISO 6358 plant 25 kg": {}, "ISO 6358 plant 100 kg": {"mass": 100.0}}
 

@@ -6,7 +6,7 @@
 //! The plant exposes no mass outputs, so the gas content is computed from its outputs as
 //! p V / (R T) per chamber with V from the position, the dead volumes and the area (the
 //! gas mass exactly for isothermal gas; a bounded proxy for the polytropic model).
-//! The supply pressure is held constant (supply.k = 0): the thesis's receiver empties at
+//! The supply pressure is held constant (source.k = 0): the thesis's receiver empties at
 //! 0.17 bar/s, which would leave no supply after 40 s.
 //!
 //! LONG_RUN_SECONDS shortens (or lengthens) the run.
@@ -28,13 +28,13 @@ fn one_hour_of_random_moves() {
     let seconds: u64 = std::env::var("LONG_RUN_SECONDS").ok().and_then(|v| v.parse().ok()).unwrap_or(3600);
     let f = fmus();
     let mut setup = Setup::exp12();
-    setup.plant.push(("supply.k".into(), 0.0));
+    setup.plant.push(("source.k".into(), 0.0));
     let mut l = Loop::new(f, "long", &setup, 0.0, 1e-3).unwrap();
     let (area, stroke, vd1, vd2) = (
-        l.plant.real("piston.A"),
+        l.plant.real("cylinder.A"),
         l.plant.real("cylinder.L"),
-        l.plant.real("chamber1.V_dead"),
-        l.plant.real("chamber2.V_dead"),
+        l.plant.real("cylinder.V_dead1"),
+        l.plant.real("cylinder.V_dead2"),
     );
     let rt = l.plant.real("gas.R") * l.plant.real("gas.T");
     let gas = |x: f64, p1: f64, p2: f64| (p1 * (vd1 + area * x) + p2 * (vd2 + area * (stroke - x))) / rt;
@@ -107,7 +107,7 @@ fn one_hour_of_random_moves() {
     assert!(misses.is_empty(), "{} of {moves} moves did not end in position:\n{}", misses.len(), misses.join("\n"));
     // the chambers stay bounded: above half the exhaust pressure, below 1.5 x supply (a
     // chamber being compressed by the braking piston rises above supply for a moment)
-    let (pe, ps) = (l.plant.real("exhaust.p"), l.plant.real("supply.p0"));
+    let (pe, ps) = (l.plant.real("exhaust.p"), l.plant.real("source.p0"));
     assert!(p_min > 0.5 * pe && p_max < 1.5 * ps, "pressures {p_min}..{p_max} Pa");
     // no drift of the gas content: the move ends of the last tenth hold what the first did
     assert!(

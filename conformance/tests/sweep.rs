@@ -21,15 +21,15 @@ const REALS: [&str; 15] = [
     "chamber1.p",
     "chamber2.p",
     "dp",
-    "friction.F",
-    "valve1.mdot",
-    "valve2.mdot",
+    "piston.F_friction",
+    "chamber1.mdot",
+    "chamber2.mdot",
     "supply.p",
     "sensor.x",
     "sensor.v",
     "sensor.p1",
     "sensor.p2",
-    "load.F",
+    "external.F",
 ];
 
 fn setup(m: f64, ps_bar: f64, stroke: f64) -> Setup {
@@ -37,11 +37,11 @@ fn setup(m: f64, ps_bar: f64, stroke: f64) -> Setup {
     let ps = ps_bar * 1e5;
     s.plant = vec![
         ("load.m".into(), m),
-        ("supply.p0".into(), ps),
-        ("chamber1.p0".into(), ps),
-        ("chamber2.p0".into(), ps),
+        ("source.p0".into(), ps),
+        ("initial.p1".into(), ps),
+        ("initial.p2".into(), ps),
         ("cylinder.L".into(), stroke),
-        ("piston.x0".into(), 0.1 * stroke),
+        ("initial.x".into(), 0.1 * stroke),
     ];
     s.controller_real.retain(|(n, _)| n != "target.x");
     s.controller_real.push(("target.x".into(), 0.7 * stroke));
@@ -114,25 +114,25 @@ fn meaningless() -> Vec<Case> {
     vec![
         ("no mass", vec![("load.m", 0.0)], "load.m"),
         ("negative mass", vec![("load.m", -37.0)], "load.m"),
-        ("start beyond the stroke", vec![("cylinder.L", 0.1), ("piston.x0", 0.2)], "piston.x0"),
-        ("negative start position", vec![("piston.x0", -0.01)], "piston.x0"),
-        ("no piston area", vec![("piston.A", 0.0)], "piston.A"),
+        ("start beyond the stroke", vec![("cylinder.L", 0.1), ("initial.x", 0.2)], "initial.x"),
+        ("negative start position", vec![("initial.x", -0.01)], "initial.x"),
+        ("no piston area", vec![("cylinder.A", 0.0)], "cylinder.A"),
         ("no stroke", vec![("cylinder.L", 0.0)], "cylinder.L"),
         ("acceleration friction not below the mass", vec![("load.m", 1.0), ("friction.C_FA", 2.0)], "friction.C_FA"),
         ("critical pressure ratio 1", vec![("valve.b", 1.0)], "valve.b"),
         ("laminar band beyond 1 - b", vec![("valve.b", 0.5), ("valve.laminarBand", 0.6)], "valve.laminarBand"),
         ("no exhaust pressure", vec![("exhaust.p", 0.0)], "exhaust.p"),
-        ("negative supply pressure", vec![("supply.p0", -1e5)], "supply.p0"),
-        ("negative chamber pressure", vec![("chamber1.p0", -1.0)], "chamber1.p0"),
-        ("no dead volume", vec![("chamber2.V_dead", 0.0)], "chamber2.V_dead"),
+        ("negative supply pressure", vec![("source.p0", -1e5)], "source.p0"),
+        ("negative chamber pressure", vec![("initial.p1", -1.0)], "initial.p1"),
+        ("no dead volume", vec![("cylinder.V_dead2", 0.0)], "cylinder.V_dead2"),
         ("absolute zero", vec![("gas.T", 0.0)], "gas.T"),
         ("polytropic exponent below 1", vec![("gas.n", 0.9)], "gas.n"),
         ("negative friction", vec![("friction.F_C", -1.0)], "friction.F_C"),
         ("negative delay", vec![("valve.switchDelay", -0.01)], "valve.switchDelay"),
         ("zero tolerance", vec![("solver.tolerance", 0.0)], "solver.tolerance"),
         ("1000 t", vec![("load.m", 1e6)], "load.m"),
-        ("10 000 bar", vec![("supply.p0", 1e9)], "supply.p0"),
-        ("1e-300 m^3 dead volume", vec![("chamber1.V_dead", 1e-300)], "chamber1.V_dead"),
+        ("10 000 bar", vec![("source.p0", 1e9)], "source.p0"),
+        ("1e-300 m^3 dead volume", vec![("cylinder.V_dead1", 1e-300)], "cylinder.V_dead1"),
     ]
 }
 
@@ -149,7 +149,7 @@ fn meaningless_parameters_are_refused_before_stepping() {
         }
     }
     // the controller, too
-    for (i, (n, v)) in [("mode1.rate", 0.0), ("mode2.rate", -1.0), ("inPosition.xTolerance", 0.0), ("Ksw", -0.1)]
+    for (i, (n, v)) in [("mode1.rate", 0.0), ("mode2.rate", -1.0), ("arrival.xTolerance", 0.0), ("Ksw", -0.1)]
         .into_iter()
         .enumerate()
     {
@@ -175,12 +175,12 @@ fn corners_of_the_declared_ranges_run_without_failure() {
                     let mut s = setup(37.0, 1.0, stroke);
                     s.plant = vec![
                         ("load.m".into(), m),
-                        ("piston.A".into(), a),
-                        ("supply.p0".into(), ps),
-                        ("chamber1.p0".into(), ps),
-                        ("chamber2.p0".into(), ps),
+                        ("cylinder.A".into(), a),
+                        ("source.p0".into(), ps),
+                        ("initial.p1".into(), ps),
+                        ("initial.p2".into(), ps),
                         ("cylinder.L".into(), stroke),
-                        ("piston.x0".into(), 0.1 * stroke),
+                        ("initial.x".into(), 0.1 * stroke),
                     ];
                     n += 1;
                     if let Err(e) = run(&s, 1e-3, 1.0, &format!("corner{n}")) {

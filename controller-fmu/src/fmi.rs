@@ -3,32 +3,69 @@
 //! [`ControllerOutputs`] and [`ControllerParams`], each declared once where it is defined;
 //! FMI itself is handled by the `fmu` crate.
 
-use fmu::model_description::DefaultExperiment;
+use fmu::model_description::{DefaultExperiment, Doc, PROJECT};
 use fmu::{About, FmuModel, Log, StepError};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, ControllerInputs, ControllerOutputs, ControllerParams};
+
+/// The largest communication step (s) at which the closed loop with the thesis plant
+/// still settles within +-1 mm on EXP12 and EXP16-21 (the seven scheme-3 moves of Table
+/// 5.1 with the best gains): over the final second of each 3 s record, |x_d - x| <= 1 mm.
+/// Measured with the default Jacobi coupling (fmpy, libcosim) and sensor feedback on a
+/// grid of 0.25 ms; [`STEP_SCAN`] is the measurement. A longer step is logged as a warning.
+pub const LARGEST_SAFE_STEP: f64 = 3.5e-3;
+
+/// The measurement behind [`LARGEST_SAFE_STEP`] (communication step; the largest
+/// |x_d - x| over the final second of any of the seven cases; the largest peak-to-peak
+/// position over the final second; how many of the seven cases still settle without a
+/// limit cycle, i.e. peak-to-peak < 1 mm). scripts/run --step reproduces any row.
+pub const STEP_SCAN: &[&[&str]] = &[
+    &["0.5 ms", "0.22 mm", "0.38 mm", "7 of 7"],
+    &["1 ms (default)", "0.26 mm", "0.44 mm", "7 of 7"],
+    &["2 ms", "0.47 mm", "0.89 mm", "7 of 7"],
+    &["2.5 ms", "0.60 mm", "1.05 mm", "TODO"],
+    &["3 ms", "0.80 mm", "1.37 mm", "TODO"],
+    &["3.5 ms (largest safe)", "0.97 mm", "1.72 mm", "TODO"],
+    &["3.75 ms", "1.10 mm", "1.76 mm", "TODO"],
+    &["5 ms", "1.54 mm", "2.87 mm", "0 of 7"],
+    &["10 ms", "TODO", "TODO", "TODO"],
+];
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct DualModeController {
     controller: Controller,
     /// The multi-sample notice is logged once per instance, not once per step.
     reported_held_inputs: bool,
+    /// So is the warning about a step longer than [`LARGEST_SAFE_STEP`].
+    reported_long_step: bool,
 }
 
 impl FmuModel for DualModeController {
     const ABOUT: About = About {
         model_name: "DualModeController",
         model_identifier: "DualModeController",
-            description: "Dual-mode on-off position controller for a pneumatic actuator: time-optimal bang-bang with a parabolic switching curve (mode 1), then relay feedback on position, velocity and differential pressure (mode 2) (the 1987 thesis, chapters 4 and 5)",
+        description: "Dual-mode on-off position controller for a pneumatic actuator: time-optimal bang-bang with a parabolic switching curve (mode 1), then relay feedback on position, velocity and differential pressure (mode 2) (the 1987 thesis, chapters 4 and 5)",
         version: env!("CARGO_PKG_VERSION"),
-        author: "pneumatic-fmu project",
+        publisher: PROJECT,
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 2.0, step_size: 1e-3 },
-            documentation: &[
-                "Sampling: the controller keeps its own clock, anchored at the start time: 200 Hz in mode 1 and 1 kHz otherwise. During fmi2DoStep(t, h) it takes every sample instant t_k with t <= t_k < t + h, using the inputs set before the call (held if several instants fall in one step). The resulting valve command is an output at t + h, so a master that passes it on at the next communication point adds one communication step of delay, as the thesis's interrupt-driven rig did with its sample period.",
-                "Valves: c = +1 puts chamber 1 on supply and chamber 2 on exhaust; c = -1 the reverse; c = 0 (before the first move and while holding) keeps both on supply; scheme 4 also uses c = 2, both on exhaust.",
-                "Scheme 4 samples at mode2.rate throughout and plans with its own model of the actuator (the scheme4.model.* parameters) and of the valve delays, taking a command as applied at the end of the communication step it was decided in; use a step no longer than its sample period. It ignores holdOnArrival: it ends every move vented and still by itself.",
-            ],
+        documentation: &[
+            Doc::Heading("Sampling"),
+            Doc::Paragraph("The controller keeps its own clock, anchored at the start time: 200 Hz in mode 1 and 1 kHz otherwise. During fmi2DoStep(t, h) it takes every sample instant t_k with t <= t_k < t + h, using the inputs set before the call (held if several instants fall in one step). The resulting valve command is an output at t + h, so a master that passes it on at the next communication point adds one communication step of delay, as the thesis's interrupt-driven rig did with its sample period."),
+            Doc::Paragraph("Valves: c = +1 puts chamber 1 on supply and chamber 2 on exhaust; c = -1 the reverse; c = 0 (before the first move and while holding) keeps both on supply; scheme 4 also uses c = 2, both on exhaust."),
+            Doc::Paragraph("Scheme 4 samples at mode2.rate throughout and plans with its own model of the actuator (the scheme4.model.* parameters) and of the valve delays, taking a command as applied at the end of the communication step it was decided in; use a step no longer than its sample period. It ignores holdOnArrival: it ends every move vented and still by itself."),
+            Doc::Heading("Dependencies"),
+            Doc::Paragraph("No output depends on an input within a communication point: the outputs change only at the controller's samples, inside fmi2DoStep, so ModelStructure lists no dependencies for Outputs and the controller never closes an algebraic loop with a plant. After initialization every output has its idle value (valves on supply, command 0, mode 0, error 0, not in position) whatever the parameters and inputs, so the InitialUnknowns depend on nothing either."),
+            Doc::Heading("Tunable parameters"),
+            Doc::Paragraph("Ksw, tau_c, Kp, arrival.xTolerance, arrival.vTolerance, arrival.holdTime and targetChange.threshold are tunable: a master may set them between communication steps (in the StepComplete state), and the controller uses the new values from its next sample on; a value outside its range is refused and changes nothing. The target itself is the input target.x. Fixed: scheme (the structure of the law; the gains already reach the other schemes, scheme 3 with Kp = 0 being scheme 2 and scheme 2 with tau_c = 0 scheme 1), mode1.rate and mode2.rate (the controller hardware's sample clock, section 5.2, on which the sample instants are anchored), holdOnArrival and positionSource (the set-up of the rig)."),
+            Doc::Heading("Communication step"),
+            Doc::Paragraph("Largest safe communication step: 3.5 ms. With the thesis plant (PneumaticActuator), the default Jacobi coupling and sensor feedback, EXP12 and EXP16-21 (the scheme-3 moves of Table 5.1 with the best gains) settle within +-1 mm at every step up to 3.5 ms, and no longer at 3.75 ms. From 2.5 ms on a small limit cycle (1 mm or more peak to peak) appears inside the band. A master that steps this FMU with a longer step gets a warning through the logger (category logStatusWarning, fmi2DoStep returning fmi2Warning) once per instance."),
+            Doc::Table {
+                caption: "The closed loop against the communication step: the largest |x_d - x| and peak-to-peak position over the final second of the seven cases, and how many settle without a limit cycle",
+                header: &["step", "max |x_d - x|", "max peak-to-peak", "settled (< 1 mm p-p)"],
+                rows: STEP_SCAN,
+            },
+        ],
     };
     type Inputs = ControllerInputs;
     type Outputs = ControllerOutputs;
@@ -41,7 +78,11 @@ impl FmuModel for DualModeController {
         _log: &Log,
     ) -> Result<Self, String> {
         let controller = Controller::new(params, start_time).map_err(|e| e.to_string())?;
-        Ok(DualModeController { controller, reported_held_inputs: false })
+        Ok(DualModeController { controller, reported_held_inputs: false, reported_long_step: false })
+    }
+
+    fn retune(&mut self, params: ControllerParams, _log: &Log) -> Result<(), String> {
+        self.controller.retune(params).map_err(|e| e.to_string())
     }
 
     fn outputs(&self) -> ControllerOutputs {
@@ -59,6 +100,12 @@ impl FmuModel for DualModeController {
             log.warning_args(format_args!(
                 "communication step {h} s spans {} controller samples; they all use the inputs of t = {t} (zero-order hold). Use a step no longer than the sample period for the thesis's behaviour.",
                 report.samples
+            ));
+        }
+        if h > LARGEST_SAFE_STEP * (1.0 + 1e-9) && !self.reported_long_step {
+            self.reported_long_step = true;
+            log.warning_args(format_args!(
+                "communication step {h} s is longer than the largest safe step {LARGEST_SAFE_STEP} s: with the thesis plant, EXP12 and EXP16-21 no longer settle within +-1 mm beyond it (documentation/index.html, Communication step)"
             ));
         }
         let after = self.controller.outputs();

@@ -219,7 +219,7 @@ fn setpoint_change_restarts_a_move() {
     assert_eq!((c.outputs().mode, c.outputs().command), (1, 1));
     assert!((c.next_sample_time() - 0.017).abs() < 1e-12);
     assert_eq!(c.latched_target(), Some(0.13));
-    // a change below target.tolerance (1 um) is no new move
+    // a change below targetChange.threshold (1 um) is no new move
     for i in 13..17 {
         c.step(i as f64 * 1e-3, 1e-3, &rest(0.13 + 0.5e-6)).unwrap();
     }

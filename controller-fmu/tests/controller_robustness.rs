@@ -93,11 +93,11 @@ fn parameter_validation_names_the_variable() {
         ("mode1.rate", ControllerParams { mode1_rate: f64::INFINITY, ..d() }),
         ("mode2.rate", ControllerParams { mode2_rate: -1000.0, ..d() }),
         ("mode2.rate", ControllerParams { mode2_rate: 1e7, ..d() }),
-        ("inPosition.xTolerance", ControllerParams { x_tolerance: 0.0, ..d() }),
-        ("inPosition.vTolerance", ControllerParams { v_tolerance: -5e-3, ..d() }),
-        ("inPosition.holdTime", ControllerParams { hold_time: -0.1, ..d() }),
-        ("inPosition.holdTime", ControllerParams { hold_time: f64::NAN, ..d() }),
-        ("target.tolerance", ControllerParams { target_tolerance: 0.0, ..d() }),
+        ("arrival.xTolerance", ControllerParams { x_tolerance: 0.0, ..d() }),
+        ("arrival.vTolerance", ControllerParams { v_tolerance: -5e-3, ..d() }),
+        ("arrival.holdTime", ControllerParams { hold_time: -0.1, ..d() }),
+        ("arrival.holdTime", ControllerParams { hold_time: f64::NAN, ..d() }),
+        ("targetChange.threshold", ControllerParams { target_tolerance: 0.0, ..d() }),
     ];
     for (name, p) in cases {
         let e = p.validate().unwrap_err();
@@ -111,7 +111,7 @@ fn parameter_validation_names_the_variable() {
     let e = ControllerParams { k_p: -9.2e-8, ..d() }.validate().unwrap_err();
     assert_eq!(e.to_string(), "Kp = -9.2e-8: allowed range [0, inf)");
     let e = ControllerParams { x_tolerance: 0.0, ..d() }.validate().unwrap_err();
-    assert_eq!(e.to_string(), "inPosition.xTolerance = 0: allowed range (0, inf)");
+    assert_eq!(e.to_string(), "arrival.xTolerance = 0: allowed range (0, inf)");
     // zero gains are legal (scheme 1 is tau_c = K_p = 0; K_sw = 0 means "mode 1 to the target")
     assert!(ControllerParams { k_sw: 0.0, tau_c: 0.0, k_p: 0.0, hold_time: 0.0, ..d() }.validate().is_ok());
     assert!(d().validate().is_ok());

@@ -145,7 +145,7 @@ impl<'a> Log<'a> {
         self.warned.get()
     }
     fn note_warning(&self) {
-        if self.logger.passes(fmi2Status::fmi2Warning, "logStatusWarning") {
+        if self.logger.callback.is_some() && self.logger.passes(fmi2Status::fmi2Warning, "logStatusWarning") {
             self.warned.set(true);
         }
     }

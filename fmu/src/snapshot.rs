@@ -16,8 +16,9 @@ const MAGIC: &[u8; 4] = b"PNFS";
 /// Versions the whole buffer, the model's payload included: raise it whenever the layout
 /// of a snapshot or of a model's serialized state changes, so an older buffer is refused
 /// by its version rather than misread. 2: the plant no longer stores its constants, and
-/// keys its derivative cache on its discrete state.
-pub const FORMAT_VERSION: u16 = 2;
+/// keys its derivative cache on its discrete state. 3: the controller remembers whether it
+/// warned about a communication step longer than its largest safe one.
+pub const FORMAT_VERSION: u16 = 3;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Snapshot<M> {

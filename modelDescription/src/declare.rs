@@ -79,7 +79,7 @@ impl ValueSink for ValueVec {
 }
 
 /// A Rust type that can be the type of a declared field.
-pub trait FieldType: Sized {
+pub trait FieldType: Sized + PartialEq {
     /// The FMI type of the variable.
     const VALUE_TYPE: ValueType;
     /// The values the type itself allows: any number, or an enum's discriminants.
@@ -372,6 +372,10 @@ pub trait VariableGroup: Sized {
     /// values refused); the first field outside is reported.
     fn check_ranges(&self) -> Result<(), ParamError>;
 
+    /// Refuses `new` if a field that is not tunable differs from `self` (the first one, in
+    /// declaration order): what a model checks when it takes new tunable values.
+    fn check_fixed_unchanged(&self, new: &Self) -> Result<(), ParamError>;
+
     /// The table entries, value references from `first`.
     fn variables(first: u32) -> Vec<Variable> {
         Self::SPECS
@@ -491,6 +495,22 @@ macro_rules! variables {
                 )*
                 Ok(())
             }
+
+            fn check_fixed_unchanged(&self, new: &Self) -> Result<(), $crate::range::ParamError> {
+                #[allow(non_camel_case_types, dead_code)]
+                enum Index { $($field,)* }
+                $(
+                    let spec = &Self::SPECS[Index::$field as usize];
+                    if spec.variability != Some($crate::Variability::Tunable) && self.$field != new.$field {
+                        return Err($crate::range::ParamError {
+                            name: spec.name,
+                            allowed: "no change after initialization (not tunable)".to_string(),
+                            value: <$type as $crate::FieldType>::number(&new.$field).unwrap_or(f64::NAN),
+                        });
+                    }
+                )*
+                Ok(())
+            }
         }
     };
 }
@@ -583,6 +603,7 @@ mod tests {
             colour: Colour = Colour::Blue => "block.colour", "Colour";
             on: bool = true => "block.on", "Switch";
             count: i32 = 3 => "block.count" .range(0.0, 5.0), "Count";
+            level: f64 = 1.0 => "block.level" .tunable(), "Level, tunable";
         }
     }
 
@@ -597,10 +618,12 @@ mod tests {
     #[test]
     fn rows_give_the_struct_the_table_and_the_checks() {
         let d = Params::default();
-        assert_eq!(d, Params { gain: 2.0, colour: Colour::Blue, on: true, count: 3 });
+        assert_eq!(d, Params { gain: 2.0, colour: Colour::Blue, on: true, count: 3, level: 1.0 });
+        assert_eq!(d.check_fixed_unchanged(&Params { level: 5.0, ..d.clone() }), Ok(()), "tunable");
         assert_eq!(Params::NAMES.colour, "block.colour");
         let vars = Params::variables(10);
-        assert_eq!(vars.iter().map(|v| v.value_reference).collect::<Vec<_>>(), [10, 11, 12, 13]);
+        assert_eq!(vars.iter().map(|v| v.value_reference).collect::<Vec<_>>(), [10, 11, 12, 13, 14]);
+        assert_eq!(vars[4].variability, Variability::Tunable);
         assert_eq!(vars[0].name, "block.gain");
         assert_eq!(vars[0].quantity, Some(Quantity::Ratio));
         assert_eq!(vars[0].range, Range { lo: Bound::Open(0.0), hi: Bound::Closed(10.0) });
@@ -616,6 +639,10 @@ mod tests {
         assert_eq!(Params { count: 6, ..d.clone() }.check_ranges().unwrap_err().name, "block.count");
         assert!(Params { gain: f64::NAN, ..d.clone() }.check_ranges().is_err());
 
+        let tuned = Params { count: 4, ..d.clone() };
+        assert_eq!(d.check_fixed_unchanged(&d), Ok(()));
+        assert_eq!(d.check_fixed_unchanged(&tuned).unwrap_err().name, "block.count");
+
         let outs = Outs::variables(0);
         assert_eq!(outs[0].causality, Causality::Output);
         assert_eq!(outs[0].variability, Variability::Continuous);
@@ -629,7 +656,7 @@ mod tests {
         store.0.extend(ValueVec::starts::<Params>().0);
         let p = Params::read(&store, 2).unwrap();
         assert_eq!(p, Params::default());
-        let changed = Params { gain: 7.5, colour: Colour::Red, on: false, count: 1 };
+        let changed = Params { gain: 7.5, colour: Colour::Red, on: false, count: 1, level: 0.5 };
         changed.write(&mut store, 2);
         assert_eq!(Params::read(&store, 2).unwrap(), changed);
         store.0[3] = Value::Integer(2);

@@ -3,7 +3,7 @@
 //! [`PlantParams`], each declared once where it is defined; FMI itself is handled by the
 //! `fmu` crate.
 
-use fmu::model_description::DefaultExperiment;
+use fmu::model_description::{DefaultExperiment, Doc, PROJECT};
 use fmu::{About, FmuModel, Log, StepError};
 use serde::{Deserialize, Serialize};
 
@@ -28,12 +28,17 @@ impl FmuModel for PneumaticActuator {
         model_identifier: "PneumaticActuator",
         description: "Low-friction symmetric pneumatic actuator with two 3/2 on-off valves, polytropic chambers, friction (eq 16) with stick/slip, optional friction brake, inertia load and end stops: the non-linear model of chapter 3 of the 1987 thesis",
         version: env!("CARGO_PKG_VERSION"),
-        author: "pneumatic-fmu project",
+        publisher: PROJECT,
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 2.0, step_size: 1e-3 },
         documentation: &[
-            "Conventions: SI units, absolute pressures; x = 0 at the bump stop where chamber 1 is smallest; valve inputs false = chamber on supply, true = chamber on exhaust. Both valves start on supply (closed mode).",
-            "Stepping: any communication step from 10 us to 1 s is accepted. The plant integrates internally with an adaptive embedded Runge-Kutta method, stepping exactly onto valve switch instants and locating stick/slip transitions and end-stop impacts, so results do not depend on the communication step.",
-            "Valve timing: a command received at a communication point takes effect after valve.firstDelay if both valves were at supply, otherwise after valve.switchDelay.",
+            Doc::Heading("Conventions"),
+            Doc::Paragraph("SI units, absolute pressures; x = 0 at the bump stop where chamber 1 is smallest; valve inputs false = chamber on supply, true = chamber on exhaust. Both valves start on supply (closed mode)."),
+            Doc::Paragraph("Stepping: any communication step from 10 us to 1 s is accepted. The plant integrates internally with an adaptive embedded Runge-Kutta method, stepping exactly onto valve switch instants and locating stick/slip transitions and end-stop impacts, so results do not depend on the communication step."),
+            Doc::Paragraph("Valve timing: a command received at a communication point takes effect after valve.firstDelay if both valves were at supply, otherwise after valve.switchDelay."),
+            Doc::Heading("Dependencies"),
+            Doc::Paragraph("No output depends on an input within a communication point: the outputs are the state at the end of the last fmi2DoStep and what it gives with the inputs of that step (piston.a, piston.F_friction, the valve flows), so an input set at a communication point shows in the outputs from the next step on. ModelStructure therefore lists no dependencies for Outputs, and the plant closes no algebraic loop with a controller. In Initialization Mode the outputs are computed from the parameters and the inputs set so far: external.F can break the piston loose and sets piston.a, piston.F_friction and piston.stuck, and with valve.firstDelay = 0 a valve command switches its valve at once (chamber1.mdot, chamber2.mdot). piston.v and sensor.v start at 0 (the piston starts at rest)."),
+            Doc::Heading("Parameters"),
+            Doc::Paragraph("All parameters are fixed: they are set before initialization and keep their values for the run. The geometry (cylinder.*), the moving mass (load.m), the valves' orifice areas, critical ratio and delays (valve.*), the gas (gas.*) and the friction and brake coefficients (friction.*, brake.*) are properties of the hardware, identified once (chapter 3); the start values (initial.*, source.p0) only mean something at the start; the supply's fall rate and the exhaust pressure describe the rig's air supply; and the solver settings (solver.*) fix the integration a run is reproduced with. A force that changes during a run is the input external.F."),
         ],
     };
     type Inputs = PlantInputs;

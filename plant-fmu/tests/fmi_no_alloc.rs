@@ -23,16 +23,16 @@ const REAL_OUTPUTS: [u32; 14] = [
     vr("chamber1.p"),
     vr("chamber2.p"),
     vr("dp"),
-    vr("friction.F"),
-    vr("valve1.mdot"),
-    vr("valve2.mdot"),
+    vr("piston.F_friction"),
+    vr("chamber1.mdot"),
+    vr("chamber2.mdot"),
     vr("supply.p"),
     vr("sensor.x"),
     vr("sensor.v"),
     vr("sensor.p1"),
     vr("sensor.p2"),
 ];
-const LOAD_F: u32 = vr("load.F");
+const LOAD_F: u32 = vr("external.F");
 const PISTON_STUCK: u32 = vr("piston.stuck");
 
 /// One master step, counted: load force and valve inputs, doStep, every output.

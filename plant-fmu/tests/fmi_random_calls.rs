@@ -8,7 +8,7 @@ use fmu_testing::{random, Harness, Script};
 
 /// Open loop: chamber 2 to exhaust at the start, reversed at 80 ms, a load force at 120 ms.
 fn inputs(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
-    let (v1, v2, f) = (h.vr("valve1.toExhaust"), h.vr("valve2.toExhaust"), h.vr("load.F"));
+    let (v1, v2, f) = (h.vr("valve1.toExhaust"), h.vr("valve2.toExhaust"), h.vr("external.F"));
     move |k| match k {
         0 => vec![(v2, Value::Boolean(true))],
         80 => vec![(v1, Value::Boolean(true)), (v2, Value::Boolean(false))],

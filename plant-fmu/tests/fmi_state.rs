@@ -23,7 +23,7 @@ fn script_inputs(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
 
 /// A different history: reverse at once, push with a load force, then both to exhaust.
 fn perturbation(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
-    let (v1, v2, f) = (h.vr("valve1.toExhaust"), h.vr("valve2.toExhaust"), h.vr("load.F"));
+    let (v1, v2, f) = (h.vr("valve1.toExhaust"), h.vr("valve2.toExhaust"), h.vr("external.F"));
     move |k| match k % 40 {
         0 => vec![(v1, Value::Boolean(true)), (v2, Value::Boolean(false)), (f, Value::Real(-80.0))],
         20 => vec![(v1, Value::Boolean(false)), (v2, Value::Boolean(true)), (f, Value::Real(40.0))],
@@ -43,7 +43,7 @@ fn profile(h: &Harness, script: &Script) -> Vec<(f64, f64, bool, f64)> {
         h.vr("piston.x") as usize,
         h.vr("piston.v") as usize,
         h.vr("piston.stuck") as usize,
-        h.vr("valve2.mdot") as usize,
+        h.vr("chamber2.mdot") as usize,
     );
     trace.0.iter().map(|b| (f64::from_bits(b[x]), f64::from_bits(b[v]), b[s] != 0, f64::from_bits(b[m2]))).collect()
 }
@@ -58,7 +58,7 @@ fn state_with_a_valve_change_pending() {
     // (mass flows out of it), a few steps after 210 it fills.
     assert!(p[205].3 < 0.0, "chamber 2 still exhausting at 205 ms: {:?}", p[205]);
     assert!(p[215].3 > 0.0, "chamber 2 filling at 215 ms: {:?}", p[215]);
-    let m2 = h.vr("valve2.mdot");
+    let m2 = h.vr("chamber2.mdot");
     let perturb = perturbation(&h);
     let bytes = check_fmu_state(&h, &script, 205, &perturb, 60, &|i: &Instance| {
         assert!(i.real(m2) < 0.0, "the valve change must still be pending");

@@ -8,7 +8,7 @@ use fmu_testing::{assert_threads_match_sequential, Harness, Script};
 #[test]
 fn eight_instances_on_eight_threads_match_sequential_runs() {
     let h = Harness::new(fmu_testing::exports!(plant_fmu));
-    let (v1, v2, f, m) = (h.vr("valve1.toExhaust"), h.vr("valve2.toExhaust"), h.vr("load.F"), h.vr("load.m"));
+    let (v1, v2, f, m) = (h.vr("valve1.toExhaust"), h.vr("valve2.toExhaust"), h.vr("external.F"), h.vr("load.m"));
     assert_threads_match_sequential(8, |i| {
         // each instance its own mass, switching pattern and load
         let period = 90 + 17 * i;

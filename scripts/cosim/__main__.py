@@ -50,6 +50,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="halve and double each undetermined plant default on EXP12; writes docs/sensitivity.md")
     ap.add_argument("--precision", action="store_true",
                     help="scheme 3 against scheme 4 on the precision steps; writes docs/precision.md")
+    ap.add_argument("--step-scan", action="store_true",
+                    help="EXP12 and EXP16-21 at communication steps from 0.5 to 10 ms: the largest safe step")
     ap.add_argument("--no-build", action="store_true", help="do not (re)build the FMUs")
     args = ap.parse_args(argv)
 
@@ -61,6 +63,11 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_build:
         paths.ensure_fmus()
     overrides = parse_params(args.param)
+
+    if args.step_scan:
+        from .step_scan import main as step_scan
+
+        return step_scan(master=args.master)
 
     if args.sensitivity:
         from .sensitivity import write as write_sensitivity

@@ -23,9 +23,13 @@ t = start + n h counted in steps as libcosim does. The initialisation exchange i
 instead of libcosim's two plus one after exit; for this pair the trajectory is the same
 (docs/cosimulation.md gives the difference measured).
 
-Dependencies of the container's outputs are the components' own, restricted to the
-container inputs (a component input driven by a connection is only written inside
-``doStep``, so no container input reaches another component's output within an instant).
+Dependencies of the container's outputs are the components' own ModelStructure, restricted
+to what the container exposes: a component input driven by a connection is only written
+inside ``doStep`` (and once at ``fmi2ExitInitializationMode``), so it carries no container
+known into another component within an instant. ``Outputs`` keep the container inputs a
+component output depends on; ``InitialUnknowns`` keep the container inputs and parameters
+(the knowns of Initialization Mode, where the container forwards every set to its
+component).
 """
 
 from __future__ import annotations
@@ -80,8 +84,9 @@ def _exposed(loop: ClosedLoop) -> list[Exposed]:
     return out
 
 
-def _dependencies(unknowns, exposed_by_component: dict):
-    """Container Unknowns for the component Unknowns of exposed outputs."""
+def _dependencies(unknowns, exposed_by_component: dict, knowns: tuple[str, ...] = ("input",)):
+    """Container Unknowns for the component Unknowns of exposed outputs, depending on the
+    exposed container variables of causality ``knowns`` the component Unknown depends on."""
     from fmpy.model_description import Unknown
 
     out = []
@@ -93,7 +98,7 @@ def _dependencies(unknowns, exposed_by_component: dict):
         if unknown.dependencies is not None:
             pairs = [(exposed_by_component.get((role, d.name)), k) for d, k in
                      zip(unknown.dependencies, unknown.dependenciesKind or [None] * len(unknown.dependencies))]
-            pairs = [(d, k) for d, k in pairs if d is not None and d.causality == "input"]
+            pairs = [(d, k) for d, k in pairs if d is not None and d.causality in knowns]
             deps = [d for d, _ in pairs]
             kinds = [k for _, k in pairs] if unknown.dependenciesKind is not None else None
         out.append(Unknown(variable=container_var, dependencies=deps, dependenciesKind=kinds))
@@ -101,7 +106,7 @@ def _dependencies(unknowns, exposed_by_component: dict):
 
 
 def model_description(loop: ClosedLoop, exposed: list[Exposed]):
-    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
+    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable
 
     infos = list(loop.fmus.values())
     units = unit_definitions(infos)
@@ -127,8 +132,12 @@ def model_description(loop: ClosedLoop, exposed: list[Exposed]):
     by_component = {(e.role, e.component_variable.name): e.variable for e in exposed}
     md.outputs = _dependencies([(r, u) for r, i in loop.fmus.items() for u in i.model_description.outputs],
                                by_component)
-    # every output is calculated, so each is an InitialUnknown (dependencies not declared: all)
-    md.initialUnknowns = [Unknown(variable=u.variable) for u in md.outputs]
+    # every output is calculated, so each is an InitialUnknown; the components list theirs
+    md.initialUnknowns = _dependencies(
+        [(r, u) for r, i in loop.fmus.items() for u in i.model_description.initialUnknowns], by_component,
+        knowns=("input", "parameter"))
+    if [u.variable for u in md.initialUnknowns] != [u.variable for u in md.outputs]:
+        raise ValueError("a component's InitialUnknowns are not its calculated outputs")
     return md
 
 

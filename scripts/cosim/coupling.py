@@ -150,8 +150,8 @@ def build_setup(scn: Scenario, plant: FmuInfo, controller: FmuInfo | None,
     if feedback not in FEEDBACKS:
         raise ValueError(f"feedback must be one of {FEEDBACKS}")
     plant_params = scn.plant_parameters()
-    if not plant.has("piston.x0"):
-        plant_params.pop("piston.x0", None)
+    if not plant.has("initial.x"):
+        plant_params.pop("initial.x", None)
     plant_params = check_names(plant_params, plant, f"scenario {scn.id} [plant]")
     connections: list[Connection] = []
     controller_params: dict[str, Any] = {}

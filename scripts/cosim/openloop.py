@@ -41,8 +41,8 @@ def run_open_loop(
         scn = scn.with_overrides(po, co)
     sched = scn.schedule or {}
     params = scn.plant_parameters()
-    if not info.has("piston.x0"):
-        params.pop("piston.x0", None)
+    if not info.has("initial.x"):
+        params.pop("initial.x", None)
     params = check_names(params, info, f"scenario {scn.id} [plant]")
     h = step if step is not None else (scn.step or DEFAULT_STEP)
     h_ns = step_ns(h)

@@ -66,7 +66,7 @@ def plot_result(res: Result, path: str | Path, title: str = "", metrics: Metrics
         ax.set_ylim(-lim, lim)
         ax.set_ylabel("target - x (mm)")
     else:
-        ax.plot(t, res.columns.get("friction.F", t * np.nan), color="C5", lw=1.0)
+        ax.plot(t, res.columns.get("piston.F_friction", t * np.nan), color="C5", lw=1.0)
         ax.set_ylabel("friction (N)")
     ax.grid(alpha=0.3)
     axes[2].plot(t, res.columns["piston.v"], color="C1", lw=1.0)

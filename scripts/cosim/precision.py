@@ -10,7 +10,7 @@ speed limit
 settle (+-0.1 mm)
     the instant the piston (true ``piston.x``) entered +-0.1 mm of the target for the last
     time and stayed to the end of the 3 s record; the target is ``speed limit + 0.15 s``.
-    ``settle (+-1 mm)`` the same with the in-position band ``inPosition.xTolerance``.
+    ``settle (+-1 mm)`` the same with the in-position band ``arrival.xTolerance``.
 final error, max |error| in the last 1 s
     x_d - x at the end; the largest deviation over the last second (target <= 0.1 mm).
 switches
@@ -56,7 +56,7 @@ VARIANTS: list[tuple[str, dict[str, float]]] = [
     ("brake 100 N", {"brake.F_C": 100.0, "brake.F_static": 120.0}),
     ("brake 300 N", {"brake.F_C": 300.0, "brake.F_static": 360.0}),
     # closed mode at the lower supply: both chambers start at it
-    ("supply 4.8 bar gauge", {"supply.p0": 5.8e5, "chamber1.p0": 5.8e5, "chamber2.p0": 5.8e5}),
+    ("supply 4.8 bar gauge", {"source.p0": 5.8e5, "initial.p1": 5.8e5, "initial.p2": 5.8e5}),
 ]
 
 
@@ -132,7 +132,7 @@ def measure(res: Result, target: float, band: float = 1e-3) -> Precision:
 def run(step: scenarios.Scenario, scheme: int, plant: dict[str, Any] | None = None,
         master: str = "fmpy") -> tuple[Result, Precision]:
     res, _ = runner.run(with_scheme(step, scheme, plant), master=master, cache=True)
-    band = float(res.meta.get("controller_params", {}).get("inPosition.xTolerance", 1e-3))
+    band = float(res.meta.get("controller_params", {}).get("arrival.xTolerance", 1e-3))
     return res, measure(res, step.target, band)
 
 
@@ -313,7 +313,7 @@ def write(path: Path | None = None, master: str = "fmpy") -> Path:
         "- **speed limit**: open loop, full thrust from the closed mode at t = 0, never reversed: "
         "the first time the piston reaches the target (the plant alone; no controller can "
         "arrive earlier). Target for scheme 4: settled within +-0.1 mm by speed limit + 0.15 s.",
-        "- **settle**: last entry into the band (+-0.1 mm, and +-1 mm = `inPosition.xTolerance`) "
+        "- **settle**: last entry into the band (+-0.1 mm, and +-1 mm = `arrival.xTolerance`) "
         "staying to the end of the 3 s record, on the true position `piston.x`.",
         "- **max \\|e\\| last 1 s**: largest deviation over the last second (target <= 0.1 mm).",
         "- **switches**: changes of either valve command over the run; **last 1 s**: over the "
@@ -323,7 +323,7 @@ def write(path: Path | None = None, master: str = "fmpy") -> Path:
         "outputs `supply.mdot`, `supply.m`). Target: at most half of scheme 3's.",
         "- **inPosition**: from when `inPosition` stays true to the end, and its lag behind "
         "the +-1 mm settle (target <= 0.2 s). The monitor now tests the position's drift over "
-        "`inPosition.holdTime` (half-window means), not the velocity reading at each sample.",
+        "`arrival.holdTime` (half-window means), not the velocity reading at each sample.",
         "",
         "## Every step, scheme 3 and scheme 4",
         "",

@@ -22,7 +22,7 @@ SENSITIVITY = [
      "critical pressure ratio of the Sanville formula; not given by the thesis"),
     ("valve.laminarBand", [{"valve.laminarBand": v} for v in (5e-4, 1e-3, 5e-3)],
      "width of the linear flow region next to r = 1; numerical, not in the thesis"),
-    ("chamberN.V_dead", [{"chamber1.V_dead": v, "chamber2.V_dead": v} for v in (7.5e-6, 15e-6, 30e-6)],
+    ("chamberN.V_dead", [{"cylinder.V_dead1": v, "cylinder.V_dead2": v} for v in (7.5e-6, 15e-6, 30e-6)],
      "dead volumes at the chamber ends; not given by the thesis"),
     ("friction.F_static", [{"friction.F_static": v} for v in (22.0, 33.0, 44.0)],
      "break-away friction; the thesis reports none separate from F_C"),
@@ -69,11 +69,11 @@ def _open_summary(s: scenarios.Scenario) -> str:
     parts = [f"start {s.start * 1e3:.0f} mm"]
     if "load.m" in p:
         parts.append(f"{p['load.m']:g} kg")
-    if "supply.p0" in p:
-        parts.append(f"{p['supply.p0'] / 1e5:.2f} bar")
+    if "source.p0" in p:
+        parts.append(f"{p['source.p0'] / 1e5:.2f} bar")
     for e in (s.schedule or {}).get("at_position", []):
         parts.append(f"reverse at {e['x'] * 1e3:.0f} mm")
-    extra = [k for k in p if k not in ("load.m", "supply.p0", "chamber1.p0", "chamber2.p0")]
+    extra = [k for k in p if k not in ("load.m", "source.p0", "initial.p1", "initial.p2")]
     if extra:
         parts.append(", ".join(f"{k} {p[k]:g}" for k in extra))
     return "; ".join(parts)
@@ -200,9 +200,9 @@ def write_report(master: str = "fmpy", step: float | None = None,
     w("")
     pv = {v.name: v.start for v in plant_info.variables.values()}
     # a plant FMU without these (COSIM_PLANT_FMU) gets no choked-speed estimate
-    if all(n in pv for n in ("gas.R", "gas.T", "valve.A_exhaust", "piston.A")):
+    if all(n in pv for n in ("gas.R", "gas.T", "valve.A_exhaust", "cylinder.A")):
         k_gamma = (1.4 / pv["gas.R"] * (2 / 2.4) ** (2.4 / 0.4)) ** 0.5
-        v_choke = k_gamma * pv["valve.A_exhaust"] * pv["gas.R"] * pv["gas.T"] ** 0.5 / pv["piston.A"]
+        v_choke = k_gamma * pv["valve.A_exhaust"] * pv["gas.R"] * pv["gas.T"] ** 0.5 / pv["cylinder.A"]
         m1 = results["EXP1"][1]
         w(f"* Open-loop speed: with the exhaust valve choked (eq. 11, f_s = 1) and T constant, the "
           f"piston speed at which the exhausting chamber's pressure stays constant is "

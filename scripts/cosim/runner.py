@@ -46,7 +46,7 @@ def run(scn: Scenario | str, master: str = "fmpy", step: float | None = None,
 def closed_loop_metrics(scn: Scenario, res: Result) -> M.Metrics:
     """The metrics of a closed-loop run of ``scn`` (target and start as the run applied them)."""
     target = res.meta.get("controller_params", {}).get("target.x", scn.target)
-    start = res.meta.get("plant_params", {}).get("piston.x0", scn.start)
+    start = res.meta.get("plant_params", {}).get("initial.x", scn.start)
     exp = scn.expect
     return M.compute(res, target=target, start=start,
                      spell_window=float(exp.get("stationary_spell_window_mm", 20.0)) * 1e-3,

@@ -15,11 +15,13 @@ Each TOML file holds one thesis table. Top-level keys:
     ``title``, ``figure``, ``source``  where it is in the thesis.
     ``thesis``      the thesis's own statement of the outcome, paraphrased, with section.
     ``simulates``   for a SIM: the EXP it models.
-    ``start``       initial piston position, m (written to the plant's ``piston.x0``).
+    ``start``       initial piston position, m (written to the plant's ``initial.x``).
     ``target``      closed loop: set-point written to the controller's ``target.x``, m.
     ``duration``    s.   ``step``: optional communication step override, s.
     ``[plant]``     plant parameters, FMU variable name -> SI value; overrides of the
-                    plant FMU's defaults (Table 4.2) only.
+                    plant FMU's defaults (Table 4.2) only. A name the FMUs had before
+                    the naming rule of docs/interface.md (``RENAMED``) still works, with a
+                    DeprecationWarning.
     ``[controller]`` controller parameters, FMU variable name -> SI value.
     ``[schedule]``  open loop: ``initial`` valve states, ``at_time`` list of
                     ``{t, set}``, ``at_position`` list of ``{x, direction, set}`` (fired
@@ -38,6 +40,7 @@ from __future__ import annotations
 import copy
 import re
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,6 +48,42 @@ from typing import Any
 from .paths import SCENARIOS
 
 KINDS = ("closed_loop", "open_loop")
+
+# Parameter and input names before the naming rule (docs/interface.md) -> today's names:
+# scenario files written for the older FMUs keep working.
+RENAMED = {
+    "plant": {
+        "load.F": "external.F",
+        "piston.A": "cylinder.A",
+        "chamber1.V_dead": "cylinder.V_dead1",
+        "chamber2.V_dead": "cylinder.V_dead2",
+        "piston.x0": "initial.x",
+        "chamber1.p0": "initial.p1",
+        "chamber2.p0": "initial.p2",
+        "supply.p0": "source.p0",
+        "supply.k": "source.k",
+    },
+    "controller": {
+        "inPosition.xTolerance": "arrival.xTolerance",
+        "inPosition.vTolerance": "arrival.vTolerance",
+        "inPosition.holdTime": "arrival.holdTime",
+        "target.tolerance": "targetChange.threshold",
+    },
+}
+
+
+def _current_names(table: str, values: dict[str, Any], where: str) -> dict[str, Any]:
+    """``values`` with every old name of ``RENAMED[table]`` replaced by today's."""
+    out: dict[str, Any] = {}
+    for name, value in values.items():
+        new = RENAMED[table].get(name)
+        if new is not None:
+            warnings.warn(f"{where}: [{table}] {name} is now called {new}", DeprecationWarning, stacklevel=3)
+            if new in values:
+                raise ValueError(f"{where}: [{table}] sets both {name} and its new name {new}")
+            name = new
+        out[name] = value
+    return out
 
 
 @dataclass
@@ -72,7 +111,7 @@ class Scenario:
     def plant_parameters(self) -> dict[str, Any]:
         """Plant start values including the start position."""
         p = dict(self.plant)
-        p.setdefault("piston.x0", self.start)
+        p.setdefault("initial.x", self.start)
         return p
 
     def controller_parameters(self) -> dict[str, Any]:
@@ -83,8 +122,8 @@ class Scenario:
         s = copy.deepcopy(self)
         if plant:
             s.plant.update(plant)
-            if "piston.x0" in plant:
-                s.start = float(plant["piston.x0"])
+            if "initial.x" in plant:
+                s.start = float(plant["initial.x"])
         if controller:
             s.controller.update(controller)
             if "target.x" in controller:
@@ -112,6 +151,9 @@ def _make(case_id: str, data: dict, table: str, file: str) -> Scenario:
     kind = data.get("kind")
     if kind not in KINDS:
         raise ValueError(f"{file}: case {case_id}: kind must be one of {KINDS}, got {kind!r}")
+    for part in ("plant", "controller"):
+        if part in data:
+            data = {**data, part: _current_names(part, data[part], f"{file}: case {case_id}")}
     s = Scenario(id=case_id, table=table, file=file, **{k: v for k, v in data.items()})
     if s.kind == "closed_loop" and s.target is None:
         raise ValueError(f"{file}: case {case_id}: closed-loop case needs a target")

@@ -15,7 +15,7 @@ CASE = "EXP12"
 
 # (label, FMU parameters varied together, why the thesis leaves it open)
 UNDETERMINED = [
-    ("dead volumes", ["chamber1.V_dead", "chamber2.V_dead"], "not given; 15 cm^3 each chosen for ports and end caps"),
+    ("dead volumes", ["cylinder.V_dead1", "cylinder.V_dead2"], "not given; 15 cm^3 each chosen for ports and end caps"),
     ("critical pressure ratio b", ["valve.b"], "Sanville's b is not quoted; 0.3 chosen"),
     ("laminar band", ["valve.laminarBand"], "numerical device, not in the thesis"),
     ("first-actuation delay", ["valve.firstDelay"], "Table 4.2's 30 ms dead time, fitted to the first opening only"),

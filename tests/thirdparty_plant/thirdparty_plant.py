@@ -13,13 +13,13 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 PARAMETERS = {
     "load.m": (37.0, "Moving mass, kg"),
-    "piston.A": (2.9e-3, "Piston area, m2"),
+    "cylinder.A": (2.9e-3, "Piston area, m2"),
     "cylinder.L": (0.3, "Stroke, m"),
     "damping.c": (4000.0, "Viscous friction coefficient, N s/m"),
     "lag.tau": (0.05, "First-order time constant of each chamber pressure, s"),
     "supply.p": (6.0e5, "Absolute supply pressure, Pa"),
     "exhaust.p": (1.0e5, "Absolute exhaust pressure, Pa"),
-    "piston.x0": (0.03, "Initial position, m"),
+    "initial.x": (0.03, "Initial position, m"),
     "solver.dt": (1e-4, "Fixed internal Euler step, s"),
 }
 
@@ -33,7 +33,7 @@ class ThirdPartyPlant(Fmi2Slave):
         super().__init__(**kwargs)
         self.par = {k: v for k, (v, _) in PARAMETERS.items()}
         self.cmd = {"valve1.toExhaust": False, "valve2.toExhaust": False}
-        self.x = self.par["piston.x0"]
+        self.x = self.par["initial.x"]
         self.v = 0.0
         self.p1 = self.p2 = self.par["supply.p"]
         for name, (_, desc) in PARAMETERS.items():
@@ -59,7 +59,7 @@ class ThirdPartyPlant(Fmi2Slave):
                                         variability=Fmi2Variability.continuous, getter=getter))
 
     def exit_initialization_mode(self):
-        self.x = self.par["piston.x0"]
+        self.x = self.par["initial.x"]
         self.v = 0.0
         self.p1 = self.p2 = self.par["supply.p"]
 
@@ -73,7 +73,7 @@ class ThirdPartyPlant(Fmi2Slave):
         for _ in range(n):
             self.p1 += (t1 - self.p1) * a_lag
             self.p2 += (t2 - self.p2) * a_lag
-            force = P["piston.A"] * (self.p1 - self.p2)
+            force = P["cylinder.A"] * (self.p1 - self.p2)
             # semi-implicit: viscous term implicit, stable for any dt
             self.v = (self.v + dt * force / P["load.m"]) / (1.0 + dt * P["damping.c"] / P["load.m"])
             self.x += dt * self.v

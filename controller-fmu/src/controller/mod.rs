@@ -4,8 +4,8 @@
 //! # What it does
 //!
 //! * A move starts at the first sample and whenever `target.x` differs from the latched
-//!   target by more than `target.tolerance`. If the piston is already inside the position
-//!   band (`|x_d - x| <= inPosition.xTolerance`) the move goes straight to mode 2;
+//!   target by more than `targetChange.threshold`. If the piston is already inside the position
+//!   band (`|x_d - x| <= arrival.xTolerance`) the move goes straight to mode 2;
 //!   otherwise it starts in mode 1.
 //! * **Mode 1** (section 4.2, 4.3.1): c = sign(x_d - x), fixed for the move, until the
 //!   first mode-1 sample at which the trajectory lies on or inside the switching curve

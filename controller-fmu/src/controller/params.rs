@@ -69,10 +69,23 @@ impl TryFrom<i32> for PositionSource {
 }
 
 variables! {
-    /// All tunable constants of the dual-mode controller, SI units. The defaults are EXP12
-    /// of Table 5.1 (scheme 3, K_sw 0.16 s^2/m, tau_c 32 ms, K_p 92e-9 m^3/N), sampling as
-    /// section 5.2, in-position 1 mm / 5 mm/s / 0.1 s, thesis behaviour after arrival,
-    /// measured position, setpoint tolerance 1 um.
+    /// The constants of the dual-mode controller, SI units. The defaults are EXP12 of Table
+    /// 5.1 (scheme 3, K_sw 0.16 s^2/m, tau_c 32 ms, K_p 92e-9 m^3/N), sampling as section
+    /// 5.2, in-position 1 mm / 5 mm/s / 0.1 s, thesis behaviour after arrival, measured
+    /// position, setpoint threshold 1 um.
+    ///
+    /// Tunable (a master may change them between communication steps; they act from the
+    /// next sample on, [`Controller::retune`](super::Controller::retune)): the gains K_sw,
+    /// tau_c, K_p (gain scheduling, online tuning: each is a coefficient of the law at a
+    /// sample, with no state built from it), the in-position bands and the setpoint
+    /// threshold (tests, read at each sample). Fixed: the in-position hold time (the
+    /// monitor's position history is spaced by it, see [`super::monitor`]), the scheme (the structure of
+    /// the law; scheme 3 with K_p = 0 is scheme 2, scheme 2 with tau_c = 0 scheme 1, so the
+    /// gains already reach the others), the two sampling rates (the controller hardware's,
+    /// section 5.2; the sample clock is anchored on them), what happens on arrival and where
+    /// the position comes from (the set-up of the rig, and a velocity integral that starts at
+    /// the first sample), and scheme 4's tuning and actuator model (its planner builds its
+    /// plans and identification from them).
     #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
     pub struct ControllerParams as parameters with names ControllerParamNames {
         pub scheme: Scheme = Scheme::PositionVelocityPressure => "scheme",
@@ -80,13 +93,13 @@ variables! {
         /// s^2/m. 0.15 in eq 4.4 and section 4.4; 0.16 for EXP8-21 and 2.56 for the shortened
         /// mode 1 of EXP22-24 in Table 5.1, whose column header prints the unit as s^-1;
         /// section 4.3.1 gives m^-1 s^2.
-        pub k_sw: f64 = 0.16 => "Ksw" .quantity(SwitchingGain).min(0.0),
+        pub k_sw: f64 = 0.16 => "Ksw" .tunable().quantity(SwitchingGain).min(0.0),
             "Switching-curve constant K_sw: mode 1 ends when |x_d - x| <= K_sw v^2 moving toward the target (eq 4.3; Table 5.1: 0.16)";
         /// s (schemes 2 and 3).
-        pub tau_c: f64 = 32e-3 => "tau_c" .quantity(Time).min(0.0),
+        pub tau_c: f64 = 32e-3 => "tau_c" .tunable().quantity(Time).min(0.0),
             "Velocity feedback time constant tau_c of schemes 2 and 3 (Table 5.1, EXP12: 32 ms)";
         /// m^3/N, i.e. metres per pascal of p1 - p2 (scheme 3).
-        pub k_p: f64 = 92e-9 => "Kp" .quantity(Compliance).min(0.0),
+        pub k_p: f64 = 92e-9 => "Kp" .tunable().quantity(Compliance).min(0.0),
             "Differential-pressure feedback gain K_p of scheme 3 (Table 5.1, EXP12: 92e-9 m^3/N)";
         /// Hz; at most [`MAX_RATE`].
         pub mode1_rate: f64 = 200.0 => "mode1.rate" .quantity(Frequency).above(0.0).max(MAX_RATE),
@@ -95,13 +108,13 @@ variables! {
         pub mode2_rate: f64 = 1000.0 => "mode2.rate" .quantity(Frequency).above(0.0).max(MAX_RATE),
             "Sampling rate in mode 2, idle and holding (section 5.2: 1 kHz)";
         /// m, on |x_d - x|.
-        pub x_tolerance: f64 = 1e-3 => "inPosition.xTolerance" .quantity(Position).above(0.0),
+        pub x_tolerance: f64 = 1e-3 => "arrival.xTolerance" .tunable().quantity(Position).above(0.0),
             "Position band for inPosition (> 0; default 1 mm, the thesis's +-1 mm target band)";
         /// m/s, on the position's drift over `hold_time` (see [`super::monitor`]).
-        pub v_tolerance: f64 = 5e-3 => "inPosition.vTolerance" .quantity(Velocity).above(0.0),
-            "Band on the mean velocity over inPosition.holdTime for inPosition (> 0; default 5 mm/s)";
+        pub v_tolerance: f64 = 5e-3 => "arrival.vTolerance" .tunable().quantity(Velocity).above(0.0),
+            "Band on the mean velocity over arrival.holdTime for inPosition (> 0; default 5 mm/s)";
         /// s.
-        pub hold_time: f64 = 0.1 => "inPosition.holdTime" .quantity(Time).min(0.0),
+        pub hold_time: f64 = 0.1 => "arrival.holdTime" .quantity(Time).min(0.0),
             "Time both bands must hold before inPosition (default 0.1 s, the time a lock needs to engage, section 4.2)";
         /// `false` (thesis): mode 2 keeps regulating after arrival. `true`: once in position,
         /// go to mode 3 (both valves to supply) until the setpoint changes.
@@ -112,7 +125,7 @@ variables! {
         /// m, against the latched target. 1 um is far below anything the rig could resolve
         /// (LVDT quantisation 80 um, Table 3.1) and the 1 mm positioning band, yet far above
         /// the rounding noise of a double passed through a co-simulation master (~1e-17 m).
-        pub target_tolerance: f64 = 1e-6 => "target.tolerance" .quantity(Position).above(0.0),
+        pub target_tolerance: f64 = 1e-6 => "targetChange.threshold" .tunable().quantity(Position).above(0.0),
             "Smallest change of target.x that starts a new move (> 0; default 1 um, far below the 80 um position resolution of Table 3.1)";
         // ---- scheme 4 (precision positioning): its tuning, the valve delays it plans with
         // and its model of the actuator (defaults: the actuator of Table 4.2 as the

@@ -49,7 +49,7 @@ variables! {
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct ControllerInputs as inputs {
         pub target_x: f64 = 0.13 => "target.x" .quantity(Position),
-            "Desired position x_d (m from the bump stop of chamber 1); a change larger than target.tolerance starts a new move (section 4.2)";
+            "Desired position x_d (m from the bump stop of chamber 1); a change larger than targetChange.threshold starts a new move (section 4.2)";
         pub x: f64 = 0.03 => "piston.x" .quantity(Position), "Measured piston position x (section 3.4.3)";
         pub v: f64 = 0.0 => "piston.v" .quantity(Velocity), "Measured piston velocity v = dx/dt (section 3.4.3)";
         pub p1: f64 = 6.5e5 => "chamber1.p" .quantity(Pressure),
@@ -60,25 +60,27 @@ variables! {
 }
 
 variables! {
-    /// What the last processed sample decided.
+    /// What the last processed sample decided. Outputs change only at samples, inside a
+    /// `step` call, so none follows an input within a communication point; before the
+    /// first sample they are [`ControllerOutputs::IDLE`] whatever the parameters and inputs.
     #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
     pub struct ControllerOutputs as outputs {
-        pub valve1_to_exhaust: bool => "valve1.toExhaust",
+        pub valve1_to_exhaust: bool => "valve1.toExhaust" .constant_at_start(),
             "Valve 1 command: true connects chamber 1 to exhaust, false to supply (section 3.2)";
-        pub valve2_to_exhaust: bool => "valve2.toExhaust",
+        pub valve2_to_exhaust: bool => "valve2.toExhaust" .constant_at_start(),
             "Valve 2 command: true connects chamber 2 to exhaust, false to supply (section 3.2)";
         /// 2 (both to exhaust) only with scheme 4.
-        pub command: i32 => "command",
+        pub command: i32 => "command" .constant_at_start(),
             "Relay command c: +1 chamber 1 to supply and 2 to exhaust, -1 the reverse, 0 both to supply (closed mode), 2 both to exhaust (scheme 4 only)";
         /// See [`Mode`].
-        pub mode: i32 => "mode",
+        pub mode: i32 => "mode" .constant_at_start(),
             "Controller mode: 0 idle, 1 time-optimal (mode 1; scheme 4: transport), 2 feedback (mode 2; scheme 4: settling), 3 holding, 4 landing and 5 correcting (scheme 4)";
         /// Idle: 0.
-        pub error: f64 => "error" .discrete().quantity(Position),
+        pub error: f64 => "error" .discrete().constant_at_start().quantity(Position),
             "Switching function e of the active law: x_d - x in mode 1; e of scheme 1, 2 or 3 in mode 2 (section 4.4); scheme 4: x_d - x of its position estimate";
         /// See [`super::monitor`].
-        pub in_position: bool => "inPosition",
-            "True once |x_d - x| has stayed within inPosition.xTolerance for inPosition.holdTime and the mean velocity over that time is within inPosition.vTolerance (section 4.2): a move-done signal";
+        pub in_position: bool => "inPosition" .constant_at_start(),
+            "True once |x_d - x| has stayed within arrival.xTolerance for arrival.holdTime and the mean velocity over that time is within arrival.vTolerance (section 4.2): a move-done signal";
     }
 }
 
@@ -185,6 +187,16 @@ impl Controller {
             outputs: ControllerOutputs::IDLE,
             samples_processed: 0,
         })
+    }
+
+    /// New values of the tunable parameters (see [`ControllerParams`]), used from the next
+    /// sample on. Refused, with the controller unchanged, if a value is outside its range
+    /// or a fixed parameter differs from the one the controller was built with.
+    pub fn retune(&mut self, params: ControllerParams) -> Result<(), ParamError> {
+        params.validate()?;
+        self.params.check_fixed_unchanged(&params)?;
+        self.params = params;
+        Ok(())
     }
 
     /// Outputs of the last processed sample ([`ControllerOutputs::IDLE`] before any).

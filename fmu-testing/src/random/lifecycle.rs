@@ -239,7 +239,7 @@ impl Run<'_> {
         // SAFETY: as above.
         let actual = unsafe { (x.state_of)(c) };
         if expect == Expect::OkOrRefused {
-            if status == fmi2Status::fmi2OK {
+            if matches!(status, fmi2Status::fmi2OK | fmi2Status::fmi2Warning) {
                 self.stats.steps += 1;
                 self.slots[i].as_mut().unwrap().pred.time = end;
                 self.check_reals_finite(c, &what)?;

@@ -1,6 +1,7 @@
 //! The checker of one random sequence: what the standard predicts for each instance, the
 //! checks made after every call, and the final reset-and-replay.
 
+use std::os::raw::c_int;
 use std::ptr;
 use std::time::Instant;
 
@@ -162,7 +163,11 @@ impl<'a> Run<'a> {
     /// initialization are left to the FMU (the standard sets them in initialization
     /// mode, masters such as fmpy already after instantiation).
     pub fn settable(&self, pred: &Pred, v: &Declared) -> Verdict {
-        if v.settable_in(pred.state) {
+        if v.settable_in(pred.state) && v.causality == "parameter" && pred.state == State::StepComplete {
+            // a tunable parameter between steps: the FMU may refuse a value that passes
+            // min/max but not the model's rules (an open end, a rule across parameters)
+            Verdict::Either
+        } else if v.settable_in(pred.state) {
             Verdict::Accept
         } else if pred.state == State::Instantiated && v.causality == "input" {
             Verdict::Either
@@ -253,6 +258,14 @@ impl<'a> Run<'a> {
                 } else {
                     &mut self.stats.refused
                 }
+            }
+            // FMI 2.0 section 2.1.3: fmi2Warning, "the computation can continue", means the
+            // FMU passed a message to the logger
+            (Expect::Ok | Expect::OkOrRefused, fmi2Status::fmi2Warning) => {
+                if !mine.iter().any(|r| r.status == fmi2Status::fmi2Warning as c_int) {
+                    return self.fail(format!("{what}: fmi2Warning without a warning passed to the logger: {records:?}"));
+                }
+                &mut self.stats.ok
             }
             (Expect::Discard, fmi2Status::fmi2Discard) => &mut self.stats.discard,
             (Expect::OkOrRefused, fmi2Status::fmi2OK) => &mut self.stats.ok,

@@ -202,35 +202,41 @@ variables! {
         pub valve2_to_exhaust: bool = false => "valve2.toExhaust",
             "Valve 2 command: true connects chamber 2 to exhaust, false to supply (3/2 valve, section 3.2); applied after the valve delays";
         /// N, positive toward +x.
-        pub external_force: f64 = 0.0 => "load.F" .quantity(Force).range(-1e6, 1e6),
+        pub external_force: f64 = 0.0 => "external.F" .quantity(Force).range(-1e6, 1e6),
             "External force on the load, positive toward +x, at most 1 MN either way (eq 12; 0 in the thesis's tests)";
     }
 }
 
 variables! {
-    /// Outputs at the plant's current time (SI, absolute pressures).
+    /// Outputs at the plant's current time (SI, absolute pressures). None follows an input
+    /// within a communication point: they are the state at the end of the last step and
+    /// what the state gives with the inputs of that step (piston.a, piston.F_friction,
+    /// the valve flows), so a new input shows from the next step on. In Initialization
+    /// Mode the plant is built with the inputs set so far: the external force can break
+    /// the piston loose and sets the acceleration and the friction that holds it, and with
+    /// a zero valve.firstDelay a valve command switches its valve at once.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct PlantOutputs as outputs {
         pub x: f64 => "piston.x" .quantity(Position), "Piston position x from the bump stop of chamber 1 (section 3.3.3)";
-        pub v: f64 => "piston.v" .quantity(Velocity), "Piston velocity dx/dt";
-        pub a: f64 => "piston.a" .quantity(Acceleration), "Piston acceleration d2x/dt2 (eq 12)";
+        pub v: f64 => "piston.v" .constant_at_start().quantity(Velocity), "Piston velocity dx/dt";
+        pub a: f64 => "piston.a" .initial_feedthrough(&["external.F"]).quantity(Acceleration), "Piston acceleration d2x/dt2 (eq 12)";
         pub p1: f64 => "chamber1.p" .quantity(Pressure), "Absolute pressure p1 of chamber 1 (eqs 1-7)";
         pub p2: f64 => "chamber2.p" .quantity(Pressure), "Absolute pressure p2 of chamber 2 (eqs 1-7)";
         pub dp: f64 => "dp" .quantity(Pressure), "Pressure difference p1 - p2 across the piston";
         /// Positive while moving toward +x; at rest the static friction that holds the piston,
         /// zero for the part an end stop carries.
-        pub friction: f64 => "friction.F" .quantity(Force),
-            "Total friction force incl. brake, signed so that m a = A dp + load.F - friction.F (eq 16, section 5.7)";
-        pub mdot1: f64 => "valve1.mdot" .quantity(MassFlowRate),
+        pub friction: f64 => "piston.F_friction" .initial_feedthrough(&["external.F"]).quantity(Force),
+            "Total friction force incl. brake, signed so that m a = A dp + external.F - piston.F_friction (eq 16, section 5.7)";
+        pub mdot1: f64 => "chamber1.mdot" .initial_feedthrough(&["valve1.toExhaust"]).quantity(MassFlowRate),
             "Net mass flow into chamber 1 through valve 1 (Sanville, eqs 10-11)";
-        pub mdot2: f64 => "valve2.mdot" .quantity(MassFlowRate),
+        pub mdot2: f64 => "chamber2.mdot" .initial_feedthrough(&["valve2.toExhaust"]).quantity(MassFlowRate),
             "Net mass flow into chamber 2 through valve 2 (Sanville, eqs 10-11)";
         pub supply_p: f64 => "supply.p" .quantity(Pressure), "Absolute supply pressure p_s(t) (section 3.5.1)";
-        pub stuck: bool => "piston.stuck" .discrete(),
+        pub stuck: bool => "piston.stuck" .discrete().initial_feedthrough(&["external.F"]),
             "True while the piston is held at rest by static friction or an end stop (Karnopp stick state)";
         pub sensor_x: f64 => "sensor.x" .quantity(Position),
             "Position as the rig's transducer reads it, quantised to the resolution of Table 3.1";
-        pub sensor_v: f64 => "sensor.v" .quantity(Velocity),
+        pub sensor_v: f64 => "sensor.v" .constant_at_start().quantity(Velocity),
             "Velocity as the rig's transducer reads it, quantised to the resolution of Table 3.1";
         pub sensor_p1: f64 => "sensor.p1" .quantity(Pressure),
             "Chamber 1 pressure as the rig's transducer reads it, quantised to the resolution of Table 3.1";

@@ -33,7 +33,7 @@ variables! {
         pub mass: f64 = 37.0 => "load.m" .quantity(Mass).range(1e-3, 1e5),
             "Moving mass m of piston and inertia load, > 0 (Table 4.2: 37 kg)";
         /// Piston (annular) area, m^2. Tables 3.2-3.4, 4.2 (2.9e-3 m^2).
-        pub piston_area: f64 = 2.9e-3 => "piston.A" .quantity(Area).range(1e-6, 1.0),
+        pub piston_area: f64 = 2.9e-3 => "cylinder.A" .quantity(Area).range(1e-6, 1.0),
             "Annular piston area A of the symmetric actuator, > 0 (Tables 3.2-4.2: 2.9e-3 m^2; 63.5 mm bore, 18 mm rod)";
         /// Stroke, m. Table 4.2 (300 mm).
         pub stroke: f64 = 0.3 => "cylinder.L" .quantity(Position).range(1e-3, 10.0),
@@ -113,30 +113,30 @@ variables! {
         pub gas_constant: f64 = 287.0 => "gas.R" .quantity(GasConstant).range(1.0, 1e5),
             "Specific gas constant R of air, > 0 (287 J/(kg K))";
         /// Supply pressure at the plant's start time, Pa abs. Table 4.2 (6.50 bar).
-        pub supply_pressure: f64 = 6.50 * BAR => "supply.p0" .quantity(Pressure).range(0.0, 1e8),
+        pub supply_pressure: f64 = 6.50 * BAR => "source.p0" .quantity(Pressure).range(0.0, 1e8),
             "Absolute supply pressure p_s0 at the start time (Table 4.2: 6.50 bar, i.e. about 5.5 bar gauge)";
         /// Rate of fall of the supply pressure, Pa/s. Table 4.2 (0.17 bar/s), section 3.5.1.
-        pub supply_pressure_rate: f64 = 0.17 * BAR => "supply.k" .quantity(PressureRate).range(0.0, 1e8),
+        pub supply_pressure_rate: f64 = 0.17 * BAR => "source.k" .quantity(PressureRate).range(0.0, 1e8),
             "Rate of fall k_ps of the supply pressure, p_s = p_s0 - k_ps t, never below exhaust.p (section 3.5.1, Table 4.2: 0.17 bar/s)";
         /// Exhaust (atmospheric) pressure, Pa abs. Table 4.2 (1.0 bar).
         pub exhaust_pressure: f64 = 1.0 * BAR => "exhaust.p" .quantity(Pressure).above(0.0).max(1e8),
             "Absolute exhaust pressure p_e, > 0 (Table 4.2: 1.0 bar)";
         /// Initial pressure of chamber 1, Pa abs. Table 4.2 (6.50 bar, closed mode).
-        pub p1_initial: f64 = 6.50 * BAR => "chamber1.p0" .quantity(Pressure).range(0.0, 1e8),
+        pub p1_initial: f64 = 6.50 * BAR => "initial.p1" .quantity(Pressure).range(0.0, 1e8),
             "Initial absolute pressure of chamber 1 (Table 4.2: 6.50 bar, closed mode)";
         /// Initial pressure of chamber 2, Pa abs. Table 4.2 (6.50 bar, closed mode).
-        pub p2_initial: f64 = 6.50 * BAR => "chamber2.p0" .quantity(Pressure).range(0.0, 1e8),
+        pub p2_initial: f64 = 6.50 * BAR => "initial.p2" .quantity(Pressure).range(0.0, 1e8),
             "Initial absolute pressure of chamber 2 (Table 4.2: 6.50 bar, closed mode)";
         /// Dead volume of chamber 1 at x = 0, m^3. Not given by the thesis; the valves sit at the
         /// cylinder ends with a few mm of pipe (sections 3.2, 3.4.2), so only ports, valve passages and
         /// the end cap remain: 1.5e-5 m^3 (15 cm^3, about 5 mm of stroke).
-        pub dead_volume1: f64 = 1.5e-5 => "chamber1.V_dead" .quantity(Volume).range(1e-8, 1.0),
+        pub dead_volume1: f64 = 1.5e-5 => "cylinder.V_dead1" .quantity(Volume).range(1e-8, 1.0),
             "Dead volume of chamber 1 at x = 0, > 0; not in the thesis: 15 cm^3 for ports, valve passages and end cap with valves at the cylinder (section 3.4.2)";
         /// Dead volume of chamber 2 at x = L, m^3. Same reasoning (symmetric actuator, section 3.2).
-        pub dead_volume2: f64 = 1.5e-5 => "chamber2.V_dead" .quantity(Volume).range(1e-8, 1.0),
-            "Dead volume of chamber 2 at x = L, > 0; same reasoning as chamber1.V_dead";
+        pub dead_volume2: f64 = 1.5e-5 => "cylinder.V_dead2" .quantity(Volume).range(1e-8, 1.0),
+            "Dead volume of chamber 2 at x = L, > 0; same reasoning as cylinder.V_dead1";
         /// Initial piston position, m. Table 4.2 (30 mm).
-        pub x0: f64 = 0.030 => "piston.x0" .quantity(Position).range(0.0, 10.0),
+        pub x0: f64 = 0.030 => "initial.x" .quantity(Position).range(0.0, 10.0),
             "Initial piston position x0, in [0, cylinder.L] (Table 4.2: 30 mm)";
         /// Relative error tolerance of the adaptive integrator (absolute parts scale with stroke, 1
         /// m/s, supply pressure and full chamber mass). 1e-5 with the default `solver.method` (Bogacki-
@@ -145,7 +145,7 @@ variables! {
         /// RK4 reference at 3e-5 mm on EXP12 and 3.6e-4 mm on a 1 kHz valve chatter
         /// (docs/performance.md section 4).
         pub tolerance: f64 = 1.0e-5 => "solver.tolerance" .quantity(Ratio).range(1e-12, 1e-2),
-            "Relative error tolerance of the plant's adaptive integrator, in (0, 0.01]; chosen from the accuracy-cost study in docs/performance.md";
+            "Relative error tolerance of the plant's adaptive integrator, in (0, 0.01]; 1e-5 keeps EXP12 within 3e-5 mm of a 1 us RK4 reference at no extra cost on the thesis cases";
         /// Largest internal step, s. 1 ms (the thesis's finest time increment, SIM3 / Table 4.2) so
         /// that no sign change of velocity, gap to a stop or break-away margin can appear and vanish
         /// inside one step unseen.
@@ -157,7 +157,7 @@ variables! {
         /// BS3(2) (6 for DP5(4)) keep the error within 0.001 mm of a 1 us RK4 reference on EXP12 and a
         /// 1 kHz chatter at ~0.6x the cost (the accuracy-cost study in docs/performance.md section 4).
         pub method: i32 = METHOD_BOGACKI_SHAMPINE => "solver.method" .range(METHOD_DORMAND_PRINCE as f64, METHOD_BOGACKI_SHAMPINE as f64),
-            "Embedded Runge-Kutta pair of the plant's adaptive integrator: 1 Dormand-Prince 5(4), 2 Bogacki-Shampine 3(2); both share step control, valve-switch breakpoints and event location; default chosen from the accuracy-cost study in docs/performance.md";
+            "Embedded Runge-Kutta pair of the plant's adaptive integrator: 1 Dormand-Prince 5(4), 2 Bogacki-Shampine 3(2); both share step control, valve-switch breakpoints and event location; default 2: within 0.001 mm of a 1 us RK4 reference on EXP12 at about 0.6 times the cost of 1";
     }
 }
 
@@ -231,7 +231,7 @@ mod tests {
         }
         assert_eq!(with("load.m", 12.5).mass, 12.5);
         assert_eq!(with("solver.method", 1.0).method, METHOD_DORMAND_PRINCE);
-        assert_eq!(PlantParams::NAMES.x0, "piston.x0");
+        assert_eq!(PlantParams::NAMES.x0, "initial.x");
     }
 
     #[test]
@@ -241,15 +241,15 @@ mod tests {
         assert_eq!(e.to_string(), "load.m = -1: allowed range [0.001, 100000]");
         let e = with("exhaust.p", 0.0).validate().unwrap_err();
         assert_eq!(e.to_string(), "exhaust.p = 0: allowed range (0, 100000000]");
-        let e = with("piston.x0", 0.301).validate().unwrap_err();
-        assert_eq!(e.to_string(), "piston.x0 = 0.301: allowed range [0, 0.3]");
+        let e = with("initial.x", 0.301).validate().unwrap_err();
+        assert_eq!(e.to_string(), "initial.x = 0.301: allowed range [0, 0.3]");
     }
 
     #[test]
     fn refusals() {
         let cases: &[(&str, f64)] = &[
             ("load.m", 0.0),
-            ("piston.A", 0.0),
+            ("cylinder.A", 0.0),
             ("cylinder.L", -0.1),
             ("valve.A_supply", -1e-9),
             ("valve.A_exhaust", -1e-9),
@@ -272,15 +272,15 @@ mod tests {
             ("gas.n", 1.7),
             ("gas.T", 0.0),
             ("gas.R", 0.0),
-            ("supply.p0", -1.0),
-            ("supply.k", -1.0),
+            ("source.p0", -1.0),
+            ("source.k", -1.0),
             ("exhaust.p", 0.0),
-            ("chamber1.p0", -1.0),
-            ("chamber2.p0", -1.0),
-            ("chamber1.V_dead", 0.0),
-            ("chamber2.V_dead", 0.0),
-            ("piston.x0", -0.001),
-            ("piston.x0", 0.301),
+            ("initial.p1", -1.0),
+            ("initial.p2", -1.0),
+            ("cylinder.V_dead1", 0.0),
+            ("cylinder.V_dead2", 0.0),
+            ("initial.x", -0.001),
+            ("initial.x", 0.301),
             ("solver.tolerance", 0.0),
             ("solver.maxStep", 0.0),
             ("solver.method", 0.0),
