@@ -102,7 +102,7 @@ def libs(fmus):
 # Variables used to exercise each FMU: (Real input, fixed Real parameter, Real output)
 PROBE = {
     "plant": ("external.F", "load.m", "piston.x"),
-    "controller": ("piston.x", "Ksw", "error"),
+    "controller": ("piston.x", "mode2.rate", "error"),
 }
 
 

@@ -149,9 +149,8 @@ fn meaningless_parameters_are_refused_before_stepping() {
         }
     }
     // the controller, too
-    for (i, (n, v)) in [("mode1.rate", 0.0), ("mode2.rate", -1.0), ("arrival.xTolerance", 0.0), ("Ksw", -0.1)]
-        .into_iter()
-        .enumerate()
+    for (i, (n, v)) in
+        [("mode1.rate", 0.0), ("mode2.rate", -1.0), ("arrival.xTolerance", 0.0), ("Ksw", -0.1)].into_iter().enumerate()
     {
         let mut s = Setup::exp12();
         s.controller_real.push((n.into(), v));

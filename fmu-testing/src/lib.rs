@@ -14,11 +14,13 @@
 //!   from the standard independently of the layer's own code.
 //! * [`random`]: random call sequences (proptest) and their checker.
 //! * [`checks`]: FMU state round trips, damaged buffers, threads against sequential runs.
+//! * [`dependencies`]: ModelStructure's dependencies checked by perturbing every known.
 //! * [`quiet`]: an instance without a logger, for benchmarks.
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod alloc;
 pub mod checks;
+pub mod dependencies;
 pub mod harness;
 pub mod host;
 pub mod quiet;
@@ -27,6 +29,7 @@ pub mod script;
 pub mod standard;
 
 pub use checks::{assert_threads_match_sequential, check_buffer_refusals, check_fmu_state};
+pub use dependencies::{check_declared_dependencies, Observed};
 pub use harness::{ok, Harness, Instance};
 pub use host::{install_panic_recorder, panic_count, panics_since, Host, LogRecord};
 pub use quiet::QuietInstance;

@@ -154,6 +154,75 @@ fn declared(variable: Vec<(String, String)>, element: &str, type_attributes: Vec
     }
 }
 
+/// One `Unknown` of `ModelStructure` as the XML declares it, with names for indices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeclaredUnknown {
+    pub name: String,
+    /// The knowns it depends on; `None` when the attribute is absent, which FMI 2.0
+    /// (section 2.2.8) reads as "depends on all knowns".
+    pub dependencies: Option<Vec<String>>,
+}
+
+/// `ModelStructure/Outputs` and `ModelStructure/InitialUnknowns` of a model description.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DeclaredStructure {
+    pub outputs: Vec<DeclaredUnknown>,
+    pub initial_unknowns: Vec<DeclaredUnknown>,
+}
+
+impl DeclaredUnknown {
+    /// Whether the declaration allows this unknown to change when `known` changes.
+    pub fn may_depend_on(&self, known: &str) -> bool {
+        self.dependencies.as_ref().is_none_or(|list| list.iter().any(|d| d == known))
+    }
+}
+
+/// The ModelStructure of a model description; indices (1-based positions in
+/// ModelVariables) are resolved to variable names.
+pub fn declared_model_structure(xml: &str) -> DeclaredStructure {
+    use quick_xml::events::Event;
+    let names: Vec<String> = declared_variables(xml).into_iter().map(|v| v.name).collect();
+    let name_at = |index: &str| -> String {
+        let i: usize = index.parse().expect("an index");
+        names.get(i - 1).cloned().unwrap_or_else(|| panic!("ModelStructure index {i} is no ScalarVariable"))
+    };
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut out = DeclaredStructure::default();
+    let mut section = String::new();
+    loop {
+        match reader.read_event().expect("the model description is well-formed XML") {
+            Event::Start(e) | Event::Empty(e) => {
+                let element = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+                let attribute = |key: &[u8]| {
+                    e.attributes()
+                        .filter_map(Result::ok)
+                        .find(|a| a.key.as_ref() == key)
+                        .map(|a| a.unescape_value().unwrap().into_owned())
+                };
+                match element.as_str() {
+                    "Outputs" | "Derivatives" | "InitialUnknowns" => section = element,
+                    "Unknown" => {
+                        let unknown = DeclaredUnknown {
+                            name: name_at(&attribute(b"index").expect("an index")),
+                            dependencies: attribute(b"dependencies")
+                                .map(|list| list.split_whitespace().map(name_at).collect()),
+                        };
+                        match section.as_str() {
+                            "Outputs" => out.outputs.push(unknown),
+                            "InitialUnknowns" => out.initial_unknowns.push(unknown),
+                            _ => {}
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    out
+}
+
 /// The names of the `LogCategories` a model description declares.
 pub fn declared_log_categories(xml: &str) -> Vec<String> {
     use quick_xml::events::Event;

@@ -384,7 +384,7 @@ fn a_warning_that_reaches_the_logger_makes_do_step_return_warning() {
         let c = initialized(&host);
         ok(fmi2DoStep(c, 0.0, 0.5, fmi2True));
         assert_eq!(fmi2DoStep(c, 0.5, 1.5, fmi2True), fmi2Status::fmi2Warning);
-        assert!(host.take().iter().any(|r| r.status == fmi2Status::fmi2Warning as i32 as i32
+        assert!(host.take().iter().any(|r| r.status == fmi2Status::fmi2Warning as i32
             && r.category == "logStatusWarning"
             && r.message.contains("step longer than warnStep")));
         // with debug logging off the message does not go out, and doStep says all is well

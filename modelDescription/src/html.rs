@@ -3,8 +3,8 @@
 //! only to files the packer puts next to it in `documentation/` (the licence texts).
 
 use crate::platform::LibraryInfo;
-use crate::variable::{Causality, Doc, ModelInfo, Value, ValueType, Variability, Variable};
-use crate::xml::{format_real, guid};
+use crate::variable::{Causality, Doc, ModelInfo, Value, ValueType, Variable};
+use crate::xml::{format_real, guid, variability_text};
 
 fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
@@ -28,16 +28,6 @@ fn start_text(start: &Option<Value>) -> String {
         Some(Value::Integer(i)) => i.to_string(),
         Some(Value::Boolean(b)) => b.to_string(),
         Some(Value::String(s)) => s.clone(),
-    }
-}
-
-fn variability_text(v: Variability) -> &'static str {
-    match v {
-        Variability::Constant => "constant",
-        Variability::Fixed => "fixed",
-        Variability::Tunable => "tunable",
-        Variability::Discrete => "discrete",
-        Variability::Continuous => "continuous",
     }
 }
 

@@ -7,7 +7,8 @@ use crate::variable::Publisher;
 pub const PROJECT: Publisher = Publisher {
     author: "pneumatic-fmu project",
     copyright: "Copyright (c) 2026 the pneumatic-fmu contributors",
-    license: "MIT OR Apache-2.0, at your option (texts: documentation/LICENSE-MIT.txt, documentation/LICENSE-APACHE.txt)",
+    license:
+        "MIT OR Apache-2.0, at your option (texts: documentation/LICENSE-MIT.txt, documentation/LICENSE-APACHE.txt)",
     license_files: &[
         ("LICENSE-MIT.txt", include_str!("../../LICENSE-MIT")),
         ("LICENSE-APACHE.txt", include_str!("../../LICENSE-APACHE")),

@@ -273,7 +273,8 @@ fn causality_text(c: Causality) -> &'static str {
     }
 }
 
-fn variability_text(v: Variability) -> &'static str {
+/// The XML's spelling of a variability.
+pub fn variability_text(v: Variability) -> &'static str {
     match v {
         Variability::Constant => "constant",
         Variability::Fixed => "fixed",
@@ -400,7 +401,8 @@ fn model_structure(info: &ModelInfo) -> ModelStructure {
         .iter()
         .enumerate()
         .filter(|(_, v)| {
-            (v.causality == Causality::Output && matches!(v.initial(), Some(Initial::Approx) | Some(Initial::Calculated)))
+            (v.causality == Causality::Output
+                && matches!(v.initial(), Some(Initial::Approx) | Some(Initial::Calculated)))
                 || v.causality == Causality::CalculatedParameter
         })
         .map(|(i, v)| {

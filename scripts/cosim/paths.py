@@ -34,9 +34,16 @@ def controller_fmu() -> Path:
     return Path(os.environ.get("COSIM_CONTROLLER_FMU", DIST / CONTROLLER_FMU_NAME))
 
 
+def sources_commit_time() -> int | None:
+    """The commit time (s since 1970) of the FMUs' sources, as scripts/build-fmus.sh writes it
+    into generationDateAndTime; None outside a git checkout."""
+    proc = subprocess.run(["bash", str(REPO / "scripts" / "source-date-epoch")], capture_output=True, text=True)
+    return int(proc.stdout) if proc.returncode == 0 and proc.stdout.strip() else None
+
+
 def _newest_source_mtime() -> float:
     newest = 0.0
-    candidates = [REPO / "Cargo.toml", REPO / "Cargo.lock"]
+    candidates = [REPO / "Cargo.toml", REPO / "Cargo.lock", REPO / "LICENSE-MIT", REPO / "LICENSE-APACHE"]
     for d in RUST_SOURCE_DIRS:
         root = REPO / d
         if root.is_dir():

@@ -20,7 +20,7 @@ from . import runner
 CASES = ("EXP12", "EXP16", "EXP17", "EXP18", "EXP19", "EXP20", "EXP21")
 BAND = 1e-3  # m: the thesis's +-1 mm
 FINAL_WINDOW = 1.0  # s: "settled" means inside the band over the last second of the record
-STEPS = (0.5e-3, 1e-3, 2e-3, 2.5e-3, 3e-3, 3.5e-3, 3.75e-3, 4e-3, 5e-3, 10e-3)
+STEPS = (0.5e-3, 1e-3, 2e-3, 2.5e-3, 3e-3, 3.5e-3, 3.6e-3, 4e-3, 5e-3, 10e-3)
 
 
 @dataclass(frozen=True)

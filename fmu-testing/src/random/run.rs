@@ -263,7 +263,8 @@ impl<'a> Run<'a> {
             // FMU passed a message to the logger
             (Expect::Ok | Expect::OkOrRefused, fmi2Status::fmi2Warning) => {
                 if !mine.iter().any(|r| r.status == fmi2Status::fmi2Warning as c_int) {
-                    return self.fail(format!("{what}: fmi2Warning without a warning passed to the logger: {records:?}"));
+                    return self
+                        .fail(format!("{what}: fmi2Warning without a warning passed to the logger: {records:?}"));
                 }
                 &mut self.stats.ok
             }
