@@ -98,7 +98,7 @@ def wine_env() -> dict[str, str]:
 def _plant_lists(fmu: Path) -> dict[str, list[int]]:
     bools = value_references(fmu, "input", "Boolean")
     return {
-        "real-in": [value_references(fmu, "input", "Real")["load.F"]],
+        "real-in": [value_references(fmu, "input", "Real")["external.F"]],
         "bool-in": [bools["valve1.toExhaust"], bools["valve2.toExhaust"]],
         "real-out": list(value_references(fmu, "output", "Real").values()),
         "bool-out": list(value_references(fmu, "output", "Boolean").values()),
@@ -106,7 +106,7 @@ def _plant_lists(fmu: Path) -> dict[str, list[int]]:
 
 
 def _plant_stdin(commands) -> str:
-    """One input line per step from (load.F, valve1.toExhaust, valve2.toExhaust)."""
+    """One input line per step from (external.F, valve1.toExhaust, valve2.toExhaust)."""
     return "".join(f"{bits(force)} {int(v1)} {int(v2)}\n" for force, v1, v2 in commands)
 
 

@@ -37,7 +37,7 @@ def _data_lines(path: Path) -> list[list[str]]:
 def plant_case(fmu: Path) -> tuple[dict[str, list[int]], str]:
     bools = harness.value_references(fmu, "input", "Boolean")
     lists = {
-        "real-in": [harness.value_references(fmu, "input", "Real")["load.F"]],
+        "real-in": [harness.value_references(fmu, "input", "Real")["external.F"]],
         "bool-in": [bools["valve1.toExhaust"], bools["valve2.toExhaust"]],
     }
     valves = _data_lines(REPO / "plant-fmu" / "benches" / "data" / "exp12_valves.txt")
