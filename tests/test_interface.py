@@ -23,8 +23,7 @@ from cosim.paths import REPO
 from fmpy.fmi2 import fmi2True
 
 WHICH = ("plant", "controller")
-PACKERS = {"plant": ("pack-pneumatic-actuator", "libplant_fmu.so"),
-           "controller": ("pack-dual-mode-controller", "libcontroller_fmu.so")}
+PACKERS = {"plant": "pack-pneumatic-actuator", "controller": "pack-dual-mode-controller"}
 
 
 def _path(fmus, which) -> Path:
@@ -175,19 +174,28 @@ def test_metadata_and_a_self_contained_documentation_folder(fmus, which):
 
 @pytest.mark.parametrize("which", WHICH)
 def test_two_packs_of_one_commit_are_byte_identical(fmus, which, tmp_path):
-    """The packer run twice, a second apart, on the library scripts/build-fmus.sh built:
-    the same bytes as each other and as dist/ (built from this commit by the same script)."""
-    packer, library = PACKERS[which]
+    """The packer run twice, a second apart, on the libraries the FMU under test holds, with
+    the commit time scripts/build-fmus.sh gives it: the same bytes as each other and as the
+    FMU (every platform it has)."""
+    fmu = _path(fmus, which)
+    with zipfile.ZipFile(fmu) as zf:
+        binaries = [n for n in zf.namelist() if n.startswith("binaries/") and not n.endswith("/")]
+        libraries = []
+        for k, name in enumerate(binaries):  # the packer tells them apart by their headers
+            libraries.append(tmp_path / f"library{k}")
+            libraries[-1].write_bytes(zf.read(name))
+    assert binaries, f"{fmu} holds no binary"
     env = {**os.environ, "SOURCE_DATE_EPOCH": str(int(_sources_commit_time().timestamp()))}
     packs = []
     for k in range(2):
-        out = tmp_path / str(k)
-        subprocess.run([str(REPO / "target" / "fmu" / packer), str(REPO / "target" / "fmu" / library), str(out)],
+        out = tmp_path / f"pack{k}"
+        subprocess.run([str(REPO / "target" / "fmu" / PACKERS[which]), *map(str, libraries), str(out)],
                        check=True, env=env, capture_output=True)
-        packs.append(next(out.glob("*.fmu")).read_bytes())
+        packs.append((out / fmu.name).read_bytes())
         time.sleep(1.1)
     assert packs[0] == packs[1]
-    assert packs[0] == _path(fmus, which).read_bytes(), "dist/ is not the pack of this commit"
+    assert packs[0] == fmu.read_bytes(), f"{fmu} is not the pack of this commit"
+    print(f"{fmu.name} ({', '.join(binaries)}): two packs identical, {len(packs[0])} bytes")
 
 
 def test_old_parameter_names_in_a_scenario_file_still_work(tmp_path):
