@@ -59,9 +59,9 @@ fn no_output_depends_on_an_input_or_a_tunable_parameter_within_a_step() {
     // every output unchanged until the next step; at the start every output is idle
     for at in [100, 450] {
         let observed = check_declared_dependencies(&h, &script, at, &|_| None);
-        assert!(observed.step.len() >= 5 + 7, "{:?}", observed.step);
+        // every input and tunable parameter at the step, every input and parameter at the start
+        assert_eq!((observed.step.len(), observed.initial.len()), (5 + 7, 5 + 12), "{observed:?}");
         assert!(observed.step.iter().chain(&observed.initial).all(|(_, changed)| changed.is_empty()));
-        assert!(observed.initial.len() >= 5 + 12, "inputs and parameters perturbed: {:?}", observed.initial);
     }
 }
 

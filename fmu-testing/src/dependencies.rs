@@ -12,7 +12,8 @@ use crate::harness::{Harness, Instance};
 use crate::script::Script;
 use crate::standard::{declared_model_structure, declared_variables, Declared, DeclaredUnknown};
 
-/// What changed when one known was perturbed: (known, the unknowns that changed).
+/// What changed when one known was perturbed: (known, the unknowns that changed), for every
+/// known whose perturbed value the FMU accepted and computed with.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Observed {
     /// In Initialization Mode (knowns: inputs and parameters).
@@ -123,22 +124,26 @@ fn perturb(
         let values = read(i, unknowns);
         i.h.host.take();
         let mut changed = Vec::new();
-        if let Some(values) = values {
-            for (k, ((unknown, _), (before, after))) in unknowns.iter().zip(baseline.iter().zip(&values)).enumerate() {
-                if before != after {
-                    assert!(
-                        unknown.may_depend_on(&known.name),
-                        "{what}: {} changed when {} was set to {new:?}, but ModelStructure says it does not depend on it (unknown {k})",
-                        unknown.name,
-                        known.name
-                    );
-                    changed.push(unknown.name.clone());
-                }
+        for (k, ((unknown, _), (before, after))) in
+            unknowns.iter().zip(baseline.iter().zip(values.iter().flatten())).enumerate()
+        {
+            if before != after {
+                assert!(
+                    unknown.may_depend_on(&known.name),
+                    "{what}: {} changed when {} was set to {new:?}, but ModelStructure says it does not depend on it (unknown {k})",
+                    unknown.name,
+                    known.name
+                );
+                changed.push(unknown.name.clone());
             }
         }
         assert_eq!(i.set_value(known.value_reference, &old), fmi2Status::fmi2OK, "{what}: setting {} back", known.name);
         assert_eq!(read(i, unknowns).as_ref(), Some(&baseline), "{what}: {} set back, values differ", known.name);
-        out.push((known.name.clone(), changed));
+        // a value the model refuses to compute with (parameters that do not fit together)
+        // tested nothing: only knowns whose perturbed unknowns were read count
+        if values.is_some() {
+            out.push((known.name.clone(), changed));
+        }
     }
     out
 }

@@ -32,6 +32,8 @@ fn no_output_follows_an_input_within_a_step_and_initial_dependencies_are_what_th
     let parameters = vec![(h.vr("valve.firstDelay"), Value::Real(0.0))];
     let script = Script { start: 0.0, step: 1e-3, steps: 0, parameters, inputs: &inputs };
     let observed = check_declared_dependencies(&h, &script, 120, &alternative);
+    // every input and parameter perturbed in Initialization Mode, every input at the step
+    assert_eq!((observed.initial.len(), observed.step.len()), (3 + 32, 3), "{observed:?}");
 
     let xml = fmu::model_description::model_description_xml(h.info());
     let structure = declared_model_structure(&xml);
