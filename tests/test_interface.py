@@ -105,7 +105,8 @@ def test_model_structure_as_fmpy_reads_it(fmus, which):
                        for u in md.initialUnknowns if any(d.causality == "input" for d in u.dependencies)}
     expected = {"plant": {"piston.a": ["external.F"], "piston.F_friction": ["external.F"],
                           "piston.stuck": ["external.F"], "chamber1.mdot": ["valve1.toExhaust"],
-                          "chamber2.mdot": ["valve2.toExhaust"]},
+                          "chamber2.mdot": ["valve2.toExhaust"],
+                          "supply.mdot": ["valve1.toExhaust", "valve2.toExhaust"]},
                 "controller": {}}[which]
     assert inputs_followed == expected
     if which == "controller":  # idle at the start whatever the parameters
@@ -135,8 +136,7 @@ def test_the_container_maps_the_components_dependencies(fmus):
 def test_tunable_and_fixed_parameters(fmus):
     plant, controller = (FmuInfo.load(p).model_description for p in fmus)
     tunable = {v.name for v in controller.modelVariables if v.variability == "tunable"}
-    assert tunable == {"Ksw", "tau_c", "Kp", "arrival.xTolerance", "arrival.vTolerance", "arrival.holdTime",
-                       "targetChange.threshold"}
+    assert tunable == {"Ksw", "tau_c", "Kp", "arrival.xTolerance", "arrival.vTolerance", "targetChange.threshold"}
     assert all(v.causality == "parameter" for v in controller.modelVariables if v.variability == "tunable")
     assert not any(v.variability == "tunable" for v in plant.modelVariables)
 

@@ -7,6 +7,7 @@
 use controller_fmu::LARGEST_SAFE_STEP;
 use fmu::ffi::*;
 use fmu::model_description::Value;
+use fmu_testing::dependencies::knowns;
 use fmu_testing::standard::declared_model_structure;
 use fmu_testing::{check_declared_dependencies, Harness, Instance, Script};
 
@@ -60,7 +61,9 @@ fn no_output_depends_on_an_input_or_a_tunable_parameter_within_a_step() {
     for at in [100, 450] {
         let observed = check_declared_dependencies(&h, &script, at, &|_| None);
         // every input and tunable parameter at the step, every input and parameter at the start
-        assert_eq!((observed.step.len(), observed.initial.len()), (5 + 7, 5 + 12), "{observed:?}");
+        let (initial, step) = knowns(&xml);
+        assert_eq!((observed.step.len(), observed.initial.len()), (step.len(), initial.len()), "{observed:?}");
+        assert_eq!(step.len(), 5 + 6);
         assert!(observed.step.iter().chain(&observed.initial).all(|(_, changed)| changed.is_empty()));
     }
 }

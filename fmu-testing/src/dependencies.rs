@@ -48,7 +48,7 @@ pub fn default_alternative(v: &Declared) -> Option<Value> {
         }
         ValueType::Real => {
             let x: f64 = start.parse().ok()?;
-            let delta = (0.5 * x.abs()).max(1e-3);
+            let delta = if x == 0.0 { 1e-3 } else { 0.5 * x.abs() };
             Value::Real(
                 [x + delta, x - delta, v.max.unwrap_or(x), v.min.unwrap_or(x)]
                     .into_iter()
@@ -94,8 +94,22 @@ fn read(i: &Instance, unknowns: &[(&DeclaredUnknown, &Declared)]) -> Option<Vec<
                 }
                 x.to_bits()
             }
-            ValueType::Integer => i.integer(vr) as u32 as u64,
-            ValueType::Boolean => i.boolean(vr) as u64,
+            ValueType::Integer | ValueType::Boolean => {
+                let mut n: fmi2Integer = 0;
+                // SAFETY: `i.c` is a live instance of the harness's FMU; one value reference
+                // and one integer (fmi2Boolean is an int too).
+                let s = unsafe {
+                    if v.value_type == ValueType::Integer {
+                        (i.h.x.get_integer)(i.c, &vr, 1, &mut n)
+                    } else {
+                        (i.h.x.get_boolean)(i.c, &vr, 1, &mut n)
+                    }
+                };
+                if s != fmi2Status::fmi2OK {
+                    return None;
+                }
+                n as u32 as u64
+            }
             ValueType::String => 0,
         });
     }
@@ -148,6 +162,26 @@ fn perturb(
     out
 }
 
+/// The knowns [`check_declared_dependencies`] perturbs, as the XML `xml` declares them:
+/// (in Initialization Mode, at a communication point).
+pub fn knowns(xml: &str) -> (Vec<Declared>, Vec<Declared>) {
+    let variables = declared_variables(xml);
+    // FMI 2.0 section 2.2.8: the knowns of Initialization Mode are the inputs and the
+    // variables with initial="exact"; at a communication point, the inputs (a tunable
+    // parameter set there must not change an output either: it acts from the next step)
+    let initial = variables
+        .iter()
+        .filter(|v| v.causality == "input" || (v.initial.as_deref() == Some("exact") && v.causality != "output"))
+        .cloned()
+        .collect();
+    let step = variables
+        .iter()
+        .filter(|v| v.causality == "input" || (v.causality == "parameter" && v.variability == "tunable"))
+        .cloned()
+        .collect();
+    (initial, step)
+}
+
 /// Checks the FMU's declared dependencies by perturbation, in Initialization Mode (after
 /// `script.parameters`) and at the communication point after `at` steps of `script`. Each
 /// known is set to `alternative(known)`, or when that is None to [`default_alternative`] of
@@ -171,17 +205,9 @@ pub fn check_declared_dependencies(
     let initial_refs: Vec<(&DeclaredUnknown, &Declared)> = initial_unknowns.iter().map(|(u, v)| (u, v)).collect();
     let output_refs: Vec<(&DeclaredUnknown, &Declared)> = outputs.iter().map(|(u, v)| (u, v)).collect();
 
-    // FMI 2.0 section 2.2.8: the knowns of Initialization Mode are the inputs and the
-    // variables with initial="exact"; at a communication point, the inputs (a tunable
-    // parameter set there must not change an output either: it acts from the next step)
-    let init_knowns: Vec<&Declared> = variables
-        .iter()
-        .filter(|v| v.causality == "input" || (v.initial.as_deref() == Some("exact") && v.causality != "output"))
-        .collect();
-    let step_knowns: Vec<&Declared> = variables
-        .iter()
-        .filter(|v| v.causality == "input" || (v.causality == "parameter" && v.variability == "tunable"))
-        .collect();
+    let (init_knowns, step_knowns) = knowns(&xml);
+    let (init_knowns, step_knowns): (Vec<&Declared>, Vec<&Declared>) =
+        (init_knowns.iter().collect(), step_knowns.iter().collect());
 
     let i = h.instantiate("dependencies-initial");
     for (vr, value) in &script.parameters {

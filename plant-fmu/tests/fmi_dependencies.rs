@@ -5,6 +5,7 @@
 //! unknown stays put when any input or parameter it claims no dependence on changes.
 
 use fmu::model_description::Value;
+use fmu_testing::dependencies::knowns;
 use fmu_testing::standard::{declared_model_structure, Declared};
 use fmu_testing::{check_declared_dependencies, Harness, Script};
 
@@ -28,14 +29,21 @@ fn alternative(d: &Declared) -> Option<Value> {
 fn no_output_follows_an_input_within_a_step_and_initial_dependencies_are_what_the_plant_does() {
     let h = harness();
     let inputs = moving(&h);
-    // with no first-actuation delay a valve command switches its valve at once
-    let parameters = vec![(h.vr("valve.firstDelay"), Value::Real(0.0))];
+    // with no first-actuation delay a valve command switches its valve at once; chambers
+    // below the supply pressure (equal, so the piston starts stuck) draw air from it
+    let parameters = vec![
+        (h.vr("valve.firstDelay"), Value::Real(0.0)),
+        (h.vr("initial.p1"), Value::Real(4e5)),
+        (h.vr("initial.p2"), Value::Real(4e5)),
+    ];
     let script = Script { start: 0.0, step: 1e-3, steps: 0, parameters, inputs: &inputs };
     let observed = check_declared_dependencies(&h, &script, 120, &alternative);
-    // every input and parameter perturbed in Initialization Mode, every input at the step
-    assert_eq!((observed.initial.len(), observed.step.len()), (3 + 32, 3), "{observed:?}");
-
     let xml = fmu::model_description::model_description_xml(h.info());
+    // every input and parameter perturbed in Initialization Mode, every input at the step
+    let (initial, step) = knowns(&xml);
+    assert_eq!((observed.initial.len(), observed.step.len()), (initial.len(), step.len()), "{observed:?}");
+    assert_eq!(step.len(), 3, "the plant has no tunable parameter");
+
     let structure = declared_model_structure(&xml);
     let inputs: Vec<&str> = ["valve1.toExhaust", "valve2.toExhaust", "external.F"].into();
     for u in &structure.outputs {
@@ -56,15 +64,18 @@ fn no_output_follows_an_input_within_a_step_and_initial_dependencies_are_what_th
     assert_eq!(
         followed,
         [
-            ("valve1.toExhaust", vec!["chamber1.mdot".to_string()]),
-            ("valve2.toExhaust", vec!["chamber2.mdot".to_string()]),
+            ("valve1.toExhaust", vec!["chamber1.mdot".to_string(), "supply.mdot".into()]),
+            ("valve2.toExhaust", vec!["chamber2.mdot".to_string(), "supply.mdot".into()]),
             ("external.F", vec!["piston.F_friction".into(), "piston.a".into(), "piston.stuck".into()]),
         ]
     );
-    // the piston starts at rest whatever the parameters
+    // the piston starts at rest, with nothing drawn from the supply, whatever the parameters
     for known in ["initial.x", "load.m", "source.p0", "friction.F_static"] {
         let changed = observed.initial_changes(known);
-        assert!(!changed.iter().any(|n| n == "piston.v" || n == "sensor.v"), "{known}: {changed:?}");
+        assert!(
+            !changed.iter().any(|n| ["piston.v", "sensor.v", "supply.m"].contains(&n.as_str())),
+            "{known}: {changed:?}"
+        );
     }
     assert!(observed.initial_changes("initial.x").contains(&"piston.x".to_string()));
 }

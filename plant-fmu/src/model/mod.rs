@@ -214,7 +214,8 @@ variables! {
     /// the valve flows), so a new input shows from the next step on. In Initialization
     /// Mode the plant is built with the inputs set so far: the external force can break
     /// the piston loose and sets the acceleration and the friction that holds it, and with
-    /// a zero valve.firstDelay a valve command switches its valve at once.
+    /// a zero valve.firstDelay a valve command switches its valve at once (its chamber's
+    /// flow and the flow drawn from the supply). supply.m and the velocities start at 0.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct PlantOutputs as outputs {
         pub x: f64 => "piston.x" .quantity(Position), "Piston position x from the bump stop of chamber 1 (section 3.3.3)";
@@ -243,9 +244,9 @@ variables! {
         pub sensor_p2: f64 => "sensor.p2" .quantity(Pressure),
             "Chamber 2 pressure as the rig's transducer reads it, quantised to the resolution of Table 3.1";
         /// Negative while a chamber above supply pressure blows back into the supply.
-        pub supply_mdot: f64 => "supply.mdot" .quantity(MassFlowRate),
+        pub supply_mdot: f64 => "supply.mdot" .initial_feedthrough(&["valve1.toExhaust", "valve2.toExhaust"]).quantity(MassFlowRate),
             "Mass flow drawn from the supply through the supply paths of both valves (negative while a chamber above supply pressure blows back)";
-        pub supply_m: f64 => "supply.m" .quantity(Mass),
+        pub supply_m: f64 => "supply.m" .constant_at_start().quantity(Mass),
             "Net air mass drawn from the supply since the start time: the integral of supply.mdot, exact at valve switches";
     }
 }
