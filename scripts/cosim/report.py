@@ -22,7 +22,7 @@ SENSITIVITY = [
      "critical pressure ratio of the Sanville formula; not given by the thesis"),
     ("valve.laminarBand", [{"valve.laminarBand": v} for v in (5e-4, 1e-3, 5e-3)],
      "width of the linear flow region next to r = 1; numerical, not in the thesis"),
-    ("chamberN.V_dead", [{"cylinder.V_dead1": v, "cylinder.V_dead2": v} for v in (7.5e-6, 15e-6, 30e-6)],
+    ("cylinder.V_deadN", [{"cylinder.V_dead1": v, "cylinder.V_dead2": v} for v in (7.5e-6, 15e-6, 30e-6)],
      "dead volumes at the chamber ends; not given by the thesis"),
     ("friction.F_static", [{"friction.F_static": v} for v in (22.0, 33.0, 44.0)],
      "break-away friction; the thesis reports none separate from F_C"),
