@@ -89,7 +89,7 @@ variables! {
     #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
     pub struct ControllerParams as parameters with names ControllerParamNames {
         pub scheme: Scheme = Scheme::PositionVelocityPressure => "scheme",
-            "Mode-2 feedback scheme: 1 position, 2 position + velocity, 3 position + velocity + differential pressure (sections 4.4, 5.4-5.6); 4 precision positioning with predicted valve plans (beyond the thesis; docs/precision.md)";
+            "Mode-2 feedback scheme: 1 position, 2 position + velocity, 3 position + velocity + differential pressure (sections 4.4, 5.4-5.6); 4 precision positioning with predicted valve plans (beyond the thesis; see Sampling in documentation/index.html)";
         /// s^2/m. 0.15 in eq 4.4 and section 4.4; 0.16 for EXP8-21 and 2.56 for the shortened
         /// mode 1 of EXP22-24 in Table 5.1, whose column header prints the unit as s^-1;
         /// section 4.3.1 gives m^-1 s^2.
