@@ -51,6 +51,22 @@ pub const MAX_CORRECTIONS: u32 = 12;
 /// Corrections in a row that did not reduce the error, after which scheme 4 holds.
 pub const MAX_FUTILE: u32 = 3;
 
+/// At rest, a balancing pulse fires when the predicted pressure difference reaches this
+/// fraction of the holding band, and is as long as keeps it within `REST_AIM` of the band
+/// on the other side.
+pub const REST_FIRE: f64 = 0.7;
+pub const REST_AIM: f64 = 0.7;
+
+/// The first two of [`Scheme4::landing_families`] never feed the larger chamber.
+const PREFERRED_LANDINGS: usize = 2;
+
+/// How far short of the aim the strongest clean landing may still be for the search of
+/// an earlier brake, m.
+const EARLY_BRAKE_GATE: f64 = 3e-3;
+
+/// Longest balancing pulse at rest, samples.
+pub const REST_MAX_PULSE: usize = 40;
+
 /// Tuning of scheme 4 (SI), built from the `scheme4.*` rows of
 /// [`ControllerParams`](crate::controller::ControllerParams) (`ControllerParams::scheme4`).
 /// The defaults are used unchanged for every case of `docs/precision.md`.
@@ -80,6 +96,18 @@ impl Default for Scheme4Params {
     fn default() -> Self {
         crate::controller::ControllerParams::default().scheme4()
     }
+}
+
+/// A planned correction.
+#[derive(Clone, Copy, Debug)]
+struct Correction {
+    /// Distance of the predicted landing from the target, m.
+    cost: f64,
+    plan: Plan,
+    /// Predicted landing, m.
+    landing: f64,
+    /// When the prediction starts the balanced vent (the balancer's start), s.
+    neutral: f64,
 }
 
 /// Phase of a scheme-4 move, reported as the controller's `mode` output.
@@ -123,6 +151,8 @@ pub struct Scheme4 {
     /// Direction of the current move (+1 / -1).
     dir: f64,
     brake_state: Valves,
+    /// The counter stage of the landing (counter-thrust, or the vent).
+    counter_state: Valves,
     /// Commands still to send (a correction or a balancing pulse).
     plan: Plan,
     plan_is_balance: bool,
@@ -158,7 +188,7 @@ pub struct Scheme4 {
     corrections: u32,
     futile: u32,
     /// Where the clean landing windows were at the last sample (search hints).
-    brake_hints: [Option<usize>; 2],
+    brake_hints: [Option<usize>; 4],
     counter_hint: Option<usize>,
 }
 
@@ -171,6 +201,7 @@ impl Scheme4 {
             stage: Stage::Brake,
             dir: 1.0,
             brake_state: VENT,
+            counter_state: VENT,
             plan: Plan::new(),
             plan_is_balance: false,
             commanded: (false, false),
@@ -192,7 +223,7 @@ impl Scheme4 {
             landed: false,
             failed_plans: 0,
             implausible: false,
-            brake_hints: [None, None],
+            brake_hints: [None; 4],
             counter_hint: None,
             correction: None,
             corrections: 0,
@@ -239,7 +270,7 @@ impl Scheme4 {
         self.plan = Plan::new();
         self.balance_from = f64::INFINITY;
         self.ident.reset();
-        self.brake_hints = [None, None];
+        self.brake_hints = [None; 4];
         self.corrections = 0;
         self.futile = 0;
         self.correction = None;
@@ -286,26 +317,28 @@ impl Scheme4 {
             Phase::Transport => {
                 want = thrust(self.dir);
                 self.identify(v, p1, p2, period);
-                if let Some(b) = self.brake_now(t, period, target, s0) {
+                if let Some((b, c)) = self.brake_now(t, period, target, s0) {
                     self.phase = Phase::Landing;
-                    self.stage = Stage::Brake;
+                    // a manoeuvre without a counter stage waits for the neutral at once
+                    self.stage = if b == c { Stage::Counter } else { Stage::Brake };
                     self.clean_window_seen = false;
                     // the brake search's window is the counter search's, shifted by the brake
                     self.counter_hint = None;
                     self.brake_state = b;
+                    self.counter_state = c;
                     want = b;
                 }
             }
             Phase::Landing => match self.stage {
                 Stage::Brake => {
                     want = self.brake_state;
-                    if self.counter_now(t, period, s0) {
+                    if self.counter_now(t, period, target, s0) {
                         self.stage = Stage::Counter;
-                        want = thrust(self.dir);
+                        want = self.counter_state;
                     }
                 }
                 Stage::Counter => {
-                    want = thrust(self.dir);
+                    want = self.counter_state;
                     if self.neutral_now(t, period, s0) {
                         want = VENT;
                         self.enter_settling(t, period);
@@ -394,8 +427,33 @@ impl Scheme4 {
         }
     }
 
-    /// Transport: brake now? Returns the brake state (vent or reverse thrust) if so.
-    fn brake_now(&mut self, t: f64, period: f64, target: f64, s0: ModelState) -> Option<Valves> {
+    /// The landing manoeuvres (brake state, counter state) in order of preference. First
+    /// those that never connect the larger chamber at the target to the supply: it is the
+    /// one whose exhaust sets how soon a vented hold can stand alone, so it should start
+    /// draining at the brake and not be refilled. If it drives the move, braking vents it
+    /// (both to exhaust, or reverse thrust) and the counter is the vent itself (the
+    /// smaller chamber, compressed by the brake, drains faster and takes the pressure
+    /// difference back through zero); if it is the braking side, the brake is the vent and
+    /// the counter-thrust feeds the smaller one.
+    fn landing_families(&self, target: f64) -> [(Valves, Valves); 4] {
+        let dir = self.dir;
+        let (fwd, rev) = (thrust(dir), thrust(-dir));
+        if self.large_drives(target) {
+            [(rev, VENT), (VENT, VENT), (VENT, fwd), (rev, fwd)]
+        } else {
+            [(VENT, fwd), (VENT, VENT), (rev, fwd), (rev, VENT)]
+        }
+    }
+
+    /// Does the chamber that is the larger at `target` drive the move?
+    fn large_drives(&self, target: f64) -> bool {
+        let vol = self.model.volumes(target);
+        (self.dir > 0.0) == (vol[0] > vol[1])
+    }
+
+    /// Transport: brake now? Returns the landing manoeuvre (brake state, counter state)
+    /// if so.
+    fn brake_now(&mut self, t: f64, period: f64, target: f64, s0: ModelState) -> Option<(Valves, Valves)> {
         let dir = self.dir;
         let rem = (target - self.x_est) * dir;
         let v = s0.v;
@@ -407,15 +465,45 @@ impl Scheme4 {
         let pred = self.predictor(t, period);
         let mut hints = self.brake_hints;
         let mut chosen = None;
-        for (i, b) in [VENT, thrust(-dir)].into_iter().enumerate() {
-            let make = |k: usize| Plan::new().with(t, b).with(t + k as f64 * period, thrust(dir));
-            let found = latest_clean_landing(&pred, t, s0, make, (2, 120), dir, hints[i]);
+        // a preferred manoeuvre with a clean landing still short: wait for it
+        let mut preferred_coming = false;
+        for (i, (b, c)) in self.landing_families(target).into_iter().enumerate() {
+            if i >= PREFERRED_LANDINGS && preferred_coming {
+                hints[i] = None;
+                continue;
+            }
+            let found = if b == c {
+                // no counter stage: the vent from now on, the neutral when dp crosses zero
+                let l = pred.land(t, s0, &Plan::new().with(t, b), Some(dir), 0.3);
+                l.valid.then_some((0, l))
+            } else {
+                let make = |k: usize| Plan::new().with(t, b).with(t + k as f64 * period, c);
+                latest_clean_landing(&pred, t, s0, make, (2, 120), dir, hints[i])
+            };
             hints[i] = found.map(|(k, _)| k);
+            // When the larger chamber drives the move its vent starts at the brake and
+            // sets when the hold can stand alone: brake at the first sample with a clean
+            // landing near the aim point (the weakest clean braking), not the last.
+            let early = if i < PREFERRED_LANDINGS && b != c && self.large_drives(target) {
+                found.filter(|(_, l)| (target - l.x) * dir <= self.params.aim + EARLY_BRAKE_GATE).and_then(|_| {
+                    let make = |k: usize| Plan::new().with(t, b).with(t + k as f64 * period, c);
+                    let aim_x = target - self.params.aim * dir;
+                    nearest_clean_landing(&pred, t, s0, make, (2, 120), dir, aim_x, self.params.aim)
+                        .filter(|(_, l)| (l.x - aim_x).abs() <= self.params.aim)
+                })
+            } else {
+                None
+            };
+            if early.is_some() {
+                chosen = Some((b, c));
+                break;
+            }
             if let Some((_, l)) = found {
                 if (target - l.x) * dir <= self.params.aim {
-                    chosen = Some(b);
+                    chosen = Some((b, c));
                     break;
                 }
+                preferred_coming |= i < PREFERRED_LANDINGS;
             }
         }
         self.brake_hints = hints;
@@ -423,22 +511,22 @@ impl Scheme4 {
             return chosen;
         }
         // Passed the target without a plan: brake hard.
-        (rem < 0.5e-3).then_some(thrust(-dir))
+        (rem < 0.5e-3).then_some((thrust(-dir), thrust(dir)))
     }
 
-    /// Landing, brake stage: counter-thrust now if now is the latest sample whose landing
-    /// is clean, or if the clean window has passed.
-    fn counter_now(&mut self, t: f64, period: f64, s0: ModelState) -> bool {
-        let dir = self.dir;
-        // one sample later, the window end is one sample nearer
-        let hint = self.counter_hint.map(|k| k.saturating_sub(1));
-        let latest = {
+    /// Landing, brake stage: counter now if now is the sample whose clean landing is
+    /// nearest the aim point (`scheme4.aim` short of the target), or if the clean window
+    /// has passed.
+    fn counter_now(&mut self, t: f64, period: f64, target: f64, s0: ModelState) -> bool {
+        let (dir, counter) = (self.dir, self.counter_state);
+        let aim_x = target - self.params.aim * dir;
+        let nearest = {
             let pred = self.predictor(t, period);
-            let make = |k: usize| Plan::new().with(t + k as f64 * period, thrust(dir));
-            latest_clean_landing(&pred, t, s0, make, (0, 80), dir, hint)
+            let make = |k: usize| Plan::new().with(t + k as f64 * period, counter);
+            nearest_clean_landing(&pred, t, s0, make, (0, 80), dir, aim_x, self.params.aim)
         };
-        self.counter_hint = latest.map(|(k, _)| k);
-        match latest {
+        self.counter_hint = nearest.map(|(k, _)| k);
+        match nearest {
             Some((k, _)) => {
                 self.clean_window_seen = true;
                 k == 0
@@ -509,16 +597,17 @@ impl Scheme4 {
                 self.start_move(target);
                 return thrust(self.dir);
             } else if err.abs() > band && self.corrections < MAX_CORRECTIONS && self.futile < MAX_FUTILE {
-                if let Some((plan, x_landing)) =
-                    self.plan_correction(t, period, target, s0).filter(|&(_, x)| (x - target).abs() < 0.5 * err.abs())
+                if let Some(c) =
+                    self.plan_correction(t, period, target, s0).filter(|c| (c.landing - target).abs() < 0.5 * err.abs())
                 {
                     self.failed_plans = 0;
-                    self.correction = Some((self.x_est, x_landing));
+                    self.correction = Some((self.x_est, c.landing));
                     self.corrections = self.corrections.saturating_add(1);
-                    self.plan = plan;
+                    self.plan = c.plan;
                     self.plan_is_balance = false;
                     self.phase = Phase::Correcting;
-                    self.balance_from = plan.last_time().unwrap_or(t) + period + self.params.switch_delay;
+                    let plan_end = c.plan.last_time().unwrap_or(t) + period + self.params.switch_delay;
+                    self.balance_from = if c.neutral.is_finite() { c.neutral.max(plan_end) } else { plan_end };
                     self.debt = 0.0;
                     self.landed = false;
                     return self.plan.take_due(t).unwrap_or(VENT);
@@ -557,21 +646,18 @@ impl Scheme4 {
     /// effect time of a command now reaches the threshold. Until the piston has come to
     /// rest after the last vent the imbalance is the accrued flow asymmetry (the landing
     /// was planned with a balanced vent and its air spring); from then on it is the
-    /// measured pressure difference carried forward by the model.
+    /// measured pressure difference carried forward by the model ([`Self::rest_pulse`]).
     fn plan_balance(&self, t: f64, period: f64, s0: ModelState, anchored: bool, p1: f64, p2: f64) -> Option<Plan> {
         if self.commanded != VENT || t < self.balance_from - self.params.switch_delay - period - 1e-9 {
             return None;
         }
+        if anchored {
+            return self.rest_pulse(t, period, s0);
+        }
         let te = t + period + self.params.switch_delay;
         let supply = self.supply_at(t);
-        // The predicted imbalance at the effect time: at rest the measured pressure
-        // difference carried forward by the model; moving, the accrued flow asymmetry.
-        let imbalance = if anchored {
-            let sched = self.valves.schedule(t);
-            let mut s = s0;
-            self.model.simulate(&mut s, &sched, t, te, supply, f64::INFINITY);
-            s.p1 - s.p2
-        } else {
+        // Moving: the accrued flow asymmetry carried to the effect time.
+        let imbalance = {
             let sched = self.valves.schedule(t);
             let mut d = self.debt;
             let mut tt = t;
@@ -598,18 +684,61 @@ impl Scheme4 {
         }
         // Fire at half the holding band, or at 0.6 of a pulse where one pulse is more than
         // that (the residual after a pulse, at most half a pulse, then never fires the
-        // other chamber back). Between decisions the pressure difference stays within the
-        // band static friction holds.
+        // other chamber back).
         let threshold = (0.5 * self.model.holding_band()).max(0.6 * gain);
         if next.abs() < threshold {
             return None;
         }
-        // At rest, a pulse is only worth it if the free vent from here would move the
-        // piston: once it cannot, the valves stay still.
-        if anchored && self.free_vent_holds(t, s0) {
+        let d = ((next.abs() / gain).round() as usize).clamp(1, 10);
+        Some(Plan::new().with(t, pulse).with(t + d as f64 * period, VENT))
+    }
+
+    /// At rest and vented: a supply pulse on the chamber the pressure difference is
+    /// drifting away from, sent at the last sample before the predicted difference (the
+    /// measured one carried forward by the model through the commands in flight) would
+    /// leave `REST_FIRE` of the holding band, and as long as the predicted difference
+    /// stays within `REST_AIM` of the band on the other side. The pulse swings the
+    /// difference across most of what static friction holds, so the drift takes as long
+    /// as it can to bring it back: few, longer pulses. None once a free vent from here can
+    /// no longer move the piston.
+    fn rest_pulse(&self, t: f64, period: f64, s0: ModelState) -> Option<Plan> {
+        let band = self.model.holding_band();
+        let supply = self.supply_at(t);
+        let delay = period + self.params.switch_delay;
+        let te = t + delay;
+        // the free trajectory until a command sent at the next sample could act
+        let sched = self.valves.schedule(t);
+        let mut s = s0;
+        self.model.simulate(&mut s, &sched, t, te, supply, f64::INFINITY);
+        let at_effect = s;
+        self.model.simulate(&mut s, &sched, te, te + period, self.supply_at(te), f64::INFINITY);
+        let next = s.p1 - s.p2;
+        if next.abs() < REST_FIRE * band {
             return None;
         }
-        let d = ((next.abs() / gain).round() as usize).clamp(1, 10);
+        if self.free_vent_holds(t, s0) {
+            return None;
+        }
+        // dp > 0: chamber 2 is draining faster, feed it (and the reverse)
+        let side = next.signum();
+        let pulse = if side > 0.0 { (true, false) } else { (false, true) };
+        let mut valves = self.valves;
+        valves.command(t + period, pulse);
+        let on = valves.schedule(te);
+        let mut s = at_effect;
+        let mut d = 0;
+        let mut tt = te;
+        while d < REST_MAX_PULSE {
+            let mut s1 = s;
+            self.model.simulate(&mut s1, &on, tt, tt + period, self.supply_at(tt), f64::INFINITY);
+            if (s1.p1 - s1.p2) * side < -REST_AIM * band {
+                break;
+            }
+            s = s1;
+            tt += period;
+            d += 1;
+        }
+        let d = d.max(1);
         Some(Plan::new().with(t, pulse).with(t + d as f64 * period, VENT))
     }
 
@@ -665,37 +794,84 @@ impl Scheme4 {
     /// d2, vent; of a coarse grid and then its neighbours, the pair whose predicted clean
     /// landing is closest to the target. The grid spans the pulse lengths that reach the
     /// break-away pressure difference, so a heavier friction gets longer pulses.
-    fn plan_correction(&self, t: f64, period: f64, target: f64, s0: ModelState) -> Option<(Plan, f64)> {
+    fn plan_correction(&self, t: f64, period: f64, target: f64, s0: ModelState) -> Option<Correction> {
         let sg = if target >= self.x_est { 1.0 } else { -1.0 };
+        let plain = self.search_correction(t, period, target, s0, (thrust(sg), thrust(-sg)));
+        let (first, second) = (self.vent_large(thrust(sg), target), self.vent_large(thrust(-sg), target));
+        if (first, second) == (thrust(sg), thrust(-sg)) {
+            return plain;
+        }
+        // The same with the larger chamber kept at exhaust: toward it the vent itself
+        // drives (its smaller partner drains faster) and a pulse on the smaller one stops
+        // the piston; away from it a pulse on the smaller one drives and the vent stops.
+        // Preferred unless the plain pulse pair lands clearly closer: refilling the larger
+        // chamber puts off the moment the vented hold stands alone.
+        let vented = self.search_correction(t, period, target, s0, (first, second));
+        let refill_penalty = 0.3 * self.params.tolerance;
+        match (plain, vented) {
+            (Some(p), Some(v)) => Some(if p.cost + refill_penalty < v.cost { p } else { v }),
+            (p, v) => p.or(v),
+        }
+    }
+
+    /// `v` with the chamber that is larger at `target` to exhaust, if it is clearly the
+    /// larger one (the volumes differ by half or more).
+    fn vent_large(&self, v: Valves, target: f64) -> Valves {
+        let vol = self.model.volumes(target);
+        if vol[0] >= 1.5 * vol[1] {
+            (true, v.1)
+        } else if vol[1] >= 1.5 * vol[0] {
+            (v.0, true)
+        } else {
+            v
+        }
+    }
+
+    /// The best correction `first` for d1 samples, `second` for d2, vent (of a coarse
+    /// grid and then its neighbours): (cost, plan, predicted landing).
+    fn search_correction(
+        &self,
+        t: f64,
+        period: f64,
+        target: f64,
+        s0: ModelState,
+        (first, second): (Valves, Valves),
+    ) -> Option<Correction> {
         let pred = self.predictor(t, period);
         let supply = self.supply_at(t);
-        let r = self.model.flow_rates(s0.x, s0.p1, s0.p2, thrust(sg), supply);
-        let slope = (r[0] - r[1]).abs() * period; // Pa per sample of thrust
+        let r = self.model.flow_rates(s0.x, s0.p1, s0.p2, first, supply);
+        let slope = (r[0] - r[1]).abs() * period; // Pa per sample of the first state
         let to_break = if slope > 0.0 { self.model.holding_band() / slope } else { 30.0 };
         let d1_max = (2.5 * to_break).clamp(30.0, 400.0) as usize;
-        let d2_max = (0.8 * d1_max as f64) as usize;
+        // a second state that is the vent needs no length of its own
+        let d2_max = if second == VENT { 0 } else { (0.8 * d1_max as f64) as usize };
         let plan_of = |d1: usize, d2: usize| {
-            let mut plan = Plan::new().with(t, thrust(sg));
+            let mut plan = Plan::new().with(t, first);
             if d2 > 0 {
-                plan.push(t + d1 as f64 * period, thrust(-sg));
+                plan.push(t + d1 as f64 * period, second);
             }
             plan.push(t + (d1 + d2) as f64 * period, VENT);
             plan
         };
         let horizon = 0.25f64.max(3.0 * (d1_max + d2_max) as f64 * period);
-        let cost = |d1: usize, d2: usize| -> Option<(f64, f64)> {
-            let l = pred.land(t, s0, &plan_of(d1, d2), None, horizon);
-            l.valid.then(|| ((l.x - target).abs() + 1e-7 * (d1 + d2) as f64, l.x))
+        // Stopped by the vent: the balancer must wait until the pressure difference has
+        // come back through zero (as at the end of a landing), not freeze it at the end
+        // of the pulse.
+        let sg = if target >= s0.x { 1.0 } else { -1.0 };
+        let auto_neutral = (second == VENT).then_some(-sg);
+        let cost = |d1: usize, d2: usize| -> Option<(f64, f64, f64)> {
+            let l = pred.land(t, s0, &plan_of(d1, d2), auto_neutral, horizon);
+            l.valid.then(|| ((l.x - target).abs() + 1e-7 * (d1 + d2) as f64, l.x, l.neutral))
         };
         let (s1, s2) = ((d1_max / 15).max(1), (d2_max / 8).max(1));
-        let mut best: Option<(f64, usize, usize, f64)> = None;
-        let consider = |d1: usize, d2: usize, best: &mut Option<(f64, usize, usize, f64)>| {
+        let mut best: Option<(f64, usize, usize, f64, f64)> = None;
+        let consider = |d1: usize, d2: usize, best: &mut Option<(f64, usize, usize, f64, f64)>| {
             if d1 == 0 || d1 > d1_max || d2 > d2_max {
                 return;
             }
-            if let Some((c, x)) = cost(d1, d2) {
+            if let Some((c, x, n)) = cost(d1, d2) {
                 if best.is_none_or(|b| c < b.0) {
-                    *best = Some((c, d1, d2, x));
+                    *best = Some((c, d1, d2, x, n));
                 }
             }
         };
@@ -704,7 +880,7 @@ impl Scheme4 {
                 consider(d1, d2, &mut best);
             }
         }
-        let (_, c1, c2, _) = best?;
+        let (_, c1, c2, _, _) = best?;
         for d1 in c1.saturating_sub(s1 - 1).max(1)..=c1 + s1 - 1 {
             for d2 in c2.saturating_sub(s2 - 1)..=c2 + s2 - 1 {
                 if (d1, d2) != (c1, c2) {
@@ -712,7 +888,7 @@ impl Scheme4 {
                 }
             }
         }
-        best.map(|(_, d1, d2, x)| (plan_of(d1, d2), x))
+        best.map(|(c, d1, d2, x, n)| Correction { cost: c, plan: plan_of(d1, d2), landing: x, neutral: n })
     }
 }
 
@@ -763,4 +939,36 @@ fn latest_clean_landing<F: Fn(usize) -> Plan>(
         }
     }
     latest
+}
+
+/// Among the plans `make(k)` for k in `k0..k1` (all are tried: the clean ones can form
+/// more than one window of k), the one whose clean landing comes first among those within
+/// `tolerance` of `aim_x`, or else the one nearest `aim_x`.
+#[allow(clippy::too_many_arguments)]
+fn nearest_clean_landing<F: Fn(usize) -> Plan>(
+    pred: &Predictor<'_>,
+    t: f64,
+    s0: ModelState,
+    make: F,
+    (k0, k1): (usize, usize),
+    dir: f64,
+    aim_x: f64,
+    tolerance: f64,
+) -> Option<(usize, Landing)> {
+    let better = |l: &Landing, b: &Landing| {
+        let (el, eb) = ((l.x - aim_x).abs(), (b.x - aim_x).abs());
+        match (el <= tolerance, eb <= tolerance) {
+            (true, true) => l.t < b.t,
+            (false, false) => el < eb,
+            (inside, _) => inside,
+        }
+    };
+    let mut best: Option<(usize, Landing)> = None;
+    for k in k0..k1 {
+        let l = pred.land(t, s0, &make(k), Some(dir), 0.3);
+        if l.valid && best.is_none_or(|(_, b)| better(&l, &b)) {
+            best = Some((k, l));
+        }
+    }
+    best
 }

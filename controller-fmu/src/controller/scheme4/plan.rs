@@ -74,6 +74,8 @@ pub struct Landing {
     pub valid: bool,
     /// Mean chamber pressure at the stop, Pa.
     pub pressure: f64,
+    /// From when the prediction takes the vent as balanced, s (infinity: never).
+    pub neutral: f64,
 }
 
 /// The prediction context of one sample.
@@ -116,6 +118,7 @@ impl Predictor<'_> {
         let mut moved_after: f64 = 0.0;
         let x0 = s.x;
         let mut dp_prev = s.p1 - s.p2;
+        let mut v_prev = s.v;
         let mut k = 0;
         while k < n {
             let tt = t + k as f64 * self.period;
@@ -143,12 +146,16 @@ impl Predictor<'_> {
                     if kt < k && k - kt < BACK {
                         let (ts, st) = snaps[kt % BACK];
                         s = st;
+                        v_prev = s.v;
                         k = kt;
                         let _ = ts;
                     }
+                    let before = valves.commanded();
                     valves.command(t_cmd + self.period, VENT);
                     sched = valves.schedule(t + k as f64 * self.period);
-                    neutral_at = valves.last_change();
+                    // already vented (a landing whose counter stage is the vent): the
+                    // balancer takes over when a command then would take effect
+                    neutral_at = if before == VENT { te } else { valves.last_change() };
                     dp_prev = s.p1 - s.p2;
                     continue;
                 }
@@ -158,10 +165,15 @@ impl Predictor<'_> {
             if !s.stuck || s.v != 0.0 {
                 moving = true;
             }
+            // a stop inside the sample that did not hold: the piston came back
+            if stop.is_none() && v_prev * s.v < 0.0 {
+                return Landing { x: s.x, t: t_now, valid: false, pressure: 0.5 * (s.p1 + s.p2), neutral: neutral_at };
+            }
+            v_prev = s.v;
             match stop {
                 None if moving && s.v == 0.0 => {
                     if !s.stuck {
-                        return Landing { x: s.x, t: t_now, valid: false, pressure: 0.5 * (s.p1 + s.p2) };
+                        return Landing { x: s.x, t: t_now, valid: false, pressure: 0.5 * (s.p1 + s.p2), neutral: neutral_at };
                     }
                     stop = Some((s.x, t_now, 0.5 * (s.p1 + s.p2)));
                 }
@@ -174,7 +186,7 @@ impl Predictor<'_> {
                 None => {
                     // coasting longer than allowed after the vent: not a clean landing
                     if t_now > neutral_at + self.max_coast {
-                        return Landing { x: s.x, t: t_now, valid: false, pressure: 0.5 * (s.p1 + s.p2) };
+                        return Landing { x: s.x, t: t_now, valid: false, pressure: 0.5 * (s.p1 + s.p2), neutral: neutral_at };
                     }
                 }
             }
@@ -185,12 +197,19 @@ impl Predictor<'_> {
                 x,
                 t: ts,
                 pressure: p,
+                neutral: neutral_at,
                 valid: moved_after < 20e-6 && x > 1e-6 && x < stroke - 1e-6 && ts - neutral_at <= self.max_coast,
             },
             None if !moving => {
-                Landing { x: x0, t: t + horizon, pressure: 0.5 * (s.p1 + s.p2), valid: (s.x - x0).abs() < 20e-6 }
+                Landing {
+                    x: x0,
+                    t: t + horizon,
+                    pressure: 0.5 * (s.p1 + s.p2),
+                    valid: (s.x - x0).abs() < 20e-6,
+                    neutral: neutral_at,
+                }
             }
-            None => Landing { x: s.x, t: t + horizon, pressure: 0.5 * (s.p1 + s.p2), valid: false },
+            None => Landing { x: s.x, t: t + horizon, pressure: 0.5 * (s.p1 + s.p2), valid: false, neutral: neutral_at },
         }
     }
 
