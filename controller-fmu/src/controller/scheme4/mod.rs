@@ -36,7 +36,7 @@ pub mod valves;
 use serde::{Deserialize, Serialize};
 
 use self::ident::LoadIdentifier;
-use self::model::{thrust, ActuatorModel, ModelParams, ModelState, Valves, VENT};
+use self::model::{thrust, ActuatorModel, ModelParams, ModelState, Schedule, Valves, VENT};
 use self::plan::{Landing, Plan, Predictor};
 use self::valves::ValveTimeline;
 
@@ -51,11 +51,19 @@ pub const MAX_CORRECTIONS: u32 = 12;
 /// Corrections in a row that did not reduce the error, after which scheme 4 holds.
 pub const MAX_FUTILE: u32 = 3;
 
+/// Still sliding after a vent, a balancing pulse fires when the accrued flow asymmetry
+/// reaches `MOVING_FIRE` of the holding band and is sized to take it to `MOVING_AIM` of the
+/// band on the other side.
+pub const MOVING_FIRE: f64 = 0.7;
+pub const MOVING_AIM: f64 = 0.7;
+/// Longest balancing pulse while sliding, samples.
+pub const MOVING_MAX_PULSE: usize = 10;
+
 /// At rest, a balancing pulse fires when the predicted pressure difference reaches this
 /// fraction of the holding band, and is as long as keeps it within `REST_AIM` of the band
 /// on the other side.
-pub const REST_FIRE: f64 = 0.7;
-pub const REST_AIM: f64 = 0.7;
+pub const REST_FIRE: f64 = 0.85;
+pub const REST_AIM: f64 = 0.85;
 
 /// The first two of [`Scheme4::landing_families`] never feed the larger chamber.
 const PREFERRED_LANDINGS: usize = 2;
@@ -63,6 +71,18 @@ const PREFERRED_LANDINGS: usize = 2;
 /// How far short of the aim the strongest clean landing may still be for the search of
 /// an earlier brake, m.
 const EARLY_BRAKE_GATE: f64 = 3e-3;
+
+/// A free vent stands alone if it keeps the pressure difference within this fraction of
+/// the holding band.
+pub const FREE_VENT_MARGIN: f64 = 0.95;
+
+/// The end game of the rest balancer starts when both chambers are within this many
+/// holding bands of the exhaust pressure.
+pub const ENDGAME_BANDS: f64 = 3.0;
+
+/// A last pulse must leave a free vent within this fraction of the holding band (a
+/// margin for the model's error near the exhaust pressure).
+pub const TERMINAL_MARGIN: f64 = 0.85;
 
 /// Longest balancing pulse at rest, samples.
 pub const REST_MAX_PULSE: usize = 40;
@@ -682,14 +702,19 @@ impl Scheme4 {
         if gain.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
-        // Fire at half the holding band, or at 0.6 of a pulse where one pulse is more than
-        // that (the residual after a pulse, at most half a pulse, then never fires the
-        // other chamber back).
-        let threshold = (0.5 * self.model.holding_band()).max(0.6 * gain);
+        // Fire at MOVING_FIRE of the holding band (or at 0.6 of a pulse where one pulse is
+        // more than that), and give as long a pulse as takes the imbalance, still drifting
+        // back meanwhile, to MOVING_AIM of the band on the other side: few, long pulses.
+        let band = self.model.holding_band();
+        let threshold = (MOVING_FIRE * band).max(0.6 * gain);
         if next.abs() < threshold {
             return None;
         }
-        let d = ((next.abs() / gain).round() as usize).clamp(1, 10);
+        let net = gain - drift.abs();
+        if net <= 0.0 {
+            return None;
+        }
+        let d = (((next.abs() + MOVING_AIM * band) / net).round() as usize).clamp(1, MOVING_MAX_PULSE);
         Some(Plan::new().with(t, pulse).with(t + d as f64 * period, VENT))
     }
 
@@ -713,32 +738,58 @@ impl Scheme4 {
         let at_effect = s;
         self.model.simulate(&mut s, &sched, te, te + period, self.supply_at(te), f64::INFINITY);
         let next = s.p1 - s.p2;
-        if next.abs() < REST_FIRE * band {
+        let (aim, edge) = (REST_AIM * band, FREE_VENT_MARGIN * band);
+        let fire = next.abs() >= REST_FIRE * band;
+        // The side the free vent drifts to (the smaller chamber drains faster).
+        let vol = self.model.volumes(s0.x);
+        let drift_side = if vol[1] < vol[0] { 1.0 } else { -1.0 };
+        // Near the end (both chambers within a few bands of the exhaust pressure, the valves
+        // vented and none in flight), a last pulse may let the free vent stand alone before
+        // the difference reaches the firing threshold: look for one at every sample.
+        let end_game = !fire
+            && self.valves.at(t) == VENT
+            && !self.valves.pending_after(t)
+            && s0.p1.max(s0.p2) - self.model.p.exhaust_pressure < ENDGAME_BANDS * band
+            && next * drift_side > -aim;
+        if !fire && !end_game {
             return None;
         }
         if self.free_vent_holds(t, s0) {
             return None;
         }
         // dp > 0: chamber 2 is draining faster, feed it (and the reverse)
-        let side = next.signum();
+        let side = if fire { next.signum() } else { drift_side };
         let pulse = if side > 0.0 { (true, false) } else { (false, true) };
         let mut valves = self.valves;
         valves.command(t + period, pulse);
         let on = valves.schedule(te);
+        // The pulse's states sample by sample, until the difference would leave the band
+        // the free vent is checked against on the other side.
         let mut s = at_effect;
-        let mut d = 0;
         let mut tt = te;
-        while d < REST_MAX_PULSE {
-            let mut s1 = s;
-            self.model.simulate(&mut s1, &on, tt, tt + period, self.supply_at(tt), f64::INFINITY);
-            if (s1.p1 - s1.p2) * side < -REST_AIM * band {
+        let mut after = [(0.0, at_effect); REST_MAX_PULSE + 1];
+        let mut d_aim = None;
+        let mut d_edge = REST_MAX_PULSE;
+        for (d, slot) in after.iter_mut().enumerate().skip(1) {
+            self.model.simulate(&mut s, &on, tt, tt + period, self.supply_at(tt), f64::INFINITY);
+            tt += period;
+            let dp = (s.p1 - s.p2) * side;
+            if dp < -edge {
+                d_edge = d - 1;
                 break;
             }
-            s = s1;
-            tt += period;
-            d += 1;
+            if dp < -aim && d_aim.is_none() {
+                d_aim = Some(d - 1);
+            }
+            *slot = (tt, s);
         }
-        let d = d.max(1);
+        let d_aim = d_aim.unwrap_or(d_edge).max(1);
+        // The last pulse: the shortest from the aim on after which the free vent holds.
+        let terminal = (d_aim..=d_edge).find(|&d| {
+            let (ts, st) = after[d];
+            self.vent_holds_from(ts, st, &Schedule::constant(VENT), TERMINAL_MARGIN)
+        });
+        let d = if fire { terminal.unwrap_or(d_aim) } else { terminal? };
         Some(Plan::new().with(t, pulse).with(t + d as f64 * period, VENT))
     }
 
@@ -772,16 +823,21 @@ impl Scheme4 {
 
     /// Would the piston stay put if both chambers vented freely from `s0` on?
     fn free_vent_holds(&self, t: f64, s0: ModelState) -> bool {
-        let band = 0.95 * self.model.holding_band();
+        self.vent_holds_from(t, s0, &self.valves.schedule(t), FREE_VENT_MARGIN)
+    }
+
+    /// Does `s0` at `t`, the valves following `sched`, keep the pressure difference within
+    /// `margin` of the holding band (and the piston stuck) for 1.5 s?
+    fn vent_holds_from(&self, t: f64, s0: ModelState, sched: &Schedule, margin: f64) -> bool {
+        let band = margin * self.model.holding_band();
         let mut s = s0;
         s.stuck = true;
         s.v = 0.0;
-        let sched = self.valves.schedule(t);
         let supply = self.supply_at(t);
         let step = 0.01;
         let mut tt = t;
         for _ in 0..150 {
-            self.model.simulate(&mut s, &sched, tt, tt + step, supply, f64::INFINITY);
+            self.model.simulate(&mut s, sched, tt, tt + step, supply, f64::INFINITY);
             tt += step;
             if (s.p1 - s.p2).abs() > band || !s.stuck {
                 return false;
@@ -972,3 +1028,4 @@ fn nearest_clean_landing<F: Fn(usize) -> Plan>(
     }
     best
 }
+
