@@ -80,6 +80,9 @@ pub const FREE_VENT_MARGIN: f64 = 0.95;
 /// holding bands of the exhaust pressure.
 pub const ENDGAME_BANDS: f64 = 3.0;
 
+/// ...and as long as the last valve change is no older than this, s.
+pub const END_GAME_WINDOW: f64 = 0.1;
+
 /// A last pulse must leave a free vent within this fraction of the holding band (a
 /// margin for the model's error near the exhaust pressure).
 pub const TERMINAL_MARGIN: f64 = 0.85;
@@ -745,10 +748,12 @@ impl Scheme4 {
         let drift_side = if vol[1] < vol[0] { 1.0 } else { -1.0 };
         // Near the end (both chambers within a few bands of the exhaust pressure, the valves
         // vented and none in flight), a last pulse may let the free vent stand alone before
-        // the difference reaches the firing threshold: look for one at every sample.
+        // the difference reaches the firing threshold: look for one at every sample, as
+        // long as pulses are still coming (a vent left alone that long already stands).
         let end_game = !fire
             && self.valves.at(t) == VENT
             && !self.valves.pending_after(t)
+            && t - self.valves.last_change() <= END_GAME_WINDOW
             && s0.p1.max(s0.p2) - self.model.p.exhaust_pressure < ENDGAME_BANDS * band
             && next * drift_side > -aim;
         if !fire && !end_game {
