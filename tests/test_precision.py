@@ -1,10 +1,9 @@
-"""Scheme 4 on the real FMUs (fmpy, 1 ms): the targets of docs/precision.md that it meets,
-and the thesis schemes left as they were.
+"""Scheme 4 on the real FMUs (fmpy, 1 ms): the targets of docs/precision.md, and the
+thesis schemes left as they were.
 
-What scheme 4 misses is stated in docs/precision.md with its number and is not asserted
-here: 0 -> 250 mm (P4) is still balancing the vent during the last second (20-30 valve
-switches between 2.0 and 2.1 s, also with 17 kg, 47 kg and 4.8 bar gauge), so the
-no-switching test skips that step.
+Every step, nominal and in every robustness variant, ends with the valves still over the
+last second, 0 -> 250 mm (P4) included (its vent balancer ends at 1.97-1.99 s: the larger
+chamber's exhaust from the brake at 1.08 s sets that, so the margin is small).
 """
 
 from __future__ import annotations
@@ -17,8 +16,10 @@ import numpy as np
 import pytest
 
 DATA = Path(__file__).resolve().parent / "data" / "thesis_valve_commands.json"
-# Steps whose vent is balanced within the 3 s record (P4 is not, see the module docs).
-QUIET_STEPS = ("P1", "P2", "P3", "P5", "P6")
+# Steps whose vent is balanced within the 3 s record: all of them.
+QUIET_STEPS = ("P1", "P2", "P3", "P4", "P5", "P6")
+# Valve switches per nominal move of scheme 4, at most.
+MAX_SWITCHES_PER_MOVE = 200
 
 
 @pytest.fixture(scope="module")
@@ -58,6 +59,9 @@ def test_scheme4_settles_within_0p1_mm_by_the_speed_limit_plus_0p15_s(nominal, p
 def test_scheme4_valves_are_still_over_the_last_second(nominal, cid):
     _, p3, p4 = nominal[cid]
     assert p4.switches_last == 0, f"{cid}: {p4.switches_last} switches in the last 1 s"
+    # few switches per move: the vent balancer swings the pressure difference across the
+    # holding band (456-548 switches per move on P2, P4, P6 before it did, 104-154 now)
+    assert p4.switches <= MAX_SWITCHES_PER_MOVE, f"{cid}: {p4.switches} switches"
     # scheme 3 keeps cycling (what the issue measured): a test that could fail the other way
     assert p3.switches_last > 50
 

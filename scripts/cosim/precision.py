@@ -382,7 +382,8 @@ def write(path: Path | None = None, master: str = "fmpy") -> Path:
         f"the six steps, indicative only): scheme 3 {np.median(walls[3]):.2f} s, scheme 4 "
         f"{np.median(walls[4]):.2f} s. Scheme 4's predictions run its model a few thousand "
         "times per move, most of them in the last 50 ms of the transport and in the search for "
-        "a correction; at rest it runs 11 ms of model per sample for the vent balancer.",
+        "a correction; at rest it runs 11 ms of model per sample for the vent balancer, and in the "
+        "balancer's end game (the last 0.1 s of pulses) a few 1.5 s free-vent predictions per sample.",
         "",
         "## Plots",
         "",
@@ -400,39 +401,50 @@ def write(path: Path | None = None, master: str = "fmpy") -> Path:
 DESIGN = """## Design of scheme 4
 
 1. **Transport** (mode 1): full thrust toward the target, sampled at `mode2.rate`. Near the
-   end, at every sample, the controller predicts a landing started now with its own model of
+   end, at every sample, the controller predicts landings started now with its own model of
    the actuator (chambers, Sanville orifices, friction with a stick state, falling supply;
    `scheme4.model.*`, defaults the actuator of Table 4.2) and its own account of the
-   solenoid delays (30 ms from the closed mode, 10 ms otherwise): brake (both chambers to
-   exhaust, or reverse thrust), counter-thrust until the pressure difference is back at
-   zero, vent. It brakes at the first sample whose landing is no longer short of the target
-   by more than `scheme4.aim`: the braking law is the plant's own deceleration, predicted.
-   The mass and the sliding friction are identified from the transport's acceleration
-   (least squares) and replace the nominal ones in every later prediction.
-2. **Landing** (mode 4): the counter-thrust starts at the latest sample whose predicted
-   stop is clean (stuck at its first stop, dp inside the band static friction holds), and
-   the vent at the sample whose predicted dp at the valves' effect time crosses zero.
+   solenoid delays (30 ms from the closed mode, 10 ms otherwise): a brake (both chambers to
+   exhaust, or reverse thrust), a counter stage (counter-thrust, or the vent itself) until
+   the pressure difference is back at zero, vent. Landings that never feed the chamber that
+   is the larger at the target come first: its exhaust sets when the vented hold can stand
+   alone, so it starts draining at the brake. It brakes at the first sample whose landing
+   is no longer short of the target by more than `scheme4.aim`: the braking law is the
+   plant's own deceleration, predicted. The mass and the sliding friction are identified
+   from the transport's acceleration (least squares) and replace the nominal ones in every
+   later prediction.
+2. **Landing** (mode 4): the counter stage starts at the sample whose predicted clean stop
+   (stuck at its first stop, dp inside the band static friction holds) is nearest the aim
+   point, and the vent at the sample whose predicted dp at the valves' effect time crosses
+   zero.
 3. **Correction** (mode 5): at rest outside `scheme4.tolerance` (30 um; the position is
    estimated inside the 80 um count of the reading from the velocity), a pulse pair
-   (thrust for d1 samples, counter-thrust for d2) chosen from a grid by its predicted
-   landing: a pulse sized from the remaining error. The break-away force is learnt from
-   the outcome; corrections that do not reduce the error end the move.
+   (thrust for d1 samples, counter-thrust for d2, or the same with the larger chamber kept
+   at exhaust) chosen from a grid by its predicted landing: a pulse sized from the
+   remaining error. The break-away force is learnt from the outcome; corrections that do
+   not reduce the error end the move.
 4. **Settling and holding** (modes 2 and 3): both chambers vented. Vented, the smaller
    chamber empties faster and the pressure difference would push the piston away long
    before both reach exhaust pressure (the air spring, tau_s ~ 0.35 s). The vent balancer
    predicts the pressure difference at the effect time of a command and gives the
-   faster-draining chamber 1-10 ms supply pulses, keeping it within half the holding band,
-   until a free vent can no longer move the piston; then the valves stay still. Holding,
-   corrections resume only beyond `scheme4.releaseBand` (hysteresis), a new transport
-   beyond `scheme4.newMoveBand`.
+   faster-draining chamber supply pulses that swing it across most of the holding band
+   (from 0.7 of it to 0.7 on the other side while the piston still slides, 0.85 at rest),
+   so the drift takes as long as it can to bring it back: few, long pulses. Near the
+   exhaust pressure it looks at every sample for a last pulse after which a free vent stays
+   inside the band; then the valves stay still. Holding, corrections resume only beyond
+   `scheme4.releaseBand` (hysteresis), a new transport beyond `scheme4.newMoveBand`.
 
-**What limits it.** The hold must end with both chambers at exhaust pressure, and only the
-larger chamber's exhaust orifice sets how fast: at the ends of the stroke (a 740 cm^3
-chamber against a 160 cm^3 one) that takes 0.8-0.9 s from the ~4 bar of a landing, with
-supply pulses on the small chamber all the while (hundreds of switches per move). A move
-that lands late (0 -> 250 mm at 1.2 s) is still balancing at 2 s. The plans rely on the
-valves' dead times being known and on pulses as short as one sample (1 ms) taking effect;
-the model's accuracy bounds the first landing (a few hundredths of a millimetre on the
-nominal plant), the identification and the correction loop the rest. A brake with
+**What limits it.** The hold must end with both chambers near exhaust pressure, and only
+the larger chamber's exhaust orifice sets how fast: at the ends of the stroke (a 740 cm^3
+chamber against a 160 cm^3 one) that takes 0.8-0.9 s from the ~3-4.5 bar of a landing. All
+that time the small chamber drains about 4.6 times faster and must be given the difference
+by supply pulses, each of which can swing the pressure difference only across the band
+static friction holds (8.5 kPa either way with the 22 N of the plant): the air it needs
+divided by one swing is the number of pulses, about 50-75 per move at those steps (100-150
+switches), every 7 ms at 4 bar and every 30 ms near 1.1 bar. 0 -> 250 mm brakes at 1.08 s
+and its balancer ends at 1.97-1.99 s, only just before the last second. The plans rely on
+the valves' dead times being known and on pulses as short as one sample (1 ms) taking
+effect; the model's accuracy bounds the first landing (a few hundredths of a millimetre on
+the nominal plant), the identification and the correction loop the rest. A brake with
 stick-slip coarser than the tolerance ends the move at the error it leaves.
 """

@@ -6,26 +6,33 @@
 //! ends the move with the valves still.
 //!
 //! 1. **Transport** (mode 1): full thrust toward the target, sampled at `mode2.rate`. At
-//!    every sample near the end it predicts a landing manoeuvre started now: brake (both
-//!    valves to exhaust, or reverse thrust), then counter-thrust until the pressure
-//!    difference is back at zero, then both chambers to exhaust. The first sample at which
-//!    such a landing no longer stops short of the target by more than `scheme4.aim`
-//!    starts the brake (the braking law comes from the model's own deceleration, not from
-//!    a parabola).
-//! 2. **Landing** (mode 4): during the brake it starts the counter-thrust at the latest
-//!    sample whose prediction still ends in a clean stop, and during the counter-thrust it
+//!    every sample near the end it predicts landing manoeuvres started now: a brake (both
+//!    valves to exhaust, or reverse thrust), a counter stage (counter-thrust, or the vent
+//!    itself) until the pressure difference is back at zero, then both chambers to
+//!    exhaust. Manoeuvres that never feed the chamber that is the larger at the target come
+//!    first: that chamber's exhaust sets when the vented hold can stand alone, so it
+//!    starts draining at the brake. The first sample at which such a landing no longer
+//!    stops short of the target by more than `scheme4.aim` starts the brake (the braking
+//!    law comes from the model's own deceleration, not from a parabola); where the larger
+//!    chamber drives the move, the earliest clean landing near the aim point.
+//! 2. **Landing** (mode 4): during the brake it starts the counter stage at the sample
+//!    whose predicted clean stop is nearest the aim point, and during the counter stage it
 //!    vents at the sample where the predicted pressure difference crosses zero.
 //! 3. **Correction** (mode 5): at rest outside `scheme4.tolerance`, a pulse pair (thrust
-//!    toward the target for d1 samples, counter-thrust for d2) chosen from a grid by the
-//!    landing it predicts: a pulse sized from the remaining error.
+//!    toward the target for d1 samples, counter-thrust for d2, or with the larger chamber
+//!    kept at exhaust) chosen from a grid by the landing it predicts: a pulse sized from
+//!    the remaining error.
 //! 4. **Settling and holding** (modes 2 and 3): both chambers to exhaust. A 3/2 valve pair
 //!    has no sealed state; vented, the smaller chamber empties faster and the pressure
 //!    difference would push the piston off target long before both reach the exhaust
 //!    pressure (the air spring of the issue, tau_s ~ 0.35 s). The vent balancer predicts
 //!    the pressure difference at the effect time of a command and gives the faster-draining
-//!    chamber short supply pulses, keeping it inside the band static friction holds, until
-//!    both chambers are at exhaust pressure and nothing is left to balance: then the valves
-//!    stay still. A piston pushed outside `scheme4.releaseBand` gets corrections again
+//!    chamber supply pulses that swing it across most of the band static friction holds
+//!    ([`MOVING_AIM`], [`REST_AIM`]), so the drift takes as long as it can to bring it
+//!    back: the number of pulses is the air the small chamber must be given divided by
+//!    what one swing holds. Near the exhaust pressure it looks at every sample for a last
+//!    pulse after which the free vent stays inside the band, and then the valves stay
+//!    still. A piston pushed outside `scheme4.releaseBand` gets corrections again
 //!    (hysteresis), outside `scheme4.newMoveBand` a new transport.
 
 pub mod ident;
