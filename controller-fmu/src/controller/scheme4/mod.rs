@@ -518,7 +518,7 @@ impl Scheme4 {
                 found.filter(|(_, l)| (target - l.x) * dir <= self.params.aim + EARLY_BRAKE_GATE).and_then(|_| {
                     let make = |k: usize| Plan::new().with(t, b).with(t + k as f64 * period, c);
                     let aim_x = target - self.params.aim * dir;
-                    nearest_clean_landing(&pred, t, s0, make, (2, 120), dir, aim_x, self.params.aim)
+                    nearest_clean_landing(&pred, t, s0, make, (2, 120), (aim_x, self.params.aim), dir)
                         .filter(|(_, l)| (l.x - aim_x).abs() <= self.params.aim)
                 })
             } else {
@@ -553,7 +553,7 @@ impl Scheme4 {
         let nearest = {
             let pred = self.predictor(t, period);
             let make = |k: usize| Plan::new().with(t + k as f64 * period, counter);
-            nearest_clean_landing(&pred, t, s0, make, (0, 80), dir, aim_x, self.params.aim)
+            nearest_clean_landing(&pred, t, s0, make, (0, 80), (aim_x, self.params.aim), dir)
         };
         self.counter_hint = nearest.map(|(k, _)| k);
         match nearest {
@@ -1012,16 +1012,14 @@ fn latest_clean_landing<F: Fn(usize) -> Plan>(
 /// Among the plans `make(k)` for k in `k0..k1` (all are tried: the clean ones can form
 /// more than one window of k), the one whose clean landing comes first among those within
 /// `tolerance` of `aim_x`, or else the one nearest `aim_x`.
-#[allow(clippy::too_many_arguments)]
 fn nearest_clean_landing<F: Fn(usize) -> Plan>(
     pred: &Predictor<'_>,
     t: f64,
     s0: ModelState,
     make: F,
     (k0, k1): (usize, usize),
+    (aim_x, tolerance): (f64, f64),
     dir: f64,
-    aim_x: f64,
-    tolerance: f64,
 ) -> Option<(usize, Landing)> {
     let better = |l: &Landing, b: &Landing| {
         let (el, eb) = ((l.x - aim_x).abs(), (b.x - aim_x).abs());
