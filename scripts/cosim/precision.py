@@ -428,10 +428,10 @@ DESIGN = """## Design of scheme 4
    before both reach exhaust pressure (the air spring, tau_s ~ 0.35 s). The vent balancer
    predicts the pressure difference at the effect time of a command and gives the
    faster-draining chamber supply pulses that swing it across most of the holding band
-   (from 0.7 of it to 0.7 on the other side while the piston still slides, 0.85 at rest),
-   so the drift takes as long as it can to bring it back: few, long pulses. Near the
-   exhaust pressure it looks at every sample for a last pulse after which a free vent stays
-   inside the band; then the valves stay still. Holding, corrections resume only beyond
+   (from 0.7 of it to 0.5 on the other side while the piston still slides, 0.85 either
+   way at rest), so the drift takes as long as it can to bring it back: few, long pulses.
+   Near the exhaust pressure it looks at every sample for a last pulse after which a free
+   vent stays inside the band; then the valves stay still. Holding, corrections resume only beyond
    `scheme4.releaseBand` (hysteresis), a new transport beyond `scheme4.newMoveBand`.
 
 **What limits it.** The hold must end with both chambers near exhaust pressure, and only

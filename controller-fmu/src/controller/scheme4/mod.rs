@@ -60,9 +60,10 @@ pub const MAX_FUTILE: u32 = 3;
 
 /// Still sliding after a vent, a balancing pulse fires when the accrued flow asymmetry
 /// reaches `MOVING_FIRE` of the holding band and is sized to take it to `MOVING_AIM` of the
-/// band on the other side.
+/// band on the other side (less than at rest: while the piston slides the imbalance is a
+/// force on it, and wider swings move the landing; 0.7 each way settled P4 12 ms later).
 pub const MOVING_FIRE: f64 = 0.7;
-pub const MOVING_AIM: f64 = 0.7;
+pub const MOVING_AIM: f64 = 0.5;
 /// Longest balancing pulse while sliding, samples.
 pub const MOVING_MAX_PULSE: usize = 10;
 
