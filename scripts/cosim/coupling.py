@@ -44,10 +44,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable
 
 from . import paths
 from .fmu_model import FmuInfo, Var
+from .results import CONTROLLER_PREFIX
 from .scenarios import Scenario
 
 # controller input -> (plant output when feedback == "sensor", plant output for "true")
@@ -85,6 +86,8 @@ class SystemSetup:
     plant_record: list[str]
     controller_record: list[str]
     plant_inputs: list[str] = field(default_factory=list)
+    # result columns to keep (None: all); the master may read more for the connections
+    columns: frozenset[str] | None = None
 
 
 def resolve_parameter(name: str, plant: FmuInfo, controller: FmuInfo | None) -> str:
@@ -146,7 +149,13 @@ def check_names(params: dict[str, Any], info: FmuInfo, what: str) -> dict[str, A
 
 
 def build_setup(scn: Scenario, plant: FmuInfo, controller: FmuInfo | None,
-                feedback: str = "sensor") -> SystemSetup:
+                feedback: str = "sensor", record: Iterable[str] | None = None) -> SystemSetup:
+    """Parameters, connections and recorded outputs of ``scn`` on these FMUs.
+
+    ``record``: the result columns to keep (plant output names, ``controller.``-prefixed
+    controller outputs; ``time`` and ``target.x`` always); the master reads these and the
+    outputs the connections need, nothing else. Default: every output.
+    """
     if feedback not in FEEDBACKS:
         raise ValueError(f"feedback must be one of {FEEDBACKS}")
     plant_params = scn.plant_parameters()
@@ -172,9 +181,15 @@ def build_setup(scn: Scenario, plant: FmuInfo, controller: FmuInfo | None,
                 connections.append(Connection("controller", v, "plant", v))
         controller_record = [v.name for v in controller.outputs()]
     plant_record = [v.name for v in plant.outputs()]
+    if record is not None:
+        keep = set(record)
+        plant_record = [n for n in plant_record
+                        if n in keep or any(c.src == "plant" and c.src_name == n for c in connections)]
+        controller_record = [n for n in controller_record if CONTROLLER_PREFIX + n in keep
+                             or any(c.src == "controller" and c.src_name == n for c in connections)]
     plant_inputs = [v.name for v in plant.inputs()]
     return SystemSetup(plant_params, controller_params, connections, plant_record,
-                       controller_record, plant_inputs)
+                       controller_record, plant_inputs, None if record is None else frozenset(record))
 
 
 DEFAULT_STEP = 1e-3
@@ -208,12 +223,14 @@ class ClosedLoop:
 
     @classmethod
     def build(cls, scn: Scenario, plant: FmuInfo, controller: FmuInfo, step: float | None = None,
-              feedback: str = "sensor", overrides: dict[str, Any] | None = None) -> "ClosedLoop":
-        """Applies overrides to ``scn``, wires the loop and fixes the step (no FMU is loaded)."""
+              feedback: str = "sensor", overrides: dict[str, Any] | None = None,
+              record: Iterable[str] | None = None) -> "ClosedLoop":
+        """Applies overrides to ``scn``, wires the loop and fixes the step (no FMU is loaded);
+        ``record`` as for :func:`build_setup`."""
         if overrides:
             po, co = split_overrides(overrides, plant, controller)
             scn = scn.with_overrides(po, co)
-        setup = build_setup(scn, plant, controller, feedback)
+        setup = build_setup(scn, plant, controller, feedback, record)
         h = step if step is not None else (scn.step or DEFAULT_STEP)
         h_ns = step_ns(h)
         return cls(scn, plant, controller, setup, feedback, h, h_ns, int(round(scn.duration * 1e9 / h_ns)))

@@ -133,9 +133,10 @@ class FmuInfo:
         return [v for v in self.variables.values() if v.causality == "input"]
 
     # ------------------------------------------------------------------ files
-    def unzipdir(self) -> str:
+    def unzipdir(self, parent: str | None = None) -> str:
+        """The FMU extracted (once) into a new directory under ``parent`` (default: the temp dir)."""
         if self._unzipdir is None:
-            self._unzipdir = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix="cosim_fmu_"))
+            self._unzipdir = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix="cosim_fmu_", dir=parent))
         return self._unzipdir
 
     def cleanup(self) -> None:

@@ -32,8 +32,10 @@ from __future__ import annotations
 import time
 from typing import Any, Callable, Protocol
 
+import numpy as np
+
 from .coupling import ClosedLoop, comm_time, prepare_closed_loop
-from .results import CONTROLLER_PREFIX, Recorder, Result
+from .results import CONTROLLER_PREFIX, DTYPES, Recorder, Result
 from .scenarios import Scenario
 
 
@@ -60,7 +62,8 @@ class Recording:
 
     Columns: ``time``, ``target.x``, the plant outputs, the plant's connected inputs as
     applied over the step that starts at that row (the controller output they are
-    connected to, as last transferred), the controller outputs prefixed ``controller.``.
+    connected to, as last transferred), the controller outputs prefixed ``controller.``;
+    only those of ``loop.setup.columns`` if it is set.
     """
 
     def __init__(self, loop: ClosedLoop):
@@ -71,16 +74,29 @@ class Recording:
         missing = [source[n] for n in inputs if source[n] not in ctrl_pos]
         if missing:
             raise KeyError(f"plant inputs connected to controller variables that are not outputs: {missing}")
+        # the columns after time and target.x: (name, dtype, read from the plant?, index in that FMU's values)
+        layout = [(n, DTYPES[loop.plant.var(n).type], True, i) for i, n in enumerate(setup.plant_record)]
+        layout += [(n, DTYPES[loop.plant.var(n).type], False, ctrl_pos[source[n]]) for n in inputs]
+        layout += [(CONTROLLER_PREFIX + n, DTYPES[loop.controller.var(n).type], False, i)
+                   for i, n in enumerate(setup.controller_record)]
+        self._everything = setup.columns is None
+        if not self._everything:
+            layout = [c for c in layout if c[0] in setup.columns]
+        self._from_plant = [i for _, _, from_plant, i in layout if from_plant]
+        self._from_ctrl = [i for _, _, from_plant, i in layout if not from_plant]
         self._input_src = [ctrl_pos[source[n]] for n in inputs]
         self._loop = loop
         self._target = loop.scenario.target
-        self._recorder = Recorder(["time", "target.x"] + setup.plant_record + inputs
-                                  + [CONTROLLER_PREFIX + n for n in setup.controller_record])
+        self._recorder = Recorder(["time", "target.x"] + [c[0] for c in layout],
+                                  [np.float64, np.float64] + [c[1] for c in layout])
 
     def add(self, k: int, plant: list, controller: list) -> None:
         """The row at communication point k."""
-        self._recorder.add([comm_time(k, self._loop.h_ns), self._target] + plant
-                           + [controller[i] for i in self._input_src] + controller)
+        head = [comm_time(k, self._loop.h_ns), self._target]
+        if self._everything:
+            self._recorder.add(head + plant + [controller[i] for i in self._input_src] + controller)
+        else:
+            self._recorder.add(head + [plant[i] for i in self._from_plant] + [controller[i] for i in self._from_ctrl])
 
     def result(self, master: Master, wall_time: float) -> Result:
         loop = self._loop

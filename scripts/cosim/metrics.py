@@ -44,6 +44,8 @@ import numpy as np
 from .results import Result
 
 BAND = 1e-3  # m
+# the result columns compute() reads (a run recorded for its metrics only needs these)
+COLUMNS_READ = ("time", "target.x", "piston.x", "piston.v", "piston.stuck")
 TAIL = 0.3  # s
 CLASS_WINDOW = 1.0  # s
 PP_LIMIT_CYCLE = 1e-3  # m

@@ -61,24 +61,37 @@ class Result:
         return path
 
 
-class Recorder:
-    """Accumulates rows of named values, then builds a :class:`Result`."""
+# numpy dtype of a recorded FMI 2.0 variable, by its type
+DTYPES = {"Real": np.float64, "Integer": np.int64, "Enumeration": np.int64, "Boolean": np.bool_, "String": object}
 
-    def __init__(self, names: list[str]):
+
+def _inferred_dtype(col: tuple) -> type:
+    if col and all(isinstance(v, (bool, np.bool_)) for v in col):
+        return np.bool_
+    if col and all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in col):
+        return np.int64
+    return np.float64
+
+
+class Recorder:
+    """Accumulates rows of named values, then builds a :class:`Result`.
+
+    ``dtypes``: the numpy dtype of each column (see :data:`DTYPES`); without them each
+    column's dtype is inferred from its values (bool, int64, else float64).
+    """
+
+    def __init__(self, names: list[str], dtypes: list[type] | None = None):
+        if dtypes is not None and len(dtypes) != len(names):
+            raise ValueError(f"{len(names)} columns but {len(dtypes)} dtypes")
         self.names = names
+        self.dtypes = dtypes
         self.rows: list[list[Any]] = []
 
     def add(self, values: list[Any]) -> None:
         self.rows.append(values)
 
     def result(self, scenario: str, meta: dict[str, Any]) -> Result:
-        cols: dict[str, np.ndarray] = {}
-        for j, n in enumerate(self.names):
-            col = [row[j] for row in self.rows]
-            if col and all(isinstance(v, (bool, np.bool_)) for v in col):
-                cols[n] = np.array(col, dtype=bool)
-            elif col and all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in col):
-                cols[n] = np.array(col, dtype=np.int64)
-            else:
-                cols[n] = np.array(col, dtype=float)
+        columns = list(zip(*self.rows)) if self.rows else [()] * len(self.names)
+        dtypes = self.dtypes or [_inferred_dtype(col) for col in columns]
+        cols = {n: np.array(col, dtype=dt) for n, col, dt in zip(self.names, columns, dtypes)}
         return Result(scenario, cols, meta)

@@ -33,18 +33,19 @@ def run(scn: Scenario | str, master: str = "fmpy", step: float | None = None,
 
         res = run_open_loop(scn, plant_path=plant_path, step=step, overrides=overrides,
                             **{k: v for k, v in kw.items() if k in ("feedback",)})
-        m = M.compute(res, target=None, start=scn.start)
     else:
         res = run_closed_loop(scn, master, plant_path=plant_path, controller_path=controller_path,
                               step=step, overrides=overrides, **kw)
-        m = closed_loop_metrics(scn, res)
+    m = metrics_for(scn, res)
     if cache:
         _cache[key] = (res, m)
     return res, m
 
 
-def closed_loop_metrics(scn: Scenario, res: Result) -> M.Metrics:
-    """The metrics of a closed-loop run of ``scn`` (target and start as the run applied them)."""
+def metrics_for(scn: Scenario, res: Result) -> M.Metrics:
+    """The metrics of a run of ``scn`` (closed loop: target and start as the run applied them)."""
+    if scn.kind == "open_loop":
+        return M.compute(res, target=None, start=scn.start)
     target = res.meta.get("controller_params", {}).get("target.x", scn.target)
     start = res.meta.get("plant_params", {}).get("initial.x", scn.start)
     exp = scn.expect
