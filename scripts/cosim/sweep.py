@@ -1,0 +1,297 @@
+"""Many runs of one scenario on dask.distributed: a list of parameter sets in, one row per run out.
+
+:func:`run_points` is the engine behind ``scripts/sweep`` and the one to call from other
+studies (a calibration's Latin-hypercube or Sobol points are just another list of
+parameter dicts)::
+
+    rows = run_points("EXP12", [{"tau_c": 0.016, "Kp": 46e-9}, {"tau_c": 0.032, "Kp": 92e-9}],
+                      workers=2)
+
+Each point maps ``--param`` names (plant or controller, ``plant:`` / ``controller:``
+prefixes allowed) to values. Each row holds ``run`` (the point's index), the point's
+values, every field of :class:`cosim.metrics.Metrics` but ``case``, ``wall_time_s`` (the
+run on its worker: wiring, reset, initialisation, stepping, metrics) and ``error`` (empty,
+or why the run failed: a refused parameter, an FMU error; the metrics are then empty).
+
+How the work is spread
+    Runs go to the workers in batches (:func:`default_batch_size`), one Dask task per batch.
+    The two FMU files are sent to every worker once (``scatter(broadcast=True)``), so
+    workers need no shared file system; each worker thread extracts and instantiates each
+    FMU once and starts every further run with ``fmi2Reset`` on the same instances
+    (``FmpyMaster``). A run that fails frees its instances; the next run loads fresh ones.
+    Closed-loop scenarios run on the fmpy master; open-loop ones on the plant alone
+    (fresh instance per run).
+Where it runs
+    ``client``: an existing ``distributed.Client``; ``scheduler``: the address of a running
+    scheduler (``dask scheduler`` / ``dask worker``; this package is uploaded to its workers,
+    which need the packages of requirements.txt); otherwise a ``LocalCluster`` of
+    ``workers`` single-threaded worker processes, closed afterwards.
+Determinism
+    A row depends only on the scenario, the FMU files and the point: not on the worker,
+    the batch, or what ran before it on that worker (reset == fresh instance, tested).
+    If a worker dies, the scheduler reruns its batches elsewhere; a batch whose task
+    raises is retried (``retries``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import tempfile
+import threading
+import time
+import zipfile
+from contextlib import contextmanager
+from dataclasses import dataclass, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable, Iterable, Iterator
+
+from . import paths
+from .coupling import ClosedLoop, load_pair, resolve_parameter
+from .metrics import COLUMNS_READ, Metrics
+from .scenarios import Scenario, get
+
+# what scripts/run prints first, then the other Metrics fields (all but ``case``)
+_PRINTED = ["classification", "settle_time_s", "overshoot_mm", "overshoot_pct", "final_error_mm",
+            "tail_pp_mm", "window_pp_mm", "t90_s", "stationary_spells"]
+METRIC_COLUMNS = _PRINTED + [f.name for f in fields(Metrics) if f.name not in _PRINTED and f.name != "case"]
+TAIL_COLUMNS = ["wall_time_s", "error"]
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def columns(param_names: Iterable[str]) -> list[str]:
+    """Row columns for points with these parameter names."""
+    return ["run", *param_names, *METRIC_COLUMNS, *TAIL_COLUMNS]
+
+
+# ---------------------------------------------------------------------- what a task carries
+@dataclass(frozen=True)
+class FmuFile:
+    """An FMU's bytes, sent to the workers; named by content so every worker runs the same file."""
+
+    name: str
+    data: bytes
+
+    @classmethod
+    def read(cls, path: str | Path) -> "FmuFile":
+        path = Path(path)
+        return cls(path.name, path.read_bytes())
+
+    @property
+    def digest(self) -> str:
+        return hashlib.sha256(self.data).hexdigest()
+
+    def materialize(self, directory: str | Path) -> Path:
+        """Write the file under ``directory/<digest>/`` once (atomically) and return its path."""
+        target = Path(directory) / self.digest[:16] / self.name
+        if not target.is_file():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            tmp = target.with_name(f".{target.name}.{os.getpid()}.{threading.get_ident()}")
+            tmp.write_bytes(self.data)
+            os.replace(tmp, target)
+        return target
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """What every run of a sweep shares."""
+
+    scenario: Scenario
+    step: float | None = None
+    feedback: str = "sensor"
+    coupling: str = "jacobi"
+    code_version: str = ""
+
+
+def package_version() -> str:
+    """Hash of this package's sources (from a directory or an uploaded zip alike): client and
+    workers must run the same code."""
+    h = hashlib.sha256()
+    sources = [e for e in resources.files(__package__).iterdir() if e.name.endswith(".py")]
+    for entry in sorted(sources, key=lambda e: e.name):
+        h.update(entry.name.encode())
+        h.update(entry.read_bytes())
+    return h.hexdigest()[:16]
+
+
+# ---------------------------------------------------------------------- worker side
+class WorkerRunner:
+    """Runs points of one sweep in one worker thread, on FMUs loaded once."""
+
+    def __init__(self, plant: FmuFile, controller: FmuFile, settings: RunSettings, workdir: str):
+        from .fmu_model import FmuInfo
+
+        self.settings = settings
+        self.workdir = workdir
+        self.plant = FmuInfo.load(plant.materialize(Path(workdir) / "fmus"))
+        self.controller = FmuInfo.load(controller.materialize(Path(workdir) / "fmus"))
+        self.master = None
+
+    def _master(self):
+        from .master_fmpy import FmpyMaster
+
+        if self.master is None:
+            for info in (self.plant, self.controller):
+                info.unzipdir(parent=self.workdir)
+            self.master = FmpyMaster(self.settings.coupling, echo_level=99)  # errors go into the rows
+        return self.master
+
+    def run(self, index: int, point: dict[str, Any]) -> dict[str, Any]:
+        from .master import simulate
+        from .runner import metrics_for
+
+        s = self.settings
+        row: dict[str, Any] = {"run": index, **point}
+        wall0 = time.perf_counter()
+        try:
+            if s.scenario.kind == "open_loop":
+                from .openloop import run_open_loop
+
+                res = run_open_loop(s.scenario, plant_path=self.plant.path, step=s.step, overrides=point,
+                                    feedback=s.feedback)
+            else:
+                loop = ClosedLoop.build(s.scenario, self.plant, self.controller, s.step, s.feedback, point,
+                                        record=COLUMNS_READ)
+                res = simulate(self._master(), loop)
+            m = metrics_for(s.scenario, res)
+            row.update({c: getattr(m, c) for c in METRIC_COLUMNS})
+            row["error"] = ""
+        except Exception as e:  # a failed run is a row with its reason, and the sweep goes on
+            row.update(dict.fromkeys(METRIC_COLUMNS))
+            row["error"] = f"{type(e).__name__}: {e}"
+            self.close(terminate=False)
+        row["wall_time_s"] = time.perf_counter() - wall0
+        return row
+
+    def close(self, terminate: bool = True) -> None:
+        if self.master is not None:
+            self.master.close(terminate)
+            self.master = None
+
+
+_local = threading.local()
+
+
+def _worker_dir() -> str:
+    try:
+        from distributed import get_worker
+
+        return get_worker().local_directory
+    except ValueError:  # not inside a Dask worker (run_batch called directly)
+        return tempfile.gettempdir()
+
+
+def run_batch(plant: FmuFile, controller: FmuFile, settings: RunSettings,
+              batch: list[tuple[int, dict[str, Any]]]) -> list[dict[str, Any]]:
+    """A Dask task: run ``batch`` (index, point) on this thread's runner for these FMUs."""
+    if settings.code_version and settings.code_version != package_version():
+        raise RuntimeError(f"this worker runs cosim {package_version()}, the client {settings.code_version}: "
+                           "restart the workers so they load the client's code")
+    key = (plant.digest, controller.digest, settings)
+    runner = getattr(_local, "runner", None)
+    if runner is None or _local.key != key:
+        if runner is not None:
+            runner.close()
+        runner = WorkerRunner(plant, controller, settings, _worker_dir())
+        _local.runner, _local.key = runner, key
+    return [runner.run(i, p) for i, p in batch]
+
+
+# ---------------------------------------------------------------------- client side
+def default_batch_size(n_points: int, n_workers: int) -> int:
+    """About four batches per worker for load balance, at most 16 runs per task."""
+    return max(1, min(16, math.ceil(n_points / (4 * max(1, n_workers)))))
+
+
+def typed_points(points: list[dict[str, Any]], scenario: Scenario, plant_path=None,
+                 controller_path=None) -> list[dict[str, Any]]:
+    """The points with each value coerced to its variable's type (``scheme`` 2.0 -> 2, "0.5" -> 0.5).
+
+    Raises KeyError for a name neither FMU can take, ValueError for a value of the wrong
+    kind: before anything is submitted.
+    """
+    plant, controller = load_pair(plant_path, controller_path)
+    if scenario.kind != "closed_loop":
+        controller = None
+    var = {}
+    for name in {n for p in points for n in p}:
+        info = plant if resolve_parameter(name, plant, controller) == "plant" else controller
+        var[name] = info.var(name.split(":", 1)[1] if name.startswith(("plant:", "controller:")) else name)
+    return [{n: var[n].coerce(v) for n, v in p.items()} for p in points]
+
+
+def _package_zip(directory: str) -> str:
+    """This package as a zip that ``Client.upload_file`` puts on the workers' path."""
+    path = os.path.join(directory, "cosim.zip")
+    with zipfile.ZipFile(path, "w") as z:
+        for f in sorted(PACKAGE_DIR.glob("*.py")):
+            z.write(f, f"cosim/{f.name}")
+    return path
+
+
+@contextmanager
+def dask_client(client=None, workers: int | None = None, scheduler: str | None = None,
+                dashboard_address: str | None = ":8787") -> Iterator[Any]:
+    """The client to run on: the one given, one connected to ``scheduler``, or a LocalCluster."""
+    from distributed import Client, LocalCluster
+
+    if client is not None:
+        yield client
+        return
+    if scheduler is not None:
+        with Client(scheduler) as c:
+            with tempfile.TemporaryDirectory() as tmp:
+                c.upload_file(_package_zip(tmp))
+            yield c
+        return
+    with LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
+                      dashboard_address=dashboard_address) as cluster, Client(cluster) as c:
+        yield c
+
+
+def dashboard_link(client) -> str | None:
+    """The dashboard's address, if the scheduler serves one."""
+    if "dashboard" not in client.scheduler_info().get("services", {}):
+        return None
+    return client.dashboard_link
+
+
+def run_points(scenario: str | Scenario, points: list[dict[str, Any]], *, client=None,
+               workers: int | None = None, scheduler: str | None = None, batch_size: int | None = None,
+               step: float | None = None, feedback: str = "sensor", coupling: str = "jacobi",
+               plant_path=None, controller_path=None, retries: int = 2,
+               on_start: Callable[[Any], None] | None = None,
+               on_rows: Callable[[list[dict]], None] | None = None) -> list[dict[str, Any]]:
+    """Run ``scenario`` once per point; return the rows in point order (see the module doc).
+
+    ``on_start(client)`` is called once the cluster is up; ``on_rows(rows)`` with each
+    finished batch (progress bars, the dashboard link).
+    """
+    from distributed import as_completed
+
+    scn = get(scenario) if isinstance(scenario, str) else scenario
+    points = typed_points(points, scn, plant_path, controller_path)
+    plant = FmuFile.read(plant_path or paths.plant_fmu())
+    controller = FmuFile.read(controller_path or paths.controller_fmu())
+    settings = RunSettings(scn, step, feedback, coupling)
+    indexed = list(enumerate(points))
+    with dask_client(client, workers, scheduler) as c:
+        if scheduler is not None:
+            settings = replace(settings, code_version=package_version())
+        if on_start is not None:
+            on_start(c)
+        n_workers = len(c.scheduler_info().get("workers", {})) or (workers or 1)
+        size = batch_size or default_batch_size(len(points), n_workers)
+        plant_f, ctrl_f = c.scatter([plant, controller], broadcast=True, hash=False)
+        futures = [c.submit(run_batch, plant_f, ctrl_f, settings, indexed[i:i + size], pure=False, retries=retries)
+                   for i in range(0, len(indexed), size)]
+        rows: list[dict[str, Any]] = []
+        for fut in as_completed(futures):
+            batch_rows = fut.result()
+            rows.extend(batch_rows)
+            if on_rows is not None:
+                on_rows(batch_rows)
+    rows.sort(key=lambda r: r["run"])
+    return rows

@@ -1,0 +1,177 @@
+"""Plots of a sweep's rows (``scripts/sweep --plot``).
+
+Two grids: heat maps of the classification and of the settle time over the two swept
+quantities, with the thesis's cases at the same step and scheme marked (the EXP and SIM
+points of Tables 5.1 and 4.3). One grid: the metrics against the swept quantity.
+Monte Carlo: histograms of the metrics and the classification counts.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+
+from . import scenarios  # noqa: E402
+
+CLASSES = ("settled", "moving", "limit_cycle", "unstable", "failed")
+CLASS_COLORS = ("#4daf4a", "#a6d96a", "#fdae61", "#d7191c", "#7f7f7f")
+
+
+def class_of(row: dict) -> str:
+    return "failed" if row.get("error") else row["classification"]
+
+
+def _edges(values: np.ndarray, log: bool) -> np.ndarray:
+    v = np.log(values) if log else values
+    if len(v) == 1:
+        e = np.array([v[0] - 0.5, v[0] + 0.5]) if not log else np.array([v[0] - 0.1, v[0] + 0.1])
+    else:
+        mid = (v[1:] + v[:-1]) / 2
+        e = np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+    return np.exp(e) if log else e
+
+
+def grid_arrays(rows: list[dict], xname: str, yname: str, value) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x values, y values and value(row) on the (y, x) grid (NaN where value is None)."""
+    xs = np.array(sorted({r[xname] for r in rows}))
+    ys = np.array(sorted({r[yname] for r in rows}))
+    z = np.full((len(ys), len(xs)), np.nan)
+    for r in rows:
+        v = value(r)
+        if v is not None:
+            z[np.searchsorted(ys, r[yname]), np.searchsorted(xs, r[xname])] = v
+    return xs, ys, z
+
+
+def thesis_points(scn: scenarios.Scenario, xname: str, yname: str, scheme: int) -> list[tuple[str, float, float]]:
+    """(cases, x, y) of the closed-loop cases with the same step and scheme as ``scn`` and no
+    plant changes (the thesis's gain experiments and simulations); cases at the same point
+    share one label ("EXP12/SIM16")."""
+    at: dict[tuple[float, float], list[str]] = {}
+    for cid, s in scenarios.load_all().items():
+        if s.kind != "closed_loop" or s.plant or (s.start, s.target) != (scn.start, scn.target):
+            continue
+        if int(s.controller.get("scheme", 3)) != scheme:
+            continue
+        values = {**s.plant, **s.controller}
+        if xname in values and yname in values:
+            at.setdefault((float(values[xname]), float(values[yname])), []).append(cid)
+    return [("/".join(ids), x, y) for (x, y), ids in at.items()]
+
+
+def heat_maps(rows: list[dict], scn: scenarios.Scenario, x: tuple[str, bool], y: tuple[str, bool],
+              path: Path, title: str = "", scale: dict[str, tuple[float, str]] | None = None,
+              extra: Any = None) -> Path:
+    """Classification and settle-time maps over (x, y); ``scale`` maps a name to (factor, unit label).
+
+    ``extra(ax, to_x, to_y)`` may draw more on both panels (predicted boundaries).
+    """
+    scale = scale or {}
+    (xname, xlog), (yname, ylog) = x, y
+    fx, ux = scale.get(xname, (1.0, xname))
+    fy, uy = scale.get(yname, (1.0, yname))
+    xs, ys, cls = grid_arrays(rows, xname, yname, lambda r: CLASSES.index(class_of(r)))
+    _, _, settle = grid_arrays(rows, xname, yname, lambda r: None if r.get("error") else r["settle_time_s"])
+    ex, ey = _edges(xs, xlog) * fx, _edges(ys, ylog) * fy
+    scheme = int(rows[0].get("scheme", scn.controller.get("scheme", 3)))
+    marks = thesis_points(scn, xname, yname, scheme)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.4), sharey=True)
+    cmap = ListedColormap(CLASS_COLORS)
+    axes[0].pcolormesh(ex, ey, cls, cmap=cmap, norm=BoundaryNorm(np.arange(len(CLASSES) + 1) - 0.5, len(CLASSES)))
+    present = sorted({int(v) for v in cls[np.isfinite(cls)]})
+    axes[0].legend(handles=[Patch(color=CLASS_COLORS[i], label=CLASSES[i]) for i in present],
+                   loc="upper left", fontsize=8, framealpha=0.9)
+    axes[0].set_title("classification (last 1 s of the record)", fontsize=10)
+    mesh = axes[1].pcolormesh(ex, ey, np.ma.masked_invalid(settle), cmap="viridis")
+    axes[1].set_facecolor("#d0d0d0")
+    fig.colorbar(mesh, ax=axes[1], label="settle time into +-1 mm (s); grey: never settles")
+    axes[1].set_title("settle time", fontsize=10)
+    for ax in axes:
+        if xlog:
+            ax.set_xscale("log")
+        if ylog:
+            ax.set_yscale("log")
+        ax.set_xlabel(ux)
+        if extra is not None:
+            extra(ax, fx, fy)
+        for cid, mx, my in marks:
+            ax.plot(mx * fx, my * fy, marker="o", ms=6, mfc="white", mec="black", ls="none")
+            ax.annotate(cid, (mx * fx, my * fy), textcoords="offset points", xytext=(5, 4), fontsize=8,
+                        bbox=dict(boxstyle="round,pad=0.15", fc="white", alpha=0.75, lw=0))
+        ax.set_xlim(ex[0], ex[-1])
+        ax.set_ylim(ey[0], ey[-1])
+    axes[0].set_ylabel(uy)
+    fig.suptitle(title or f"{scn.id}: {len(rows)} runs", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "") -> Path:
+    ok = sorted((r for r in rows if not r.get("error")), key=lambda r: r[name])
+    x = np.array([r[name] for r in ok])
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for ax, col, label in ((axes[0], "window_pp_mm", "p-p last 1 s (mm)"),
+                           (axes[1], "settle_time_s", "settle time (s)"),
+                           (axes[2], "final_error_mm", "final error (mm)")):
+        y = np.array([np.nan if r[col] is None else r[col] for r in ok], dtype=float)
+        ax.plot(x, y, color="0.6", lw=0.8)
+        for c, color in zip(CLASSES, CLASS_COLORS):
+            sel = np.array([class_of(r) == c for r in ok])
+            if sel.any():
+                ax.plot(x[sel], y[sel], "o", ms=4, color=color, label=c)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        if log:
+            ax.set_xscale("log")
+    axes[0].set_yscale("log")
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel(name)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def histograms(rows: list[dict], path: Path, title: str = "") -> Path:
+    ok = [r for r in rows if not r.get("error")]
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+    for ax, col, label in zip(axes.flat, ("final_error_mm", "settle_time_s", "overshoot_mm", "window_pp_mm", "t90_s"),
+                              ("final error (mm)", "settle time into +-1 mm (s)", "overshoot (mm)",
+                               "p-p last 1 s (mm)", "t90 (s)")):
+        v = np.array([r[col] for r in ok if r[col] is not None], dtype=float)
+        missing = len(ok) - len(v)
+        if v.size:
+            ax.hist(v, bins=40, color="C0", alpha=0.85)
+        ax.set_xlabel(label + (f"; {missing} runs: none" if missing else ""))
+        ax.grid(alpha=0.3)
+    counts = [sum(1 for r in rows if class_of(r) == c) for c in CLASSES]
+    axes[1, 2].bar(range(len(CLASSES)), counts, color=CLASS_COLORS)
+    axes[1, 2].set_xticks(range(len(CLASSES)), CLASSES, rotation=20, fontsize=8)
+    axes[1, 2].set_ylabel("runs")
+    fig.suptitle(title or f"{len(rows)} runs", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_sweep(rows: list[dict], scn: scenarios.Scenario, grids: Sequence, samples: Sequence, path: Path) -> Path:
+    """The plot that suits the sweep: heat maps (two grids), curves (one), histograms (samples)."""
+    title = f"{scn.id}: {len(rows)} runs"
+    if len(grids) == 2 and not samples:
+        return heat_maps(rows, scn, (grids[0].names[0], grids[0].log), (grids[1].names[0], grids[1].log),
+                         path, title)
+    if len(grids) == 1 and not samples:
+        return curves(rows, grids[0].names[0], grids[0].log, path, title)
+    return histograms(rows, path, title)
