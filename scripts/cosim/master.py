@@ -86,17 +86,17 @@ class Recording:
         self._from_ctrl = [i for _, _, from_plant, i in layout if not from_plant]
         self._input_src = [ctrl_pos[source[n]] for n in inputs]
         self._loop = loop
-        self._target = loop.scenario.target
-        self._recorder = Recorder(["time", "target.x"] + [c[0] for c in layout],
-                                  [np.float64, np.float64] + [c[1] for c in layout])
+        self._first_k: int | None = None
+        self._recorder = Recorder([c[0] for c in layout], [c[1] for c in layout])
 
     def add(self, k: int, plant: list, controller: list) -> None:
-        """The row at communication point k."""
-        head = [comm_time(k, self._loop.h_ns), self._target]
+        """The row at communication point k (rows come at consecutive points)."""
+        if self._first_k is None:
+            self._first_k = k
         if self._everything:
-            self._recorder.add(head + plant + [controller[i] for i in self._input_src] + controller)
+            self._recorder.add(plant + [controller[i] for i in self._input_src] + controller)
         else:
-            self._recorder.add(head + [plant[i] for i in self._from_plant] + [controller[i] for i in self._from_ctrl])
+            self._recorder.add([plant[i] for i in self._from_plant] + [controller[i] for i in self._from_ctrl])
 
     def result(self, master: Master, wall_time: float) -> Result:
         loop = self._loop
@@ -114,7 +114,13 @@ class Recording:
             "plant_params": setup.plant_params,
             "controller_params": setup.controller_params,
         }
-        return self._recorder.result(loop.scenario.id, meta)
+        res = self._recorder.result(loop.scenario.id, meta)
+        # time and target.x, the same numbers as comm_time(k) and the set-point, without a
+        # per-step cost
+        k = np.arange(self._first_k or 0, (self._first_k or 0) + len(self._recorder.rows), dtype=np.int64)
+        res.columns = {"time": (k * loop.h_ns) / 1e9,
+                       "target.x": np.full(len(k), loop.scenario.target, dtype=np.float64), **res.columns}
+        return res
 
 
 def simulate(master: Master, loop: ClosedLoop, progress: Callable[[float], None] | None = None) -> Result:

@@ -113,8 +113,7 @@ def classify(t: np.ndarray, x: np.ndarray, v: np.ndarray, window: float = CLASS_
     return cls, pp, rev
 
 
-def stationary_spells(res: Result, target: float, window: float, min_len: float,
-                      exclude_final: bool = False) -> int:
+def stationary_spells(res: Result, target: float, window: float, min_len: float) -> int:
     """Number of separate intervals >= min_len with the piston stuck and |x - x_d| <= window."""
     t, x = res.t, res.x
     if res.has("piston.stuck"):
@@ -122,19 +121,10 @@ def stationary_spells(res: Result, target: float, window: float, min_len: float,
     else:
         stuck = np.abs(res.columns["piston.v"]) < STUCK_V
     mask = stuck & (np.abs(x - target) <= window)
-    spells = 0
-    i, n = 0, len(t)
-    while i < n:
-        if mask[i]:
-            j = i
-            while j + 1 < n and mask[j + 1]:
-                j += 1
-            if t[j] - t[i] >= min_len - 1e-12 and not (exclude_final and j == n - 1):
-                spells += 1
-            i = j + 1
-        else:
-            i += 1
-    return spells
+    # first and last sample of each run of True
+    edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    first, last = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
+    return int(np.count_nonzero(t[last] - t[first] >= min_len - 1e-12))
 
 
 def stroke_time(res: Result, L: float | None = None, tol: float = 1e-3) -> float | None:
