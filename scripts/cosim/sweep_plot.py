@@ -87,8 +87,9 @@ def heat_maps(rows: list[dict], scn: scenarios.Scenario, x: tuple[str, bool], y:
     cmap = ListedColormap(CLASS_COLORS)
     axes[0].pcolormesh(ex, ey, cls, cmap=cmap, norm=BoundaryNorm(np.arange(len(CLASSES) + 1) - 0.5, len(CLASSES)))
     present = sorted({int(v) for v in cls[np.isfinite(cls)]})
-    axes[0].legend(handles=[Patch(color=CLASS_COLORS[i], label=CLASSES[i]) for i in present],
-                   loc="upper left", fontsize=8, framealpha=0.9)
+    classes = axes[0].legend(handles=[Patch(color=CLASS_COLORS[i], label=CLASSES[i]) for i in present],
+                             loc="upper left", fontsize=8, framealpha=0.9)
+    axes[0].add_artist(classes)  # kept when extra() adds a legend of its own
     axes[0].set_title("classification (last 1 s of the record)", fontsize=10)
     mesh = axes[1].pcolormesh(ex, ey, np.ma.masked_invalid(settle), cmap="viridis")
     axes[1].set_facecolor("#d0d0d0")
@@ -116,9 +117,12 @@ def heat_maps(rows: list[dict], scn: scenarios.Scenario, x: tuple[str, bool], y:
     return path
 
 
-def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "") -> Path:
+def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "",
+           scale: dict[str, tuple[float, str]] | None = None, extra: Any = None) -> Path:
+    """p-p, settle time and final error against one swept quantity; ``extra(axes, factor)`` may add more."""
+    factor, label_x = (scale or {}).get(name, (1.0, name))
     ok = sorted((r for r in rows if not r.get("error")), key=lambda r: r[name])
-    x = np.array([r[name] for r in ok])
+    x = np.array([r[name] for r in ok]) * factor
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     for ax, col, label in ((axes[0], "window_pp_mm", "p-p last 1 s (mm)"),
                            (axes[1], "settle_time_s", "settle time (s)"),
@@ -134,8 +138,10 @@ def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "") 
         if log:
             ax.set_xscale("log")
     axes[0].set_yscale("log")
+    if extra is not None:
+        extra(axes, factor)
     axes[0].legend(fontsize=8)
-    axes[-1].set_xlabel(name)
+    axes[-1].set_xlabel(label_x)
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
