@@ -50,6 +50,13 @@ ONE_POINT = ["tau_c=0.032:0.032:1", "Kp=9.2e-8:9.2e-8:1"]
 OUT = REPO / "out" / "bench"
 
 
+def wait_for_quiet(below: float | None, timeout: float = 1800.0) -> None:
+    """Wait until the 1-minute load average (other users of a shared machine) is below ``below``."""
+    t0 = time.time()
+    while below is not None and os.getloadavg()[0] >= below and time.time() - t0 < timeout:
+        time.sleep(10)
+
+
 def command(grid: list[str], workers: int, out: Path) -> float:
     args = ["bash", str(REPO / "scripts" / "sweep"), "EXP12", "--workers", str(workers), "--out", str(out),
             "--no-progress"]
@@ -95,6 +102,8 @@ def _rows_without_wall(rows: list[dict]) -> list[dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--quiet-below", type=float, default=None, metavar="LOAD",
+                    help="before each command, wait (up to 30 min) for the 1-minute load average to drop below LOAD")
     args = ap.parse_args()
     paths.ensure_fmus()
     OUT.mkdir(parents=True, exist_ok=True)
@@ -109,6 +118,8 @@ def main() -> None:
     for r in range(args.repeats):
         for w in (1, 2):
             out = OUT / f"grid_{w}w_{r}.csv"
+            wait_for_quiet(args.quiet_below)
+            load0 = os.getloadavg()[0]
             walls[w].append(command(GRID, w, out))
             rows = read_rows(out)
             if w == 1:
@@ -117,8 +128,11 @@ def main() -> None:
                 reference = _rows_without_wall(rows)
             elif _rows_without_wall(rows) != reference:
                 sys.exit(f"rows of {out} differ from the first command's")
-            print(f"  repeat {r}, {w} worker(s): {walls[w][-1]:.2f} s (load {os.getloadavg()[0]:.2f})", flush=True)
+            print(f"  repeat {r}, {w} worker(s): {walls[w][-1]:.2f} s (load average {load0:.2f} before, "
+                  f"{os.getloadavg()[0]:.2f} after)", flush=True)
+    wait_for_quiet(args.quiet_below)
     startup = statistics.median(command(ONE_POINT, 1, OUT / f"one_{r}.csv") for r in range(args.repeats))
+    wait_for_quiet(args.quiet_below)
     parts = in_process(points)
 
     t1, t2 = statistics.median(walls[1]), statistics.median(walls[2])
