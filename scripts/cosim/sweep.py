@@ -73,15 +73,13 @@ class FmuFile:
 
     name: str
     data: bytes
+    digest: str  # sha256 of data
 
     @classmethod
     def read(cls, path: str | Path) -> "FmuFile":
         path = Path(path)
-        return cls(path.name, path.read_bytes())
-
-    @property
-    def digest(self) -> str:
-        return hashlib.sha256(self.data).hexdigest()
+        data = path.read_bytes()
+        return cls(path.name, data, hashlib.sha256(data).hexdigest())
 
     def materialize(self, directory: str | Path) -> Path:
         """Write the file under ``directory/<digest>/`` once (atomically) and return its path."""
