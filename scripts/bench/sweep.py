@@ -11,32 +11,35 @@ whole command
     transfer and load, 384 runs, CSV), alternating N = 1 and 2, ``--repeats`` times each;
     medians and the 1-worker / 2-worker ratio. The rows of every command must be identical
     but for ``wall_time_s``.
-start-up
-    the same command with one grid point (``--grid tau_c=0.032:0.032:1 --grid Kp=...``).
-stepping
-    the 384 runs again in this process, on one FmpyMaster as a worker runs them (reset,
-    metrics' columns only), timing the communication-step loop of each run apart from the
-    rest of the run (wiring, reset and initialisation, result, metrics).
+a run's parts
+    the 384 runs in this process on one FmpyMaster, as a worker runs them (reset, the
+    metrics' columns only): the communication-step loop apart from the rest (wiring, reset
+    and initialisation, result, metrics).
+Dask's share
+    ``cosim.sweep.run_points`` on a one-worker LocalCluster against the same runs through
+    the same worker code (``WorkerRunner``) in this process, each for the 384 points and for
+    one point, interleaved: ((dask 384 - dask 1) - (serial 384 - serial 1)) / 383, in wall
+    time and in CPU time (this process and its children). Start-up costs cancel.
 per-run overhead beyond stepping
-    the in-process parts of a run besides the step loop (medians), plus Dask's share: (whole
-    command with 1 worker - start-up - the sum of the rows' ``wall_time_s``, which each
-    worker measures around a whole run) / (384 - 1), per repeat, median.
+    a run's parts besides the step loop plus Dask's share.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "scripts"))
 
-from cosim import paths  # noqa: E402
+from cosim import paths, sweep  # noqa: E402
 from cosim.coupling import ClosedLoop, load_pair  # noqa: E402
 from cosim.master import Recording  # noqa: E402
 from cosim.master_fmpy import FmpyMaster  # noqa: E402
@@ -46,7 +49,6 @@ from cosim.scenarios import get  # noqa: E402
 from cosim.sweep_cli import make_points, parse_grid, read_rows  # noqa: E402
 
 GRID = ["tau_c=0.004:0.2:24:log", "Kp=5e-9:4e-7:16:log"]
-ONE_POINT = ["tau_c=0.032:0.032:1", "Kp=9.2e-8:9.2e-8:1"]
 OUT = REPO / "out" / "bench"
 
 
@@ -57,17 +59,29 @@ def wait_for_quiet(below: float | None, timeout: float = 1800.0) -> None:
         time.sleep(10)
 
 
-def command(grid: list[str], workers: int, out: Path) -> float:
+def _cpu() -> float:
+    """CPU time of this process and of its children that have ended."""
+    s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
+
+
+def timed(fn) -> tuple[float, float]:
+    w0, c0 = time.perf_counter(), _cpu()
+    fn()
+    return time.perf_counter() - w0, _cpu() - c0
+
+
+def command(workers: int, out: Path) -> float:
     args = ["bash", str(REPO / "scripts" / "sweep"), "EXP12", "--workers", str(workers), "--out", str(out),
             "--no-progress"]
-    for g in grid:
+    for g in GRID:
         args += ["--grid", g]
     t0 = time.perf_counter()
     subprocess.run(args, cwd=REPO, check=True, capture_output=True, text=True)
     return time.perf_counter() - t0
 
 
-def in_process(points: list[dict]) -> dict[str, list[float]]:
+def run_parts(points: list[dict]) -> dict[str, list[float]]:
     """Each run split into its step loop and everything else, as a sweep worker runs it."""
     scn = get("EXP12")
     plant, ctrl = load_pair()
@@ -95,15 +109,23 @@ def in_process(points: list[dict]) -> dict[str, list[float]]:
     return parts
 
 
-def _rows_without_wall(rows: list[dict]) -> list[dict]:
-    return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+def serial(points: list[dict]) -> list[dict]:
+    """The points through the sweep's worker code, in this process, without Dask."""
+    scn = get("EXP12")
+    plant, ctrl = (sweep.FmuFile.read(p) for p in (paths.plant_fmu(), paths.controller_fmu()))
+    with tempfile.TemporaryDirectory() as tmp:
+        runner = sweep.WorkerRunner(plant, ctrl, sweep.RunSettings(scn), tmp)
+        try:
+            return [runner.run(i, p) for i, p in enumerate(points)]
+        finally:
+            runner.close()
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--quiet-below", type=float, default=None, metavar="LOAD",
-                    help="before each command, wait (up to 30 min) for the 1-minute load average to drop below LOAD")
+                    help="before each measurement, wait (up to 30 min) for the 1-minute load average to drop below LOAD")
     args = ap.parse_args()
     paths.ensure_fmus()
     OUT.mkdir(parents=True, exist_ok=True)
@@ -113,52 +135,53 @@ def main() -> None:
           f"load average before: {os.getloadavg()[0]:.2f}")
 
     walls: dict[int, list[float]] = {1: [], 2: []}
-    in_runs: list[float] = []  # sum of wall_time_s of the 1-worker commands
     reference = None
     for r in range(args.repeats):
         for w in (1, 2):
             out = OUT / f"grid_{w}w_{r}.csv"
             wait_for_quiet(args.quiet_below)
             load0 = os.getloadavg()[0]
-            walls[w].append(command(GRID, w, out))
-            rows = read_rows(out)
-            if w == 1:
-                in_runs.append(sum(row["wall_time_s"] for row in rows))
+            walls[w].append(command(w, out))
+            rows = [{k: v for k, v in row.items() if k != "wall_time_s"} for row in read_rows(out)]
             if reference is None:
-                reference = _rows_without_wall(rows)
-            elif _rows_without_wall(rows) != reference:
+                reference = rows
+            elif rows != reference:
                 sys.exit(f"rows of {out} differ from the first command's")
             print(f"  repeat {r}, {w} worker(s): {walls[w][-1]:.2f} s (load average {load0:.2f} before, "
                   f"{os.getloadavg()[0]:.2f} after)", flush=True)
+
+    share: dict[str, list[float]] = {"wall": [], "cpu": []}
+    for r in range(args.repeats):
+        wait_for_quiet(args.quiet_below)
+        d_all = timed(lambda: sweep.run_points("EXP12", points, workers=1, dashboard_address=None))
+        d_one = timed(lambda: sweep.run_points("EXP12", points[:1], workers=1, dashboard_address=None))
+        s_all = timed(lambda: serial(points))
+        s_one = timed(lambda: serial(points[:1]))
+        for i, kind in enumerate(("wall", "cpu")):
+            share[kind].append(((d_all[i] - d_one[i]) - (s_all[i] - s_one[i])) / (n - 1))
+        print(f"  Dask vs serial, repeat {r}: dask {d_all[0]:.2f} s ({d_all[1]:.2f} CPU), serial {s_all[0]:.2f} s "
+              f"({s_all[1]:.2f} CPU); one point {d_one[0]:.2f} / {s_one[0]:.2f} s", flush=True)
     wait_for_quiet(args.quiet_below)
-    startup = statistics.median(command(ONE_POINT, 1, OUT / f"one_{r}.csv") for r in range(args.repeats))
-    wait_for_quiet(args.quiet_below)
-    parts = in_process(points)
+    parts = run_parts(points)
 
     t1, t2 = statistics.median(walls[1]), statistics.median(walls[2])
-    stepping = sum(parts["stepping"])
     print()
     print("| | 1 worker | 2 workers |")
     print("|---|---:|---:|")
     print(f"| whole command, median of {args.repeats} (s) | {t1:.2f} | {t2:.2f} |")
     print(f"| min-max (s) | {min(walls[1]):.2f}-{max(walls[1]):.2f} | {min(walls[2]):.2f}-{max(walls[2]):.2f} |")
     print(f"| runs per second, whole command | {n / t1:.1f} | {n / t2:.1f} |")
-    print(f"| runs per second after start-up | {(n - 1) / (t1 - startup):.1f} | {(n - 1) / (t2 - startup):.1f} |")
     print()
     print(f"2 workers vs 1: {t1 / t2:.2f}x faster (target >= 1.6x); rows identical in all {2 * args.repeats} commands.")
-    print(f"start-up (the command with one run, 1 worker): {startup:.2f} s")
     med = {k: statistics.median(v) * 1e3 for k, v in parts.items()}
-    print(f"in-process, median per run: stepping {med['stepping']:.1f} ms; wiring {med['build']:.3f} ms, "
+    besides = sum(med.values()) - med["stepping"]
+    print(f"a run, median: stepping {med['stepping']:.1f} ms; wiring {med['build']:.3f} ms, "
           f"reset + initialisation {med['init']:.3f} ms, result {med['result']:.3f} ms, "
-          f"metrics {med['metrics']:.3f} ms = {sum(med.values()) - med['stepping']:.2f} ms besides stepping")
-    in_worker = sum(med.values()) - med["stepping"]
-    dask_share = statistics.median((w1 - startup - runs) / (n - 1) for w1, runs in zip(walls[1], in_runs))
-    print(f"sum of stepping over the {n} runs in-process: {stepping:.2f} s; rows' wall_time_s on 1 worker: "
-          f"{statistics.median(in_runs):.2f} s (median of the repeats)")
-    print(f"Dask's share per run, 1 worker: (command - start-up - sum of wall_time_s) / {n - 1} = "
-          f"{dask_share * 1e3:.2f} ms")
-    print(f"per-run overhead beyond stepping: {in_worker:.2f} + {dask_share * 1e3:.2f} = "
-          f"{in_worker + dask_share * 1e3:.2f} ms (target <= 2 ms)")
+          f"metrics {med['metrics']:.3f} ms = {besides:.2f} ms besides stepping")
+    dw, dc = statistics.median(share["wall"]) * 1e3, statistics.median(share["cpu"]) * 1e3
+    print(f"Dask's share per run (one worker, median of {args.repeats}): {dw:.2f} ms wall, {dc:.2f} ms CPU")
+    print(f"per-run overhead beyond stepping: {besides:.2f} + {dw:.2f} = {besides + dw:.2f} ms wall "
+          f"(target <= 2 ms)")
 
 
 if __name__ == "__main__":

@@ -229,10 +229,23 @@ def _package_zip(directory: str) -> str:
     return path
 
 
+# A LocalCluster's diagnostics, slowed to what a sweep needs: the workers' statistical
+# profiler (every thread 100 times a second) and the event-loop, system and memory monitors
+# (every 20, 500 and 100 ms in every process) cost an idle one-worker cluster 3 % of a core,
+# 0.8 % like this; the dashboard still shows tasks, progress and memory.
+QUIET_MONITORS = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
 @contextmanager
 def dask_client(client=None, workers: int | None = None, scheduler: str | None = None,
                 dashboard_address: str | None = ":8787") -> Iterator[Any]:
     """The client to run on: the one given, one connected to ``scheduler``, or a LocalCluster."""
+    import dask
     from distributed import Client, LocalCluster
 
     if client is not None:
@@ -244,8 +257,9 @@ def dask_client(client=None, workers: int | None = None, scheduler: str | None =
                 c.upload_file(_package_zip(tmp))
             yield c
         return
-    with LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
-                      dashboard_address=dashboard_address) as cluster, Client(cluster) as c:
+    with dask.config.set(QUIET_MONITORS), \
+            LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
+                         dashboard_address=dashboard_address) as cluster, Client(cluster) as c:
         yield c
 
 
@@ -260,12 +274,14 @@ def run_points(scenario: str | Scenario, points: list[dict[str, Any]], *, client
                workers: int | None = None, scheduler: str | None = None, batch_size: int | None = None,
                step: float | None = None, feedback: str = "sensor", coupling: str = "jacobi",
                plant_path=None, controller_path=None, retries: int = 2,
+               dashboard_address: str | None = ":8787",
                on_start: Callable[[Any], None] | None = None,
                on_rows: Callable[[list[dict]], None] | None = None) -> list[dict[str, Any]]:
     """Run ``scenario`` once per point; return the rows in point order (see the module doc).
 
     ``on_start(client)`` is called once the cluster is up; ``on_rows(rows)`` with each
-    finished batch (progress bars, the dashboard link).
+    finished batch (progress bars, the dashboard link). ``dashboard_address``: of a
+    LocalCluster (None: no dashboard).
     """
     from distributed import as_completed
 
@@ -275,7 +291,7 @@ def run_points(scenario: str | Scenario, points: list[dict[str, Any]], *, client
     controller = FmuFile.read(controller_path or paths.controller_fmu())
     settings = RunSettings(scn, step, feedback, coupling)
     indexed = list(enumerate(points))
-    with dask_client(client, workers, scheduler) as c:
+    with dask_client(client, workers, scheduler, dashboard_address) as c:
         if scheduler is not None:
             settings = replace(settings, code_version=package_version())
         if on_start is not None:
