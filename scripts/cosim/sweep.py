@@ -286,6 +286,8 @@ def run_points(scenario: str | Scenario, points: list[dict[str, Any]], *, client
     from distributed import as_completed
 
     scn = get(scenario) if isinstance(scenario, str) else scenario
+    if (workers is not None and workers < 1) or (batch_size is not None and batch_size < 1):
+        raise ValueError("workers and batch_size must be at least 1")
     points = typed_points(points, scn, plant_path, controller_path)
     plant = FmuFile.read(plant_path or paths.plant_fmu())
     controller = FmuFile.read(controller_path or paths.controller_fmu())

@@ -247,6 +247,9 @@ def main(argv: list[str] | None = None) -> int:
         samples = [parse_sample(s) for s in args.sample]
         if samples and args.runs is None:
             raise ValueError("--sample needs --runs N (the number of draws)")
+        for option, value in (("--workers", args.workers), ("--batch", args.batch)):
+            if value is not None and value < 1:
+                raise ValueError(f"{option} must be at least 1")
         points = make_points(grids, samples, args.runs or 1, args.seed, parse_params(args.param))
         points = sweep.typed_points(points, scn)
     except (ValueError, KeyError) as e:
@@ -273,8 +276,12 @@ def main(argv: list[str] | None = None) -> int:
             bar.update(len(rows))
 
     wall0 = time.perf_counter()
-    rows = sweep.run_points(scn, points, workers=workers, scheduler=args.scheduler, batch_size=args.batch,
-                            step=args.step, feedback=args.feedback, on_start=started, on_rows=finished)
+    try:
+        rows = sweep.run_points(scn, points, workers=workers, scheduler=args.scheduler, batch_size=args.batch,
+                                step=args.step, feedback=args.feedback, on_start=started, on_rows=finished)
+    except OSError as e:  # e.g. no scheduler at that address
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     wall = time.perf_counter() - wall0
     if bar is not None:
         bar.close()
