@@ -19,6 +19,11 @@ this repository into ``dist/``; this package only drives them:
 * :mod:`cosim.openloop`       - the plant alone with an open-loop valve schedule
 * :mod:`cosim.metrics`        - settle time, overshoot, final error, limit-cycle classification
 * :mod:`cosim.plot`, :mod:`cosim.report` - PNGs and docs/reproduction.md
+* :mod:`cosim.sweep`          - many runs of a scenario on dask.distributed (a list of parameter
+                                sets in, one row per run out); :mod:`cosim.sweep_cli` is
+                                ``scripts/sweep``, :mod:`cosim.sweep_plot` its plots
+* :mod:`cosim.stability_map`, :mod:`cosim.robustness_map` - docs/stability-map.md and
+                                docs/robustness-map.md (``scripts/maps``)
 """
 
 __all__ = ["__version__"]
