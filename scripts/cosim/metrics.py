@@ -98,6 +98,15 @@ def settle_time(t: np.ndarray, x: np.ndarray, target: float, band: float = BAND)
     return float(t[outside[-1] + 1])
 
 
+def held_settle_time(settle_time_s: float | None, duration: float, hold: float = CLASS_WINDOW) -> float | None:
+    """``settle_time_s`` if the run then stays in the band for at least ``hold`` s before the
+    record ends at ``duration``, else None: a settle time in the record's last moments is an
+    oscillation passing through the band, not an arrival (used by the sweep maps)."""
+    if settle_time_s is None or settle_time_s > duration - hold + 1e-9:
+        return None
+    return settle_time_s
+
+
 def classify(t: np.ndarray, x: np.ndarray, v: np.ndarray, window: float = CLASS_WINDOW):
     w = _window(t, window)
     pp = float(np.ptp(x[w]))

@@ -7,11 +7,14 @@ Run with ``scripts/maps robustness`` (``--reuse``: redo text and plots from the 
 from __future__ import annotations
 
 import datetime
+import functools
 from pathlib import Path
 
 import numpy as np
 
-from . import paths, sweep
+from . import paths, runner, sweep
+from .metrics import CLASS_WINDOW, held_settle_time
+from .scenarios import get
 from .sweep_cli import make_points, parse_sample, read_rows, write_csv
 from .sweep_plot import CLASSES, CLASS_COLORS, class_of, histograms
 
@@ -48,9 +51,20 @@ def _rows(workers: int, reuse: bool) -> tuple[list[dict], Path]:
     return rows, write_csv(rows, sweep.columns(list(points[0])), path)
 
 
+@functools.cache
+def _duration() -> float:
+    return get(CASE).duration
+
+
+def settle(row: dict) -> float | None:
+    """The run's settle time if it then holds +-1 mm for at least the last second of the record."""
+    return None if row["error"] else held_settle_time(row["settle_time_s"], _duration())
+
+
 def in_position(row: dict) -> bool:
-    """Inside +-1 mm of the target from some instant to the end of the 3 s record."""
-    return not row["error"] and row["settle_time_s"] is not None
+    """Inside +-1 mm of the target from some instant to the end of the record, over at least
+    its last second (a limit cycle passing through the band at the end is not in position)."""
+    return settle(row) is not None
 
 
 def _spearman(x: np.ndarray, y: np.ndarray) -> float:
@@ -64,7 +78,7 @@ def _effects(rows: list[dict]) -> list[tuple[str, float, float, float, list[floa
     and the share in position per quintile of the parameter (with the quintiles' ranges)."""
     ok = [r for r in rows if not r["error"]]
     err = np.array([abs(r["final_error_mm"]) for r in ok])
-    settle = np.array([np.inf if r["settle_time_s"] is None else r["settle_time_s"] for r in ok])
+    settle_t = np.array([np.inf if settle(r) is None else settle(r) for r in ok])
     inpos = np.array([in_position(r) for r in ok], dtype=float)
     out = []
     for (spec, label, _), name in zip(SAMPLES, _spec_names()):
@@ -72,7 +86,7 @@ def _effects(rows: list[dict]) -> list[tuple[str, float, float, float, list[floa
         edges = np.quantile(x, np.linspace(0, 1, 6))
         idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, 4)
         shares = [float(inpos[idx == q].mean()) for q in range(5)]
-        out.append((label, _spearman(x, err), _spearman(x, settle), _spearman(x, inpos), shares,
+        out.append((label, _spearman(x, err), _spearman(x, settle_t), _spearman(x, inpos), shares,
                     [(edges[q], edges[q + 1]) for q in range(5)]))
     return out
 
@@ -133,24 +147,32 @@ def _first_failure(rows: list[dict], name: str) -> float | None:
 
 
 def _verdict(rows: list[dict]) -> list[str]:
-    """The reading of the result for the thesis gains, every clause computed from the rows."""
+    """The reading of the result for the thesis gains, every number computed from the rows."""
     n = len(rows)
     out_rows = [r for r in rows if not in_position(r)]
     unstable = sum(1 for r in rows if class_of(r) == "unstable")
     kinds = sorted({class_of(r) for r in out_rows})
-    light = sum(1 for r in out_rows if r["load.m"] < 32.0)
-    first_bad = _first_failure(rows, "valve.switchDelay")
     text = (f"tau_c = 32 ms, K_p = 92e-9 m^3/N hold the piston within +-1 mm in {100 * (n - len(out_rows)) / n:.0f} % "
             "of the runs across the whole spread, and "
             + ("no run goes unstable" if unstable == 0 else f"{unstable} runs go unstable") + ".")
-    if out_rows:
-        text += (f" The {len(out_rows)} runs out of position are {' and '.join(kinds)}; all have a switching delay of "
-                 f"at least {first_bad * 1e3:.1f} ms"
-                 + (" (above the 10 ms the thesis assumed, section 4.3.1)" if first_bad > 0.010 else "")
-                 + f", and {light} of them a load below 32 kg. So the gains tuned at one rig condition "
-                 "(section 4.4) carry over to the loads, friction and supply pressures above; what they do not "
-                 "tolerate is a slower valve, worst with a light load: the solenoid delay is the quantity to "
-                 "measure before reusing them.")
+    first_bad = _first_failure(rows, "valve.switchDelay")
+    if first_bad is None:
+        return [text + " Every run is in position: the gains carry over to the whole spread."]
+    fast = [r for r in rows if r["valve.switchDelay"] < first_bad]
+    slow = [r for r in rows if r["valve.switchDelay"] >= first_bad]
+
+    def share(rs: list[dict]) -> str:
+        return f"{100 * sum(map(in_position, rs)) / len(rs):.0f} % of {len(rs)}" if rs else "no runs"
+
+    light, heavy = ([r for r in slow if (r["load.m"] < 32.0) == is_light] for is_light in (True, False))
+    text += (f" Every one of the {len(fast)} runs with a switching delay below {first_bad * 1e3:.1f} ms"
+             + (" (the thesis assumed 10 ms, section 4.3.1)" if first_bad > 0.010 else "")
+             + " is in position, whatever its mass, friction and supply pressure in the ranges above: the gains "
+             "tuned at one rig condition (section 4.4) carry over to those. The "
+             f"{len(out_rows)} runs out of position are {' and '.join(kinds)}, all with a slower valve; from "
+             f"{first_bad * 1e3:.1f} ms on, {share(light)} runs with a load below 32 kg are in position and "
+             f"{share(heavy)} with 32 kg or more. What the gains do not tolerate is a slower valve, worst with "
+             "a light load: the solenoid delay is the quantity to measure before reusing them.")
     return [text]
 
 
@@ -164,8 +186,10 @@ def write(workers: int = 2, reuse: bool = False) -> Path:
     counts = {c: sum(1 for r in rows if class_of(r) == c) for c in CLASSES}
     effects = sorted(_effects(rows), key=lambda e: -abs(e[3]))
     png_s = _scatter(rows, DATA / "robustness_exp12_scatter.png")
-    png_h = histograms(rows, DATA / "robustness_exp12_hist.png", f"EXP12 with the thesis gains: {n} runs")
-    settle_in = np.array([r["settle_time_s"] for r in rows if in_position(r)])
+    png_h = histograms(rows, DATA / "robustness_exp12_hist.png", f"EXP12 with the thesis gains: {n} runs",
+                       duration=_duration())
+    settle_in = np.array([settle(r) for r in rows if in_position(r)])
+    passing = sum(1 for r in ok if r["settle_time_s"] is not None and not in_position(r))
     cmd = " ".join(f"--sample '{spec}'" for spec, _, _ in SAMPLES)
     lines = [
         "# Robustness of the thesis gains: Monte Carlo of EXP12",
@@ -184,13 +208,16 @@ def write(workers: int = 2, reuse: bool = False) -> Path:
         *[f"| `{spec.split('=')[0]}` | {spec.split('=', 1)[1]} | {why} |" for spec, _, why in SAMPLES],
         "",
         "Everything else is the plant default (Table 4.2). 'In position' means inside +-1 mm of the "
-        "target from some instant to the end of the record (a settle time exists): the thesis's "
-        "'typically within +-1 mm' (section 5.8).",
+        f"target from some instant to the end of the record and over at least its last {CLASS_WINDOW:g} s "
+        "(the classification window): the thesis's 'typically within +-1 mm' (section 5.8). "
+        f"{passing} runs enter the band only within the last second (an oscillation passing through it "
+        "as the record ends); they are not in position.",
         "",
         "## Result",
         "",
         f"* **{n_in} of {n} runs ({100 * n_in / n:.1f} %) end in position**; "
-        f"{n_fe} ({100 * n_fe / n:.1f} %) have |final error| <= 1 mm at 3 s.",
+        f"{n_fe} ({100 * n_fe / n:.1f} %) have |final error| <= 1 mm at 3 s (a limit cycle's phase at "
+        "that instant decides some of them).",
         "* Classification: " + ", ".join(f"{c} {v}" for c, v in counts.items() if v) + "; in position: "
         + ", ".join(f"{sum(1 for r in rows if class_of(r) == c and in_position(r))} of the {c}"
                     for c, v in counts.items() if v)
@@ -198,7 +225,8 @@ def write(workers: int = 2, reuse: bool = False) -> Path:
         *([f"* Every run with a switching delay below {1e3 * first_bad:.1f} ms ends in position."]
           if (first_bad := _first_failure(rows, "valve.switchDelay")) is not None else []),
         (f"* Settle time of the runs in position: median {np.median(settle_in):.2f} s, "
-         f"90 % below {np.quantile(settle_in, 0.9):.2f} s (EXP12 at the defaults: 0.575 s)."
+         f"90 % below {np.quantile(settle_in, 0.9):.2f} s (EXP12 at the defaults: "
+         f"{runner.run(CASE)[1].settle_time_s:.3f} s)."
          if settle_in.size else "* No run settles."),
         "",
         f"![scatter](maps/{png_s.name})",

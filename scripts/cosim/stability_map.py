@@ -44,6 +44,9 @@ DATA = paths.DOCS / "maps"
 MASS, AREA, TAU_S = 37.0, 2.92e-3, 0.35
 DP_MAX = 6.5e5 - 1.0e5  # supply - exhaust, Pa (Table 4.2)
 SWITCH_LINE = 11.25e5  # tau_c / K_p, N s m^-3 [4.17]
+# scheme 2 never settles: its curves show the oscillation (size, reversals) and where it ends
+S2_PANELS = (("window_pp_mm", "p-p last 1 s (mm)"), ("reversals", "reversals of motion in the last 1 s"),
+             ("final_error_mm", "final error (mm)"))
 SCALE = {"tau_c": (1e3, "tau_c (ms)"), "Kp": (1e9, "K_p (1e-9 m^3/N)")}
 
 
@@ -173,7 +176,8 @@ def write(workers: int = 2, reuse: bool = False) -> Path:
     kp_free = all(_same_metrics(rs) for rs in by_tau.values())
     one_kp = [rs[0] for _, rs in sorted(by_tau.items())]
     png2 = curves(one_kp, "tau_c", True, DATA / "stability_scheme2.png",
-                  f"Scheme 2 at EXP12 conditions: {len(one_kp)} values of tau_c", SCALE, _scheme2_marks)
+                  f"Scheme 2 at EXP12 conditions: {len(one_kp)} values of tau_c", SCALE, _scheme2_marks,
+                  duration=scn.duration, panels=S2_PANELS)
     stable3 = [r for r in s3 if class_of(r) == "settled"]
     boundary = scheme3_boundary(s3)
     s2_lines = _scheme2_rows(one_kp)

@@ -1,7 +1,8 @@
 """Plots of a sweep's rows (``scripts/sweep --plot``).
 
 Two grids: heat maps of the classification and of the settle time over the two swept
-quantities, with the thesis's cases at the same step and scheme marked (the EXP and SIM
+quantities (a settle time counts where the run then stays inside +-1 mm for at least the
+last second of the record, :func:`cosim.metrics.held_settle_time`), with the thesis's cases at the same step and scheme marked (the EXP and SIM
 points of Tables 5.1 and 4.3). One grid: the metrics against the swept quantity.
 Monte Carlo: histograms of the metrics and the classification counts.
 """
@@ -20,13 +21,22 @@ from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from . import scenarios  # noqa: E402
+from .metrics import CLASS_WINDOW, held_settle_time  # noqa: E402
 
 CLASSES = ("settled", "moving", "limit_cycle", "unstable", "failed")
 CLASS_COLORS = ("#4daf4a", "#a6d96a", "#fdae61", "#d7191c", "#7f7f7f")
 
 
+SETTLE_LABEL = f"settle time into +-1 mm, held >= {CLASS_WINDOW:g} s (s)"
+
+
 def class_of(row: dict) -> str:
     return "failed" if row.get("error") else row["classification"]
+
+
+def settle_of(row: dict, duration: float) -> float | None:
+    """The run's settle time where it then holds +-1 mm for the last second or more, else None."""
+    return None if row.get("error") else held_settle_time(row["settle_time_s"], duration)
 
 
 def _edges(values: np.ndarray, log: bool) -> np.ndarray:
@@ -79,7 +89,7 @@ def heat_maps(rows: list[dict], scn: scenarios.Scenario, x: tuple[str, bool], y:
     fx, ux = scale.get(xname, (1.0, xname))
     fy, uy = scale.get(yname, (1.0, yname))
     xs, ys, cls = grid_arrays(rows, xname, yname, lambda r: CLASSES.index(class_of(r)))
-    _, _, settle = grid_arrays(rows, xname, yname, lambda r: None if r.get("error") else r["settle_time_s"])
+    _, _, settle = grid_arrays(rows, xname, yname, lambda r: settle_of(r, scn.duration))
     ex, ey = _edges(xs, xlog) * fx, _edges(ys, ylog) * fy
     scheme = int(rows[0].get("scheme", scn.controller.get("scheme", 3)))
     marks = thesis_points(scn, xname, yname, scheme)
@@ -93,7 +103,7 @@ def heat_maps(rows: list[dict], scn: scenarios.Scenario, x: tuple[str, bool], y:
     axes[0].set_title("classification (last 1 s of the record)", fontsize=10)
     mesh = axes[1].pcolormesh(ex, ey, np.ma.masked_invalid(settle), cmap="viridis")
     axes[1].set_facecolor("#d0d0d0")
-    fig.colorbar(mesh, ax=axes[1], label="settle time into +-1 mm (s); grey: never settles")
+    fig.colorbar(mesh, ax=axes[1], label=SETTLE_LABEL + "; grey: none")
     axes[1].set_title("settle time", fontsize=10)
     for ax in axes:
         if xlog:
@@ -117,17 +127,23 @@ def heat_maps(rows: list[dict], scn: scenarios.Scenario, x: tuple[str, bool], y:
     return path
 
 
+CURVE_PANELS = (("window_pp_mm", "p-p last 1 s (mm)"), ("settle_time_s", SETTLE_LABEL),
+                ("final_error_mm", "final error (mm)"))
+
+
 def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "",
-           scale: dict[str, tuple[float, str]] | None = None, extra: Any = None) -> Path:
-    """p-p, settle time and final error against one swept quantity; ``extra(axes, factor)`` may add more."""
+           scale: dict[str, tuple[float, str]] | None = None, extra: Any = None, *, duration: float,
+           panels: Sequence[tuple[str, str]] = CURVE_PANELS) -> Path:
+    """``panels`` (column, label; p-p on a log axis first) against one swept quantity;
+    ``settle_time_s`` is shown where held (:func:`settle_of`, records of ``duration`` s);
+    ``extra(axes, factor)`` may add more."""
     factor, label_x = (scale or {}).get(name, (1.0, name))
     ok = sorted((r for r in rows if not r.get("error")), key=lambda r: r[name])
     x = np.array([r[name] for r in ok]) * factor
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    for ax, col, label in ((axes[0], "window_pp_mm", "p-p last 1 s (mm)"),
-                           (axes[1], "settle_time_s", "settle time (s)"),
-                           (axes[2], "final_error_mm", "final error (mm)")):
-        y = np.array([np.nan if r[col] is None else r[col] for r in ok], dtype=float)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.7 * len(panels)), sharex=True)
+    for ax, (col, label) in zip(axes, panels):
+        value = (lambda r: settle_of(r, duration)) if col == "settle_time_s" else (lambda r, c=col: r[c])
+        y = np.array([np.nan if value(r) is None else value(r) for r in ok], dtype=float)
         ax.plot(x, y, color="0.6", lw=0.8)
         for c, color in zip(CLASSES, CLASS_COLORS):
             sel = np.array([class_of(r) == c for r in ok])
@@ -149,17 +165,30 @@ def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "",
     return path
 
 
-def histograms(rows: list[dict], path: Path, title: str = "") -> Path:
+def _bins(v: np.ndarray, n: int = 40) -> np.ndarray | int:
+    """``n`` bins, or one bin per value of a quantity sampled on a lattice (t90 on the 1 ms
+    communication grid), so that bins do not alias with the lattice."""
+    values = np.unique(v)
+    if 1 < values.size <= 2 * n:
+        pitch = np.min(np.diff(values))
+        if np.allclose(np.round((values - values[0]) / pitch) * pitch, values - values[0], atol=pitch * 1e-6):
+            return np.arange(values[0] - pitch / 2, values[-1] + pitch, pitch)
+    return n
+
+
+def histograms(rows: list[dict], path: Path, title: str = "", *, duration: float) -> Path:
+    """Histograms of the metrics and the classification counts of runs of ``duration`` s."""
     ok = [r for r in rows if not r.get("error")]
     fig, axes = plt.subplots(2, 3, figsize=(13, 7))
     for ax, col, label in zip(axes.flat, ("final_error_mm", "settle_time_s", "overshoot_mm", "window_pp_mm", "t90_s"),
-                              ("final error (mm)", "settle time into +-1 mm (s)", "overshoot (mm)",
+                              ("final error (mm)", SETTLE_LABEL, "overshoot (mm)",
                                "p-p last 1 s (mm)", "t90 (s)")):
-        v = np.array([r[col] for r in ok if r[col] is not None], dtype=float)
+        value = (lambda r: settle_of(r, duration)) if col == "settle_time_s" else (lambda r, c=col: r[c])
+        v = np.array([value(r) for r in ok if value(r) is not None], dtype=float)
         missing = len(ok) - len(v)
         if v.size:
-            ax.hist(v, bins=40, color="C0", alpha=0.85)
-        ax.set_xlabel(label + (f"; {missing} runs: none" if missing else ""))
+            ax.hist(v, bins=_bins(v), color="C0", alpha=0.85)
+        ax.set_xlabel(label + (f"; {missing} runs: none" if missing else ""), fontsize=9)
         ax.grid(alpha=0.3)
     counts = [sum(1 for r in rows if class_of(r) == c) for c in CLASSES]
     axes[1, 2].bar(range(len(CLASSES)), counts, color=CLASS_COLORS)
@@ -179,5 +208,5 @@ def plot_sweep(rows: list[dict], scn: scenarios.Scenario, grids: Sequence, sampl
         return heat_maps(rows, scn, (grids[0].names[0], grids[0].log), (grids[1].names[0], grids[1].log),
                          path, title)
     if len(grids) == 1 and not samples:
-        return curves(rows, grids[0].names[0], grids[0].log, path, title)
-    return histograms(rows, path, title)
+        return curves(rows, grids[0].names[0], grids[0].log, path, title, duration=scn.duration)
+    return histograms(rows, path, title, duration=scn.duration)
