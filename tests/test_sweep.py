@@ -8,11 +8,8 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -146,46 +143,13 @@ def test_scripts_sweep_writes_one_row_per_point(fmus, tmp_path):
 
 
 # ---------------------------------------------------------------------- an existing scheduler
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _start(args: list[str], cwd) -> subprocess.Popen:
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # workers get cosim by upload only
-    dask = Path(sys.executable).with_name("dask")  # the `dask` command of this environment
-    return subprocess.Popen([str(dask), *args], cwd=cwd, env=env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
-
-
-def _stop(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-
-
 @pytest.fixture
 def scheduler_and_two_workers(fmus, tmp_path):
-    """`dask scheduler` and two single-thread `dask worker` processes on 127.0.0.1, stopped afterwards."""
-    from distributed import Client
-
-    address = f"tcp://127.0.0.1:{_free_port()}"
-    procs = [_start(["scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1],
-                     "--no-dashboard"], tmp_path)]
-    try:
-        procs += [_start(["worker", address, "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1",
-                          "--local-directory", str(tmp_path / f"w{i}")], tmp_path) for i in range(2)]
-        with Client(address, timeout=60) as c:
-            c.wait_for_workers(2, timeout=60)
-        yield address, procs[1:]
-    finally:
-        for p in reversed(procs):
-            _stop(p)
+    """`dask scheduler` and two single-thread `dask worker` processes on 127.0.0.1, stopped afterwards;
+    the workers get cosim by upload only (no PYTHONPATH)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    with sweep.cluster_on_localhost(2, tmp_path, env) as (address, workers):
+        yield address, workers
 
 
 def test_scheduler_path_gives_the_local_rows_and_survives_a_worker_death(scheduler_and_two_workers, local_client):

@@ -18,10 +18,16 @@ a run's parts
 Dask's share
     ``cosim.sweep.run_points`` on a one-worker LocalCluster against the same runs through
     the same worker code (``WorkerRunner``) in this process, each for the 384 points and for
-    one point, interleaved: ((dask 384 - dask 1) - (serial 384 - serial 1)) / 383, in wall
-    time and in CPU time (this process and its children). Start-up costs cancel.
+    one point, interleaved (the order flips every repeat). Start-up costs cancel in the
+    differences: Dask's marginal cost of 383 runs is dask 384 - dask 1, the serial one
+    serial 384 - serial 1; their ratio, and the difference / 383 = Dask's share per run, in
+    wall time and in CPU time (this process and its children); medians over the repeats.
 per-run overhead beyond stepping
     a run's parts besides the step loop plus Dask's share.
+through a scheduler
+    the whole command with ``--scheduler`` against ``dask scheduler`` and two single-thread
+    ``dask worker`` processes started on 127.0.0.1 (and stopped) by this script: its rows
+    must equal the local commands' but for ``wall_time_s``.
 """
 
 from __future__ import annotations
@@ -71,14 +77,19 @@ def timed(fn) -> tuple[float, float]:
     return time.perf_counter() - w0, _cpu() - c0
 
 
-def command(workers: int, out: Path) -> float:
-    args = ["bash", str(REPO / "scripts" / "sweep"), "EXP12", "--workers", str(workers), "--out", str(out),
-            "--no-progress"]
+def command(out: Path, workers: int | None = None, scheduler: str | None = None) -> float:
+    where = ["--workers", str(workers)] if scheduler is None else ["--scheduler", scheduler]
+    args = ["bash", str(REPO / "scripts" / "sweep"), "EXP12", *where, "--out", str(out), "--no-progress"]
     for g in GRID:
         args += ["--grid", g]
     t0 = time.perf_counter()
     subprocess.run(args, cwd=REPO, check=True, capture_output=True, text=True)
     return time.perf_counter() - t0
+
+
+def rows_of(out: Path) -> list[dict]:
+    """A command's rows but for each run's wall time."""
+    return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in read_rows(out)]
 
 
 def run_parts(points: list[dict]) -> dict[str, list[float]]:
@@ -141,8 +152,8 @@ def main() -> None:
             out = OUT / f"grid_{w}w_{r}.csv"
             wait_for_quiet(args.quiet_below)
             load0 = os.getloadavg()[0]
-            walls[w].append(command(w, out))
-            rows = [{k: v for k, v in row.items() if k != "wall_time_s"} for row in read_rows(out)]
+            walls[w].append(command(out, workers=w))
+            rows = rows_of(out)
             if reference is None:
                 reference = rows
             elif rows != reference:
@@ -150,17 +161,28 @@ def main() -> None:
             print(f"  repeat {r}, {w} worker(s): {walls[w][-1]:.2f} s (load average {load0:.2f} before, "
                   f"{os.getloadavg()[0]:.2f} after)", flush=True)
 
-    share: dict[str, list[float]] = {"wall": [], "cpu": []}
+    wait_for_quiet(args.quiet_below)
+    with tempfile.TemporaryDirectory() as tmp, sweep.cluster_on_localhost(2, tmp) as (address, _):
+        out = OUT / "grid_scheduler.csv"
+        wall_scheduler = command(out, scheduler=address)
+        same_on_scheduler = rows_of(out) == reference
+    print(f"  through {address} with 2 worker processes: {wall_scheduler:.2f} s, rows "
+          f"{'identical' if same_on_scheduler else 'DIFFERENT'}", flush=True)
+
+    # (dask 384, dask 1, serial 384, serial 1) per repeat, each as (wall, CPU)
+    measured: list[dict[str, tuple[float, float]]] = []
+    runs = {"dask": lambda pts: sweep.run_points("EXP12", pts, workers=1, dashboard_address=None),
+            "serial": serial}
     for r in range(args.repeats):
-        wait_for_quiet(args.quiet_below)
-        d_all = timed(lambda: sweep.run_points("EXP12", points, workers=1, dashboard_address=None))
-        d_one = timed(lambda: sweep.run_points("EXP12", points[:1], workers=1, dashboard_address=None))
-        s_all = timed(lambda: serial(points))
-        s_one = timed(lambda: serial(points[:1]))
-        for i, kind in enumerate(("wall", "cpu")):
-            share[kind].append(((d_all[i] - d_one[i]) - (s_all[i] - s_one[i])) / (n - 1))
-        print(f"  Dask vs serial, repeat {r}: dask {d_all[0]:.2f} s ({d_all[1]:.2f} CPU), serial {s_all[0]:.2f} s "
-              f"({s_all[1]:.2f} CPU); one point {d_one[0]:.2f} / {s_one[0]:.2f} s", flush=True)
+        m: dict[str, tuple[float, float]] = {}
+        for how in (("dask", "serial") if r % 2 == 0 else ("serial", "dask")):
+            wait_for_quiet(args.quiet_below)
+            m[how + " all"] = timed(lambda: runs[how](points))
+            m[how + " one"] = timed(lambda: runs[how](points[:1]))
+        measured.append(m)
+        print(f"  Dask vs serial, repeat {r}: dask {m['dask all'][0]:.2f} s ({m['dask all'][1]:.2f} CPU), "
+              f"serial {m['serial all'][0]:.2f} s ({m['serial all'][1]:.2f} CPU); one point "
+              f"{m['dask one'][0]:.2f} / {m['serial one'][0]:.2f} s", flush=True)
     wait_for_quiet(args.quiet_below)
     parts = run_parts(points)
 
@@ -178,10 +200,23 @@ def main() -> None:
     print(f"a run, median: stepping {med['stepping']:.1f} ms; wiring {med['build']:.3f} ms, "
           f"reset + initialisation {med['init']:.3f} ms, result {med['result']:.3f} ms, "
           f"metrics {med['metrics']:.3f} ms = {besides:.2f} ms besides stepping")
-    dw, dc = statistics.median(share["wall"]) * 1e3, statistics.median(share["cpu"]) * 1e3
-    print(f"Dask's share per run (one worker, median of {args.repeats}): {dw:.2f} ms wall, {dc:.2f} ms CPU")
-    print(f"per-run overhead beyond stepping: {besides:.2f} + {dw:.2f} = {besides + dw:.2f} ms wall "
+    for i, kind in enumerate(("wall", "CPU")):
+        dask = statistics.median(m["dask all"][i] - m["dask one"][i] for m in measured)
+        ser = statistics.median(m["serial all"][i] - m["serial one"][i] for m in measured)
+        ratio = statistics.median((m["dask all"][i] - m["dask one"][i]) / (m["serial all"][i] - m["serial one"][i])
+                                  for m in measured)
+        per_run = statistics.median(((m["dask all"][i] - m["dask one"][i]) - (m["serial all"][i] - m["serial one"][i]))
+                                    / (n - 1) * 1e3 for m in measured)
+        print(f"{n - 1} runs beyond the first, {kind} time, median of {args.repeats}: Dask (1 worker) {dask:.2f} s, "
+              f"serial {ser:.2f} s, ratio Dask / serial {ratio:.3f}; Dask's share per run {per_run:.2f} ms")
+        if kind == "wall":
+            dask_share = per_run
+    print(f"per-run overhead beyond stepping: {besides:.2f} + {dask_share:.2f} = {besides + dask_share:.2f} ms wall "
           f"(target <= 2 ms)")
+    print(f"through a scheduler on 127.0.0.1 with 2 worker processes: {wall_scheduler:.2f} s, {n / wall_scheduler:.1f} "
+          f"runs/s; rows {'identical to' if same_on_scheduler else 'DIFFERENT from'} the local commands'")
+    if not same_on_scheduler:
+        sys.exit(1)
 
 
 if __name__ == "__main__":

@@ -38,6 +38,10 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import signal
+import socket
+import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -261,6 +265,52 @@ def dask_client(client=None, workers: int | None = None, scheduler: str | None =
             LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
                          dashboard_address=dashboard_address) as cluster, Client(cluster) as c:
         yield c
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGTERM)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+@contextmanager
+def cluster_on_localhost(n_workers: int, directory: str | Path,
+                         env: dict[str, str] | None = None) -> Iterator[tuple[str, list[subprocess.Popen]]]:
+    """A real cluster of separate processes on 127.0.0.1: ``dask scheduler`` and ``n_workers``
+    single-thread ``dask worker`` processes of this environment, each in its own session
+    (local directories under ``directory``), as a user starts them by hand; yields the
+    scheduler's address and the worker processes once all are connected, and stops them
+    all on exit. For the tests and the benchmark of the ``scheduler=`` path.
+    """
+    from distributed import Client
+
+    dask_cmd = str(Path(sys.executable).with_name("dask"))
+    address = f"tcp://127.0.0.1:{_free_port()}"
+
+    def start(args: list[str]) -> subprocess.Popen:
+        return subprocess.Popen([dask_cmd, *args], cwd=directory, env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, start_new_session=True)
+
+    procs = [start(["scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1], "--no-dashboard"])]
+    try:
+        procs += [start(["worker", address, "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1",
+                         "--local-directory", str(Path(directory) / f"worker{i}")]) for i in range(n_workers)]
+        with Client(address, timeout=60) as c:
+            c.wait_for_workers(n_workers, timeout=60)
+        yield address, procs[1:]
+    finally:
+        for p in reversed(procs):
+            _stop(p)
 
 
 def dashboard_link(client) -> str | None:
