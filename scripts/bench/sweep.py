@@ -23,7 +23,9 @@ Dask's share
     serial 384 - serial 1; their ratio, and the difference / 383 = Dask's share per run, in
     wall time and in CPU time (this process and its children); medians over the repeats.
 per-run overhead beyond stepping
-    a run's parts besides the step loop plus Dask's share.
+    a run's parts besides the step loop plus Dask's share, in wall time and in CPU time
+    (on a machine other work keeps busy, CPU time is the figure that does not count the
+    waits for a core).
 through a scheduler
     the whole command with ``--scheduler`` against ``dask scheduler`` and two single-thread
     ``dask worker`` processes started on 127.0.0.1 (and stopped) by this script: its rows
@@ -92,31 +94,38 @@ def rows_of(out: Path) -> list[dict]:
     return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in read_rows(out)]
 
 
-def run_parts(points: list[dict]) -> dict[str, list[float]]:
-    """Each run split into its step loop and everything else, as a sweep worker runs it."""
+def _now() -> tuple[float, float]:
+    return time.perf_counter(), time.thread_time()
+
+
+PARTS = ("build", "init", "stepping", "result", "metrics")
+
+
+def run_parts(points: list[dict]) -> dict[str, list[tuple[float, float]]]:
+    """Each run split into its step loop and everything else, as a sweep worker runs it:
+    (wall, CPU time of this thread) of each part of each run."""
     scn = get("EXP12")
     plant, ctrl = load_pair()
-    parts: dict[str, list[float]] = {"stepping": [], "build": [], "init": [], "result": [], "metrics": []}
+    parts: dict[str, list[tuple[float, float]]] = {name: [] for name in PARTS}
     with FmpyMaster(echo_level=99) as master:
         for point in points:
-            t0 = time.perf_counter()
+            marks = [_now()]
             loop = ClosedLoop.build(scn, plant, ctrl, None, "sensor", point, record=COLUMNS_READ)
-            t1 = time.perf_counter()
+            marks.append(_now())
             master.init(loop)
             rec = Recording(loop)
             rec.add(0, *master.read())
-            t2 = time.perf_counter()
+            marks.append(_now())
             for k in range(loop.n_steps):
                 master.step(k)
                 rec.add(k + 1, *master.read())
-            t3 = time.perf_counter()
+            marks.append(_now())
             res = rec.result(master, 0.0)
-            t4 = time.perf_counter()
+            marks.append(_now())
             metrics_for(scn, res)
-            t5 = time.perf_counter()
-            for name, dt in zip(("build", "init", "stepping", "result", "metrics"),
-                                (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
-                parts[name].append(dt)
+            marks.append(_now())
+            for name, (w0, c0), (w1, c1) in zip(PARTS, marks, marks[1:]):
+                parts[name].append((w1 - w0, c1 - c0))
     return parts
 
 
@@ -195,11 +204,14 @@ def main() -> None:
     print(f"| runs per second, whole command | {n / t1:.1f} | {n / t2:.1f} |")
     print()
     print(f"2 workers vs 1: {t1 / t2:.2f}x faster (target >= 1.6x); rows identical in all {2 * args.repeats} commands.")
-    med = {k: statistics.median(v) * 1e3 for k, v in parts.items()}
-    besides = sum(med.values()) - med["stepping"]
-    print(f"a run, median: stepping {med['stepping']:.1f} ms; wiring {med['build']:.3f} ms, "
-          f"reset + initialisation {med['init']:.3f} ms, result {med['result']:.3f} ms, "
-          f"metrics {med['metrics']:.3f} ms = {besides:.2f} ms besides stepping")
+    besides: dict[str, float] = {}
+    for i, kind in enumerate(("wall", "CPU")):
+        med = {k: statistics.median(v[i] for v in parts[k]) * 1e3 for k in PARTS}
+        besides[kind] = sum(med.values()) - med["stepping"]
+        print(f"a run, median {kind} time: stepping {med['stepping']:.1f} ms; wiring {med['build']:.3f} ms, "
+              f"reset + initialisation {med['init']:.3f} ms, result {med['result']:.3f} ms, "
+              f"metrics {med['metrics']:.3f} ms = {besides[kind]:.2f} ms besides stepping")
+    dask_share: dict[str, float] = {}
     for i, kind in enumerate(("wall", "CPU")):
         dask = statistics.median(m["dask all"][i] - m["dask one"][i] for m in measured)
         ser = statistics.median(m["serial all"][i] - m["serial one"][i] for m in measured)
@@ -209,10 +221,10 @@ def main() -> None:
                                     / (n - 1) * 1e3 for m in measured)
         print(f"{n - 1} runs beyond the first, {kind} time, median of {args.repeats}: Dask (1 worker) {dask:.2f} s, "
               f"serial {ser:.2f} s, ratio Dask / serial {ratio:.3f}; Dask's share per run {per_run:.2f} ms")
-        if kind == "wall":
-            dask_share = per_run
-    print(f"per-run overhead beyond stepping: {besides:.2f} + {dask_share:.2f} = {besides + dask_share:.2f} ms wall "
-          f"(target <= 2 ms)")
+        dask_share[kind] = per_run
+    for kind in ("wall", "CPU"):
+        print(f"per-run overhead beyond stepping, {kind} time: {besides[kind]:.2f} + {dask_share[kind]:.2f} = "
+              f"{besides[kind] + dask_share[kind]:.2f} ms (target <= 2 ms)")
     print(f"through a scheduler on 127.0.0.1 with 2 worker processes: {wall_scheduler:.2f} s, {n / wall_scheduler:.1f} "
           f"runs/s; rows {'identical to' if same_on_scheduler else 'DIFFERENT from'} the local commands'")
     if not same_on_scheduler:
