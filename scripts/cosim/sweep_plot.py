@@ -4,7 +4,8 @@ Two grids: heat maps of the classification and of the settle time over the two s
 quantities (a settle time counts where the run then stays inside +-1 mm for at least the
 last second of the record, :func:`cosim.metrics.held_settle_time`), with the thesis's cases at the same step and scheme marked (the EXP and SIM
 points of Tables 5.1 and 4.3). One grid: the metrics against the swept quantity.
-Monte Carlo: histograms of the metrics and the classification counts.
+Monte Carlo: histograms of the metrics and the classification counts. Open-loop scenarios
+(no target) show the stroke time and peak velocity instead of the settling metrics.
 """
 
 from __future__ import annotations
@@ -80,7 +81,8 @@ def thesis_points(scn: scenarios.Scenario, xname: str, yname: str, scheme: int) 
 def heat_maps(rows: list[dict], scn: scenarios.Scenario, x: tuple[str, bool], y: tuple[str, bool],
               path: Path, title: str = "", scale: dict[str, tuple[float, str]] | None = None,
               extra: Any = None) -> Path:
-    """Classification and settle-time maps over (x, y); ``scale`` maps a name to (factor, unit label).
+    """Classification and settle-time maps over (x, y) (open loop: the stroke time instead);
+    ``scale`` maps a name to (factor, unit label).
 
     ``extra(ax, to_x, to_y)`` may draw more on both panels (predicted boundaries).
     """
@@ -89,7 +91,9 @@ def heat_maps(rows: list[dict], scn: scenarios.Scenario, x: tuple[str, bool], y:
     fx, ux = scale.get(xname, (1.0, xname))
     fy, uy = scale.get(yname, (1.0, yname))
     xs, ys, cls = grid_arrays(rows, xname, yname, lambda r: CLASSES.index(class_of(r)))
-    _, _, settle = grid_arrays(rows, xname, yname, lambda r: settle_of(r, scn.duration))
+    col, label = ("settle_time_s", SETTLE_LABEL) if scn.kind == "closed_loop" else OPEN_LOOP_PANELS[0]
+    value = _value(col, scn.duration)
+    _, _, second = grid_arrays(rows, xname, yname, lambda r: None if r.get("error") else value(r))
     ex, ey = _edges(xs, xlog) * fx, _edges(ys, ylog) * fy
     scheme = int(rows[0].get("scheme", scn.controller.get("scheme", 3)))
     marks = thesis_points(scn, xname, yname, scheme)
@@ -101,10 +105,10 @@ def heat_maps(rows: list[dict], scn: scenarios.Scenario, x: tuple[str, bool], y:
                              loc="upper left", fontsize=8, framealpha=0.9)
     axes[0].add_artist(classes)  # kept when extra() adds a legend of its own
     axes[0].set_title("classification (last 1 s of the record)", fontsize=10)
-    mesh = axes[1].pcolormesh(ex, ey, np.ma.masked_invalid(settle), cmap="viridis")
+    mesh = axes[1].pcolormesh(ex, ey, np.ma.masked_invalid(second), cmap="viridis")
     axes[1].set_facecolor("#d0d0d0")
-    fig.colorbar(mesh, ax=axes[1], label=SETTLE_LABEL + "; grey: none")
-    axes[1].set_title("settle time", fontsize=10)
+    fig.colorbar(mesh, ax=axes[1], label=label + "; grey: none")
+    axes[1].set_title(label.split(" (")[0].split(",")[0], fontsize=10)
     for ax in axes:
         if xlog:
             ax.set_xscale("log")
@@ -129,12 +133,22 @@ def heat_maps(rows: list[dict], scn: scenarios.Scenario, x: tuple[str, bool], y:
 
 CURVE_PANELS = (("window_pp_mm", "p-p last 1 s (mm)"), ("settle_time_s", SETTLE_LABEL),
                 ("final_error_mm", "final error (mm)"))
+HIST_PANELS = (("final_error_mm", "final error (mm)"), ("settle_time_s", SETTLE_LABEL),
+               ("overshoot_mm", "overshoot (mm)"), ("window_pp_mm", "p-p last 1 s (mm)"), ("t90_s", "t90 (s)"))
+# an open-loop run has no target: its stroke instead
+OPEN_LOOP_PANELS = (("stroke_time_s", "stroke time to the far end (s)"), ("peak_velocity", "peak velocity (m/s)"),
+                    ("window_pp_mm", "p-p last 1 s (mm)"))
+
+
+def _value(col: str, duration: float):
+    """Row -> the panel's value (a held settle time for ``settle_time_s``)."""
+    return (lambda r: settle_of(r, duration)) if col == "settle_time_s" else (lambda r: r[col])
 
 
 def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "",
            scale: dict[str, tuple[float, str]] | None = None, extra: Any = None, *, duration: float,
            panels: Sequence[tuple[str, str]] = CURVE_PANELS) -> Path:
-    """``panels`` (column, label; p-p on a log axis first) against one swept quantity;
+    """``panels`` (column, label; p-p on a log axis) against one swept quantity;
     ``settle_time_s`` is shown where held (:func:`settle_of`, records of ``duration`` s);
     ``extra(axes, factor)`` may add more."""
     factor, label_x = (scale or {}).get(name, (1.0, name))
@@ -142,7 +156,7 @@ def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "",
     x = np.array([r[name] for r in ok]) * factor
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.7 * len(panels)), sharex=True)
     for ax, (col, label) in zip(axes, panels):
-        value = (lambda r: settle_of(r, duration)) if col == "settle_time_s" else (lambda r, c=col: r[c])
+        value = _value(col, duration)
         y = np.array([np.nan if value(r) is None else value(r) for r in ok], dtype=float)
         ax.plot(x, y, color="0.6", lw=0.8)
         for c, color in zip(CLASSES, CLASS_COLORS):
@@ -153,7 +167,8 @@ def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "",
         ax.grid(alpha=0.3)
         if log:
             ax.set_xscale("log")
-    axes[0].set_yscale("log")
+        if col == "window_pp_mm":
+            ax.set_yscale("log")
     if extra is not None:
         extra(axes, factor)
     axes[0].legend(fontsize=8)
@@ -176,14 +191,16 @@ def _bins(v: np.ndarray, n: int = 40) -> np.ndarray | int:
     return n
 
 
-def histograms(rows: list[dict], path: Path, title: str = "", *, duration: float) -> Path:
-    """Histograms of the metrics and the classification counts of runs of ``duration`` s."""
+def histograms(rows: list[dict], path: Path, title: str = "", *, duration: float,
+               panels: Sequence[tuple[str, str]] = HIST_PANELS) -> Path:
+    """Histograms of up to five metrics (``panels``: column, label) and the classification
+    counts of runs of ``duration`` s."""
     ok = [r for r in rows if not r.get("error")]
     fig, axes = plt.subplots(2, 3, figsize=(13, 7))
-    for ax, col, label in zip(axes.flat, ("final_error_mm", "settle_time_s", "overshoot_mm", "window_pp_mm", "t90_s"),
-                              ("final error (mm)", SETTLE_LABEL, "overshoot (mm)",
-                               "p-p last 1 s (mm)", "t90 (s)")):
-        value = (lambda r: settle_of(r, duration)) if col == "settle_time_s" else (lambda r, c=col: r[c])
+    for ax in axes.flat[len(panels):-1]:
+        ax.set_visible(False)
+    for ax, (col, label) in zip(axes.flat, panels[:5]):
+        value = _value(col, duration)
         v = np.array([value(r) for r in ok if value(r) is not None], dtype=float)
         missing = len(ok) - len(v)
         if v.size:
@@ -207,6 +224,8 @@ def plot_sweep(rows: list[dict], scn: scenarios.Scenario, grids: Sequence, sampl
     if len(grids) == 2 and not samples:
         return heat_maps(rows, scn, (grids[0].names[0], grids[0].log), (grids[1].names[0], grids[1].log),
                          path, title)
+    open_loop = scn.kind != "closed_loop"
     if len(grids) == 1 and not samples:
-        return curves(rows, grids[0].names[0], grids[0].log, path, title, duration=scn.duration)
-    return histograms(rows, path, title, duration=scn.duration)
+        return curves(rows, grids[0].names[0], grids[0].log, path, title, duration=scn.duration,
+                      panels=OPEN_LOOP_PANELS if open_loop else CURVE_PANELS)
+    return histograms(rows, path, title, duration=scn.duration, panels=OPEN_LOOP_PANELS if open_loop else HIST_PANELS)
