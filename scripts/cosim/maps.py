@@ -6,6 +6,16 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from pathlib import Path
+
+from . import paths
+
+
+def write_doc(name: str, lines: list[str]) -> Path:
+    """docs/``name`` from its lines."""
+    out = paths.DOCS / name
+    out.write_text("\n".join(lines))
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,6 +15,7 @@ import numpy as np
 from . import paths, runner, sweep
 from .metrics import CLASS_WINDOW, held_settle_time
 from .scenarios import get
+from .maps import write_doc
 from .sweep_cli import make_points, parse_sample, read_rows, write_csv
 from .sweep_plot import CLASSES, CLASS_COLORS, class_of, histograms
 
@@ -265,6 +266,4 @@ def write(workers: int = 2, reuse: bool = False) -> Path:
         *_verdict(rows),
         "",
     ]
-    out = paths.DOCS / "robustness-map.md"
-    out.write_text("\n".join(lines))
-    return out
+    return write_doc("robustness-map.md", lines)

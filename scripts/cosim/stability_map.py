@@ -32,6 +32,7 @@ import numpy as np
 
 from . import paths, runner, sweep
 from .scenarios import get
+from .maps import write_doc
 from .sweep_cli import make_points, parse_grid, read_rows, write_csv
 from .sweep_plot import CLASSES, class_of, curves, heat_maps
 
@@ -231,9 +232,7 @@ def write(workers: int = 2, reuse: bool = False) -> Path:
         *_case_table(),
         "",
     ]
-    out = paths.DOCS / "stability-map.md"
-    out.write_text("\n".join(lines))
-    return out
+    return write_doc("stability-map.md", lines)
 
 
 def _same_metrics(rows: list[dict]) -> bool:
