@@ -79,14 +79,13 @@ def timed(fn) -> tuple[float, float]:
     return time.perf_counter() - w0, _cpu() - c0
 
 
-def command(out: Path, workers: int | None = None, scheduler: str | None = None) -> float:
+def command(out: Path, workers: int | None = None, scheduler: str | None = None) -> tuple[float, float]:
+    """(wall, CPU time of the command and the processes it started and waited for)."""
     where = ["--workers", str(workers)] if scheduler is None else ["--scheduler", scheduler]
     args = ["bash", str(REPO / "scripts" / "sweep"), "EXP12", *where, "--out", str(out), "--no-progress"]
     for g in GRID:
         args += ["--grid", g]
-    t0 = time.perf_counter()
-    subprocess.run(args, cwd=REPO, check=True, capture_output=True, text=True)
-    return time.perf_counter() - t0
+    return timed(lambda: subprocess.run(args, cwd=REPO, check=True, capture_output=True, text=True))
 
 
 def rows_of(out: Path) -> list[dict]:
@@ -155,25 +154,28 @@ def main() -> None:
           f"load average before: {os.getloadavg()[0]:.2f}")
 
     walls: dict[int, list[float]] = {1: [], 2: []}
+    cpus: dict[int, list[float]] = {1: [], 2: []}
     reference = None
     for r in range(args.repeats):
         for w in (1, 2):
             out = OUT / f"grid_{w}w_{r}.csv"
             wait_for_quiet(args.quiet_below)
             load0 = os.getloadavg()[0]
-            walls[w].append(command(out, workers=w))
+            wall, cpu = command(out, workers=w)
+            walls[w].append(wall)
+            cpus[w].append(cpu)
             rows = rows_of(out)
             if reference is None:
                 reference = rows
             elif rows != reference:
                 sys.exit(f"rows of {out} differ from the first command's")
-            print(f"  repeat {r}, {w} worker(s): {walls[w][-1]:.2f} s (load average {load0:.2f} before, "
+            print(f"  repeat {r}, {w} worker(s): {wall:.2f} s, {cpu:.2f} s CPU (load average {load0:.2f} before, "
                   f"{os.getloadavg()[0]:.2f} after)", flush=True)
 
     wait_for_quiet(args.quiet_below)
     with tempfile.TemporaryDirectory() as tmp, sweep.cluster_on_localhost(2, tmp) as (address, _):
         out = OUT / "grid_scheduler.csv"
-        wall_scheduler = command(out, scheduler=address)
+        wall_scheduler = command(out, scheduler=address)[0]
         same_on_scheduler = rows_of(out) == reference
     print(f"  through {address} with 2 worker processes: {wall_scheduler:.2f} s, rows "
           f"{'identical' if same_on_scheduler else 'DIFFERENT'}", flush=True)
@@ -202,6 +204,7 @@ def main() -> None:
     print(f"| whole command, median of {args.repeats} (s) | {t1:.2f} | {t2:.2f} |")
     print(f"| min-max (s) | {min(walls[1]):.2f}-{max(walls[1]):.2f} | {min(walls[2]):.2f}-{max(walls[2]):.2f} |")
     print(f"| runs per second, whole command | {n / t1:.1f} | {n / t2:.1f} |")
+    print(f"| CPU time of the command, median (s) | {statistics.median(cpus[1]):.2f} | {statistics.median(cpus[2]):.2f} |")
     print()
     print(f"2 workers vs 1: {t1 / t2:.2f}x faster (target >= 1.6x); rows identical in all {2 * args.repeats} commands.")
     besides: dict[str, float] = {}
