@@ -62,7 +62,7 @@ def test_grid_and_sample_specs():
     axis = parse_grid("tau_c=0.004:0.064:5:log")
     assert axis.values[0] == 0.004 and axis.values[-1] == 0.064 and len(axis.values) == 5
     assert np.allclose(np.diff(np.log(axis.values)), np.log(2.0))
-    assert parse_grid("chamber1.p0,chamber2.p0=5e5:6e5:3").names == ("chamber1.p0", "chamber2.p0")
+    assert parse_grid("initial.p1,initial.p2=5e5:6e5:3").names == ("initial.p1", "initial.p2")
     samples = [parse_sample("load.m=uniform(17,47)"), parse_sample("valve.switchDelay=lognormal(0.01,0.3)")]
     a = make_points([axis], samples, 50, seed=7)
     assert a == make_points([axis], samples, 50, seed=7)  # a seed gives the same points

@@ -28,13 +28,13 @@ SAMPLES = [
      "22 N (Table 4.2) +-50 %; break-away friction kept equal to it, as in the defaults"),
     ("friction.C_FV=uniform(37.5,112.5)", "viscous friction C_FV (N s/m)",
      "75 N s/m +-50 % (the coefficient before the first reversal, which covers EXP12's move)"),
-    ("supply.p0,chamber1.p0,chamber2.p0=uniform(4.8e5,6.5e5)", "supply pressure (bar abs)",
+    ("source.p0,initial.p1,initial.p2=uniform(4.8e5,6.5e5)", "supply pressure (bar abs)",
      "4.80 bar abs (SIM9/EXP5, 'approximately 4 bar gauge', Table 3.3) to 6.50 bar abs "
      "(Table 4.2, the 5.5 bar gauge of the control tests); the chambers start at supply (closed mode)"),
     ("valve.switchDelay=uniform(0.005,0.020)", "switching delay (ms)",
      "5-20 ms around the 10 ms bound of section 4.3.1 (AC solenoids: half to two mains cycles)"),
 ]
-UNIT = {"supply.p0": (1e-5, "bar abs"), "valve.switchDelay": (1e3, "ms")}
+UNIT = {"source.p0": (1e-5, "bar abs"), "valve.switchDelay": (1e3, "ms")}
 DATA = paths.DOCS / "maps"
 
 

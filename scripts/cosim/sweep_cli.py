@@ -7,7 +7,7 @@
 Points: the product of the grids (each ``START:STOP:COUNT`` linear, ``:log`` geometric);
 then, if there are samples, ``--runs`` draws for each grid point (without samples
 ``--runs`` repeats each point). A NAME is a ``--param`` name of ``scripts/run``; several
-names joined by commas take the same value (``chamber1.p0,chamber2.p0=...``). Distributions:
+names joined by commas take the same value (``initial.p1,initial.p2=...``). Distributions:
 ``uniform(low, high)``, ``normal(mean, sd)``, ``lognormal(median, sigma)`` (ln X normal with
 mean ln(median) and standard deviation sigma), drawn with numpy's default generator seeded
 with ``--seed`` (default 0), one draw after another in the order given, so a seed gives the
