@@ -35,9 +35,12 @@ def class_of(row: dict) -> str:
     return "failed" if row.get("error") else row["classification"]
 
 
-def settle_of(row: dict, duration: float) -> float | None:
-    """The run's settle time where it then holds +-1 mm for the last second or more, else None."""
-    return None if row.get("error") else held_settle_time(row["settle_time_s"], duration)
+def settle_of(row: dict, duration: float | None) -> float | None:
+    """The run's settle time where it then holds +-1 mm for the last second or more of its
+    ``duration`` s record, else None (``duration`` None: the settle time as recorded)."""
+    if row.get("error"):
+        return None
+    return row["settle_time_s"] if duration is None else held_settle_time(row["settle_time_s"], duration)
 
 
 def _edges(values: np.ndarray, log: bool) -> np.ndarray:
@@ -140,13 +143,17 @@ OPEN_LOOP_PANELS = (("stroke_time_s", "stroke time to the far end (s)"), ("peak_
                     ("window_pp_mm", "p-p last 1 s (mm)"))
 
 
-def _value(col: str, duration: float):
+def _label(col: str, label: str, duration: float | None) -> str:
+    return "settle time into +-1 mm (s)" if col == "settle_time_s" and duration is None else label
+
+
+def _value(col: str, duration: float | None):
     """Row -> the panel's value (a held settle time for ``settle_time_s``)."""
     return (lambda r: settle_of(r, duration)) if col == "settle_time_s" else (lambda r: r[col])
 
 
 def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "",
-           scale: dict[str, tuple[float, str]] | None = None, extra: Any = None, *, duration: float,
+           scale: dict[str, tuple[float, str]] | None = None, extra: Any = None, *, duration: float | None = None,
            panels: Sequence[tuple[str, str]] = CURVE_PANELS) -> Path:
     """``panels`` (column, label; p-p on a log axis) against one swept quantity;
     ``settle_time_s`` is shown where held (:func:`settle_of`, records of ``duration`` s);
@@ -156,7 +163,7 @@ def curves(rows: list[dict], name: str, log: bool, path: Path, title: str = "",
     x = np.array([r[name] for r in ok]) * factor
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.7 * len(panels)), sharex=True)
     for ax, (col, label) in zip(axes, panels):
-        value = _value(col, duration)
+        value, label = _value(col, duration), _label(col, label, duration)
         y = np.array([np.nan if value(r) is None else value(r) for r in ok], dtype=float)
         ax.plot(x, y, color="0.6", lw=0.8)
         for c, color in zip(CLASSES, CLASS_COLORS):
@@ -191,7 +198,7 @@ def _bins(v: np.ndarray, n: int = 40) -> np.ndarray | int:
     return n
 
 
-def histograms(rows: list[dict], path: Path, title: str = "", *, duration: float,
+def histograms(rows: list[dict], path: Path, title: str = "", *, duration: float | None = None,
                panels: Sequence[tuple[str, str]] = HIST_PANELS) -> Path:
     """Histograms of up to five metrics (``panels``: column, label) and the classification
     counts of runs of ``duration`` s."""
@@ -200,7 +207,7 @@ def histograms(rows: list[dict], path: Path, title: str = "", *, duration: float
     for ax in axes.flat[len(panels):-1]:
         ax.set_visible(False)
     for ax, (col, label) in zip(axes.flat, panels[:5]):
-        value = _value(col, duration)
+        value, label = _value(col, duration), _label(col, label, duration)
         v = np.array([value(r) for r in ok if value(r) is not None], dtype=float)
         missing = len(ok) - len(v)
         if v.size:
