@@ -211,8 +211,8 @@ def write(workers: int = 2, reuse: bool = False) -> Path:
         "Everything else is the plant default (Table 4.2). 'In position' means inside +-1 mm of the "
         f"target from some instant to the end of the record and over at least its last {CLASS_WINDOW:g} s "
         "(the classification window): the thesis's 'typically within +-1 mm' (section 5.8). "
-        f"{passing} runs enter the band only within the last second (an oscillation passing through it "
-        "as the record ends); they are not in position.",
+        f"{passing} runs are inside the band at the end but entered it for the last time within the last "
+        "second (an oscillation passing through it as the record ends); they are not in position.",
         "",
         "## Result",
         "",
