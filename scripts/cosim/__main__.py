@@ -24,7 +24,7 @@ def parse_params(items: list[str]) -> dict[str, str]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="scripts/run",
+        prog="pneumatic-run" if paths.INSTALLED else "scripts/run",
         description="Co-simulate the thesis experiments (scenarios/*.toml) with the "
         "PneumaticActuator and DualModeController FMUs; writes out/<CASE>.csv and .png.")
     ap.add_argument("cases", nargs="*", help="scenario ids, e.g. EXP12 SIM16")

@@ -29,6 +29,7 @@ again with a new loop on the same master (the fmpy master resets its instances).
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from typing import Any, Callable, Protocol
 
@@ -160,9 +161,18 @@ def _ecos(coupling: str) -> Master:
 MASTERS: dict[str, Callable[[str], Master]] = {"fmpy": _fmpy, "libcosim": _libcosim, "ecos": _ecos}
 
 
+# master name -> the Python package it drives (libcosimpy and ecospy are the extras
+# "libcosim" and "ecos" of the pip-installed distribution, pyproject.toml)
+LIBRARIES = {"fmpy": "fmpy", "libcosim": "libcosimpy", "ecos": "ecospy"}
+
+
 def make_master(name: str, coupling: str = "jacobi") -> Master:
     if name not in MASTERS:
         raise ValueError(f"master must be one of {tuple(MASTERS)}, got {name!r}")
+    if importlib.util.find_spec(LIBRARIES[name]) is None:
+        raise ModuleNotFoundError(
+            f"the {name} master needs the Python package {LIBRARIES[name]}: pip install "
+            f"'pneumatic-fmu[{name}]' (installed from the wheel) or -r requirements.txt")
     return MASTERS[name](coupling)
 
 

@@ -20,6 +20,19 @@ SYSTEM_NAME = "PneumaticPositioning"
 SSP_NAME = f"{SYSTEM_NAME}.ssp"
 CONTAINER_NAME = f"{SYSTEM_NAME}.fmu"
 
+# Installed from the wheel (pyproject.toml), this package is pneumatic_fmu.cosim: the FMUs and
+# the scenarios are package data of pneumatic_fmu, outputs go below the working directory,
+# and there is nothing to build (REPO is the installed package: no Rust sources, no
+# scripts/build-fmus.sh in it).
+INSTALLED = __package__ != "cosim"
+if INSTALLED:
+    REPO = Path(__file__).resolve().parents[1]
+    DIST = REPO / "fmus"
+    SCENARIOS = REPO / "scenarios"
+    BUILD_SCRIPT = REPO / "scripts" / "build-fmus.sh"
+    OUT = Path("out")
+    DOCS = Path("docs")
+
 # Rust sources whose modification makes the packed FMUs stale.
 RUST_SOURCE_DIRS = ("fmu", "modelDescription", "plant-fmu", "controller-fmu")
 

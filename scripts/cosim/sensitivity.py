@@ -57,6 +57,7 @@ def write(master: str = "fmpy") -> Path:
         "A settle time of `-` means the piston did not stay within +-1 mm of the target to the end of the 3 s record.",
         "",
     ]
-    out = paths.REPO / "docs" / "sensitivity.md"
+    out = paths.DOCS / "sensitivity.md"
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines))
     return out

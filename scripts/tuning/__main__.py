@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     from cosim import paths
 
     ap = argparse.ArgumentParser(
-        prog="scripts/tune",
+        prog="pneumatic-tune" if paths.INSTALLED else "scripts/tune",
         description="Identify a plant FMU through its coupling interface (valve1/2.toExhaust in; piston.x, "
         "piston.v, chamber1/2.p out) as chapter 4 of the thesis does, propose DualModeController gains, "
         "verify them in closed-loop co-simulation and refine them if needed.")

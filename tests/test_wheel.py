@@ -1,0 +1,152 @@
+"""The pip-installable distribution (pyproject.toml): build the wheel from the checkout,
+install it with the pinned requirements into a fresh venv outside the checkout, and
+co-simulate EXP12 through the installed console script and through the API, from a
+directory that is not the checkout. Both must give what ``scripts/run EXP12`` gives from
+the checkout: the same metrics line and checks, the same metrics, the same trajectory
+(the CSV byte for byte).
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+PACKAGES = {"cosim", "tuning"}  # the checkout's top-level packages mapped into the wheel
+
+pytestmark = pytest.mark.slow
+
+
+def _clean_env() -> dict[str, str]:
+    """The environment without the checkout's Python path and FMU overrides."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONPATH", "VIRTUAL_ENV", "COSIM_PLANT_FMU", "COSIM_CONTROLLER_FMU")}
+    env["MPLBACKEND"] = "Agg"
+    return env
+
+
+def _sh(cmd: list, cwd: Path, env: dict | None = None) -> str:
+    proc = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, f"{cmd} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
+    return proc.stdout
+
+
+def _metrics_and_checks(stdout: str) -> list[str]:
+    """The lines of a run's output that hold results: the metrics line and the [PASS]/[FAIL]
+    checks (not the wall time or the paths written)."""
+    return [ln for ln in stdout.splitlines()
+            if ln.startswith("EXP12:") or ln.lstrip().startswith(("[PASS]", "[FAIL]"))]
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("wheel")
+    _sh([sys.executable, "-m", "pip", "wheel", "--no-deps", "--disable-pip-version-check",
+         "--quiet", "-w", out, REPO], cwd=REPO)
+    (whl,) = out.glob("pneumatic_fmu-*.whl")
+    print(f"\nbuilt {whl.name}: {whl.stat().st_size / 1e6:.2f} MB")
+    return whl
+
+
+@pytest.fixture(scope="module")
+def venv(wheel, tmp_path_factory) -> Path:
+    """A fresh venv outside the checkout with the wheel and the pinned requirements."""
+    root = tmp_path_factory.mktemp("venv")
+    assert REPO not in root.parents
+    env = _clean_env()
+    _sh(["python3", "-m", "venv", root], cwd=root, env=env)
+    _sh([root / "bin" / "python", "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
+         "-c", REPO / "requirements.txt", wheel], cwd=root, env=env)
+    return root
+
+
+def test_wheel_holds_both_fmus_for_every_platform(wheel):
+    with zipfile.ZipFile(wheel) as whl:
+        names = set(whl.namelist())
+        tag = whl.read(next(n for n in names if n.endswith(".dist-info/WHEEL"))).decode()
+        entry_points = whl.read(next(n for n in names if n.endswith("entry_points.txt"))).decode()
+        fmus = {}
+        for model in ("PneumaticActuator", "DualModeController"):
+            with whl.open(f"pneumatic_fmu/fmus/{model}.fmu") as f, zipfile.ZipFile(f) as fmu:
+                fmus[model] = set(fmu.namelist())
+    assert "Tag: py3-none-any" in tag
+    assert "pneumatic-run = pneumatic_fmu.cosim.__main__:main" in entry_points
+    assert "pneumatic-tune = pneumatic_fmu.tuning.__main__:main" in entry_points
+    for model, files in fmus.items():
+        assert "modelDescription.xml" in files, model
+        assert any(n.startswith("binaries/linux64/") and n.endswith(".so") for n in files), model
+        assert any(n.startswith("binaries/win64/") and n.endswith(".dll") for n in files), model
+    scenarios = {p.relative_to(REPO).as_posix() for p in (REPO / "scenarios").rglob("*.toml")}
+    assert {f"pneumatic_fmu/{s}" for s in scenarios} <= names
+    assert "pneumatic_fmu/cosim/runner.py" in names and "pneumatic_fmu/tuning/tune.py" in names
+    assert "pneumatic_fmu/cosim/fmi2_harness.py" not in names  # checkout-only test support
+
+
+def test_installed_modules_import_only_the_installed_package(venv):
+    """Every absolute import of cosim/tuning in the installed copies is qualified with
+    pneumatic_fmu (a bare ``from cosim import`` would fail, or load another cosim)."""
+    site = next((venv / "lib").glob("python3*/site-packages")) / "pneumatic_fmu"
+    for path in site.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                assert node.module.split(".")[0] not in PACKAGES, f"{path}:{node.lineno}"
+            if isinstance(node, ast.Import):
+                assert not {a.name.split(".")[0] for a in node.names} & PACKAGES, f"{path}:{node.lineno}"
+
+
+def test_exp12_installed_matches_the_checkout(venv, run_case, tmp_path):
+    from cosim import metrics as M
+
+    ref_dir, work = tmp_path / "checkout", tmp_path / "elsewhere"
+    work.mkdir()
+    # the checkout: scripts/run with the FMUs the suite runs (scripts/test: the release pair,
+    # whose linux64 libraries the wheel holds too; docs/platforms.md: bitwise the native's)
+    ref = _sh([REPO / "scripts" / "run", "EXP12", "--no-plot", "--out", ref_dir], cwd=REPO)
+    ref_lines = _metrics_and_checks(ref)
+    assert len(ref_lines) >= 2 and not any("[FAIL]" in ln for ln in ref_lines)
+
+    # the installed console script, from a directory that is not the checkout
+    env = _clean_env()
+    cli = _sh([venv / "bin" / "pneumatic-run", "EXP12"], cwd=work, env=env)
+    print(f"\n$ pneumatic-run EXP12\n{cli}")
+    assert _metrics_and_checks(cli) == ref_lines
+    assert (work / "out" / "EXP12.csv").read_bytes() == (ref_dir / "EXP12.csv").read_bytes()
+    assert (work / "out" / "EXP12.png").stat().st_size > 10_000
+
+    # the API, with the installed FMUs given explicitly by fmu_path
+    api = _sh([venv / "bin" / "python", "-c", """
+import json, pneumatic_fmu
+from pneumatic_fmu import fmu_path
+plant, controller = fmu_path("PneumaticActuator"), fmu_path("DualModeController")
+res, m = pneumatic_fmu.run("EXP12", plant_path=plant, controller_path=controller)
+print(json.dumps({"files": [pneumatic_fmu.__file__, str(plant), str(controller)],
+                  "metrics": m.as_dict()}))
+"""], cwd=work, env=env)
+    out = json.loads(api)
+    assert all(Path(f).is_relative_to(venv) for f in out["files"]), out["files"]
+    _, checkout = run_case("EXP12")  # the checkout's package in this process
+    assert out["metrics"] == checkout.as_dict()
+    assert M.fmt(M.Metrics(**out["metrics"])) == ref_lines[0]
+    print(f"pneumatic_fmu.run('EXP12') == checkout: {ref_lines[0]}")
+
+
+def test_installed_errors_name_the_fix(venv, tmp_path):
+    """An unknown FMU name, and a master whose extra is not installed, say what to do."""
+    env = _clean_env()
+    proc = subprocess.run([venv / "bin" / "python", "-c",
+                           "import pneumatic_fmu; pneumatic_fmu.fmu_path('PneumaticActuatr')"],
+                          cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert proc.returncode != 0
+    assert "no FMU named 'PneumaticActuatr'; this package has PneumaticActuator, DualModeController" \
+        in proc.stderr
+    proc = subprocess.run([venv / "bin" / "pneumatic-run", "EXP12", "--master", "libcosim", "--no-plot"],
+                          cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert proc.returncode != 0
+    assert "pip install 'pneumatic-fmu[libcosim]'" in proc.stderr
