@@ -137,6 +137,12 @@ print(json.dumps({"files": [pneumatic_fmu.__file__, str(plant), str(controller)]
     print(f"pneumatic_fmu.run('EXP12') == checkout: {ref_lines[0]}")
 
 
+def test_installed_tune_command(venv, tmp_path):
+    """pneumatic-tune loads the whole tuning package (scipy, python-control) and names itself."""
+    out = _sh([venv / "bin" / "pneumatic-tune", "--help"], cwd=tmp_path, env=_clean_env())
+    assert out.startswith("usage: pneumatic-tune ")
+
+
 def test_installed_errors_name_the_fix(venv, tmp_path):
     """An unknown FMU name, and a master whose extra is not installed, say what to do."""
     env = _clean_env()

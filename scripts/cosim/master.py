@@ -145,13 +145,24 @@ def _fmpy(coupling: str) -> Master:
     return FmpyMaster(coupling)
 
 
+def _require(library: str, master: str) -> None:
+    """A master's co-simulation library, or an error saying how to install it (installed from
+    the wheel, libcosimpy and ecospy are the extras "libcosim" and "ecos", pyproject.toml)."""
+    if importlib.util.find_spec(library) is None:
+        raise ModuleNotFoundError(
+            f"the {master} master needs the Python package {library}: pip install "
+            f"'pneumatic-fmu[{master}]' (installed from the wheel) or -r requirements.txt")
+
+
 def _libcosim(coupling: str) -> Master:
+    _require("libcosimpy", "libcosim")
     from .master_libcosim import LibcosimMaster
 
     return LibcosimMaster(coupling)
 
 
 def _ecos(coupling: str) -> Master:
+    _require("ecospy", "ecos")
     from .master_ecos import EcosMaster
 
     return EcosMaster(coupling)
@@ -161,18 +172,9 @@ def _ecos(coupling: str) -> Master:
 MASTERS: dict[str, Callable[[str], Master]] = {"fmpy": _fmpy, "libcosim": _libcosim, "ecos": _ecos}
 
 
-# master name -> the Python package it drives (libcosimpy and ecospy are the extras
-# "libcosim" and "ecos" of the pip-installed distribution, pyproject.toml)
-LIBRARIES = {"fmpy": "fmpy", "libcosim": "libcosimpy", "ecos": "ecospy"}
-
-
 def make_master(name: str, coupling: str = "jacobi") -> Master:
     if name not in MASTERS:
         raise ValueError(f"master must be one of {tuple(MASTERS)}, got {name!r}")
-    if importlib.util.find_spec(LIBRARIES[name]) is None:
-        raise ModuleNotFoundError(
-            f"the {name} master needs the Python package {LIBRARIES[name]}: pip install "
-            f"'pneumatic-fmu[{name}]' (installed from the wheel) or -r requirements.txt")
     return MASTERS[name](coupling)
 
 
