@@ -29,7 +29,6 @@ again with a new loop on the same master (the fmpy master resets its instances).
 
 from __future__ import annotations
 
-import importlib.util
 import time
 from typing import Any, Callable, Protocol
 
@@ -148,6 +147,8 @@ def _fmpy(coupling: str) -> Master:
 def _require(library: str, master: str) -> None:
     """A master's co-simulation library, or an error saying how to install it (installed from
     the wheel, libcosimpy and ecospy are the extras "libcosim" and "ecos", pyproject.toml)."""
+    import importlib.util
+
     if importlib.util.find_spec(library) is None:
         raise ModuleNotFoundError(
             f"the {master} master needs the Python package {library}: pip install "
