@@ -63,7 +63,7 @@ def venv(wheel, tmp_path_factory) -> Path:
     env = _clean_env()
     _sh(["python3", "-m", "venv", root], cwd=root, env=env)
     _sh([root / "bin" / "python", "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-         "-c", REPO / "requirements.txt", wheel], cwd=root, env=env)
+         "-c", REPO / "requirements.txt", f"{wheel}[sweep]"], cwd=root, env=env)
     return root
 
 
@@ -79,6 +79,7 @@ def test_wheel_holds_both_fmus_for_every_platform(wheel):
     assert "Tag: py3-none-any" in tag
     assert "pneumatic-run = pneumatic_fmu.cosim.__main__:main" in entry_points
     assert "pneumatic-tune = pneumatic_fmu.tuning.__main__:main" in entry_points
+    assert "pneumatic-sweep = pneumatic_fmu.cosim.sweep_cli:main" in entry_points
     for model, files in fmus.items():
         assert "modelDescription.xml" in files, model
         assert any(n.startswith("binaries/linux64/") and n.endswith(".so") for n in files), model
@@ -141,6 +142,28 @@ def test_installed_tune_command(venv, tmp_path):
     """pneumatic-tune loads the whole tuning package (scipy, python-control) and names itself."""
     out = _sh([venv / "bin" / "pneumatic-tune", "--help"], cwd=tmp_path, env=_clean_env())
     assert out.startswith("usage: pneumatic-tune ")
+
+
+def test_installed_sweep_runs_exp12_as_the_checkout(venv, run_case, tmp_path):
+    """pneumatic-sweep on a LocalCluster: its run at EXP12's own tau_c (32 ms) has the
+    checkout's EXP12 metrics."""
+    import csv
+
+    out = _sh([venv / "bin" / "pneumatic-sweep", "EXP12", "--grid", "tau_c=0.032:0.064:2",
+               "--workers", "1", "--out", "out/g.csv", "--no-progress"], cwd=tmp_path, env=_clean_env())
+    assert "0 failed" in out, out
+    with open(tmp_path / "out" / "g.csv") as f:
+        rows = {float(r["tau_c"]): r for r in csv.DictReader(f)}
+    assert set(rows) == {0.032, 0.064}
+    _, checkout = run_case("EXP12")
+    expected = checkout.as_dict()
+    row = rows[0.032]
+    compared = [k for k in expected if k in row and k != "case"]
+    assert {"settle_time_s", "overshoot_mm", "final_error_mm", "classification"} <= set(compared)
+    for k in compared:
+        v = expected[k]
+        got = row[k] if isinstance(v, str) else (None if row[k] == "" else float(row[k]))
+        assert got == v, (k, row[k], v)
 
 
 def test_installed_errors_name_the_fix(venv, tmp_path):

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from . import scenarios, sweep
+from . import paths, scenarios, sweep
 
 DISTRIBUTIONS = ("uniform", "normal", "lognormal")
 
@@ -211,7 +211,8 @@ def summary(rows: list[dict], wall: float, workers: str) -> str:
 
 # ---------------------------------------------------------------------- main
 def parse_args(argv: list[str] | None):
-    ap = argparse.ArgumentParser(prog="scripts/sweep", description=__doc__,
+    ap = argparse.ArgumentParser(prog="pneumatic-sweep" if paths.INSTALLED else "scripts/sweep",
+                                 description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenario", help="scenario id (scripts/run --list)")
     ap.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT[:log]")
