@@ -17,8 +17,10 @@ const MAGIC: &[u8; 4] = b"PNFS";
 /// of a snapshot or of a model's serialized state changes, so an older buffer is refused
 /// by its version rather than misread. 2: the plant no longer stores its constants, and
 /// keys its derivative cache on its discrete state. 3: the controller remembers whether it
-/// warned about a communication step longer than its largest safe one.
-pub const FORMAT_VERSION: u16 = 3;
+/// warned about a communication step longer than its largest safe one. 4: the plant's
+/// friction state and derivative-cache key hold the time of the latest reversal (the
+/// relaxing C_FV).
+pub const FORMAT_VERSION: u16 = 4;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Snapshot<M> {

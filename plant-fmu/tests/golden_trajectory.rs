@@ -8,6 +8,11 @@
 //! The supply-draw outputs (`supply.mdot`, `supply.m`) came later: the committed hashes
 //! of the variables before them are checked with those two columns left out (every other
 //! variable bitwise as it was), the whole table against a second committed hash.
+//!
+//! The two model-change parameters of the calibration study (`valve.supplyDelayOffset`,
+//! `friction.C_FV_decayRate`, docs/calibration.md) came later still: at their defaults
+//! (0) they change nothing, so both hashes leave their columns out, and every row must
+//! hold exactly 0 in them.
 
 #[path = "../benches/common/mod.rs"]
 mod common;
@@ -26,15 +31,23 @@ fn trajectory_hash(commands: &[[bool; 2]], method: Option<i32>) -> (u64, u64) {
     let parameters = method.map(|m| (vr("solver.method"), Value::Integer(m))).into_iter().collect();
     let script = Script { start: 0.0, step: H, steps: commands.len(), parameters, inputs: &inputs };
     let trace = h.instantiate("golden").run(&script);
-    let added = [vr("supply.mdot") as usize, vr("supply.m") as usize];
-    let before = fmu_testing::Trace(
-        trace
-            .0
-            .iter()
-            .map(|row| row.iter().enumerate().filter(|(i, _)| !added.contains(i)).map(|(_, w)| *w).collect())
-            .collect(),
-    );
-    (before.hash(), trace.hash())
+    let calibration = [vr("valve.supplyDelayOffset") as usize, vr("friction.C_FV_decayRate") as usize];
+    for (k, row) in trace.0.iter().enumerate() {
+        for &i in &calibration {
+            assert_eq!(row[i], 0.0f64.to_bits(), "row {k}: calibration parameter {i} is not its default 0");
+        }
+    }
+    let without = |left_out: &[usize]| {
+        fmu_testing::Trace(
+            trace
+                .0
+                .iter()
+                .map(|row| row.iter().enumerate().filter(|(i, _)| !left_out.contains(i)).map(|(_, w)| *w).collect())
+                .collect(),
+        )
+    };
+    let supply_draw = [vr("supply.mdot") as usize, vr("supply.m") as usize];
+    (without(&[supply_draw, calibration].concat()).hash(), without(&calibration).hash())
 }
 
 fn check(what: &str, commands: &[[bool; 2]], method: Option<i32>, expected: u64, expected_full: u64) {

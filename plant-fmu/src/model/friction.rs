@@ -21,6 +21,10 @@
 //! flag is latched: it never clears during a run, as in the thesis, where the high
 //! value models the seal/load behaviour during the rapid switching of point to
 //! point positioning. A new plant instance starts with the first-stroke value.
+//! Optionally (`decay_rate` > 0, not in the thesis's model) the high value relaxes back:
+//! C_FV(t) = C_FV + (C_FV,reversed - C_FV) exp(-rate (t - t_r)), t_r the time of the
+//! latest reversal, so it is high for a while after each reversal and low after a long
+//! smooth stroke. With the default rate 0 the switch is the latched step above.
 //!
 //! At rest (Karnopp-type stick state) the piston stays stuck while the driving
 //! force is at most the break-away force
@@ -43,6 +47,8 @@ pub struct FrictionCoefficients {
     pub brake_coulomb: f64,
     pub brake_static: f64,
     pub brake_viscous: f64,
+    /// Rate of relaxation of C_FV after a reversal, 1/s (0: latched step).
+    pub viscous_decay_rate: f64,
 }
 
 /// Discrete friction state: has the motion reversed yet, and the last direction.
@@ -52,13 +58,16 @@ pub struct FrictionState {
     pub reversed: bool,
     /// Direction of the last motion, 0 before any motion.
     pub last_direction: i8,
+    /// Time of the latest reversal of motion, s (0 before the first).
+    pub reversal_time: f64,
 }
 
 impl FrictionState {
-    /// Record the start of sliding in direction `dir` (+1 / -1).
-    pub fn start_motion(&mut self, dir: i8) {
+    /// Record the start of sliding in direction `dir` (+1 / -1) at time `t`.
+    pub fn start_motion(&mut self, dir: i8, t: f64) {
         if self.last_direction != 0 && dir != self.last_direction {
             self.reversed = true;
+            self.reversal_time = t;
         }
         self.last_direction = dir;
     }
@@ -84,6 +93,8 @@ pub struct SlidingFriction {
     acceleration: f64,
     /// 1 / (m + C_FA), 1 / (m - C_FA).
     inv_mass: [f64; 2],
+    /// Relaxation rate of C_FV after a reversal, 1/s (0: latched).
+    decay_rate: f64,
 }
 
 impl SlidingFriction {
@@ -94,7 +105,25 @@ impl SlidingFriction {
             viscous: [c.viscous + c.brake_viscous, c.viscous_reversed + c.brake_viscous],
             acceleration: c.acceleration,
             inv_mass: [1.0 / (mass + c.acceleration), 1.0 / (mass - c.acceleration)],
+            decay_rate: c.viscous_decay_rate,
         }
+    }
+
+    /// Does C_FV relax after a reversal (else it is the latched step)?
+    #[inline]
+    pub fn decays(&self) -> bool {
+        self.decay_rate > 0.0
+    }
+
+    /// The viscous coefficient (incl. brake) `since_reversal` seconds after the latest
+    /// reversal, with C_FV relaxing at the decay rate (see the module docs).
+    #[inline]
+    pub fn relaxed_viscous(&self, reversed: bool, since_reversal: f64) -> f64 {
+        if !reversed {
+            return self.viscous[0];
+        }
+        let [low, high] = self.viscous;
+        low + (high - low) * (-self.decay_rate * since_reversal.max(0.0)).exp()
     }
 
     /// Acceleration and signed friction force while sliding in `dir` (+1 / -1) with
@@ -104,8 +133,13 @@ impl SlidingFriction {
     /// a = G / (m + s C_FA sign(G)), friction = F_0 + s C_FA |a|.
     #[inline]
     pub fn sliding(&self, reversed: bool, drive: f64, dir: i8, v: f64, dp: f64) -> (f64, f64) {
+        self.sliding_with_viscous(self.viscous[reversed as usize], drive, dir, v, dp)
+    }
+
+    /// As [`SlidingFriction::sliding`] with the viscous coefficient (incl. brake) given.
+    #[inline(always)]
+    pub fn sliding_with_viscous(&self, viscous: f64, drive: f64, dir: i8, v: f64, dp: f64) -> (f64, f64) {
         let s = f64::from(dir);
-        let viscous = self.viscous[reversed as usize];
         let f0 = s * (self.base + self.pressure * dp.abs()) + viscous * v;
         let g = drive - f0;
         // m + s C_FA sign(g): the + case when s and g have the same sign.
@@ -148,6 +182,7 @@ mod tests {
             brake_coulomb: 250.0,
             brake_static: 300.0,
             brake_viscous: 10.0,
+            viscous_decay_rate: 0.0,
         }
     }
 
@@ -203,16 +238,43 @@ mod tests {
             let (_, fr1) = c.sliding(s.reversed, 0.0, 1, 1.0, 0.0);
             fr1 - fr0
         };
-        s.start_motion(1);
+        s.start_motion(1, 0.0);
         assert!(!s.reversed);
-        s.start_motion(1);
+        s.start_motion(1, 0.0);
         assert!(!s.reversed);
         assert_eq!(viscous(&s), 85.0);
-        s.start_motion(-1);
+        s.start_motion(-1, 0.5);
         assert!(s.reversed);
-        s.start_motion(1);
+        s.start_motion(1, 0.0);
         assert!(s.reversed);
         assert_eq!(viscous(&s), 385.0);
+    }
+
+    #[test]
+    fn viscous_relaxes_after_each_reversal() {
+        let latched = SlidingFriction::new(&coeffs(0.0), 37.0);
+        assert!(!latched.decays());
+        let c = SlidingFriction::new(&FrictionCoefficients { viscous_decay_rate: 5.0, ..coeffs(0.0) }, 37.0);
+        assert!(c.decays());
+        assert_eq!(c.relaxed_viscous(false, 1.0), 85.0);
+        assert_eq!(c.relaxed_viscous(true, 0.0), 385.0);
+        // One time constant (0.2 s) after the reversal: 1/e of the excess is left.
+        let mid = c.relaxed_viscous(true, 0.2);
+        assert!((mid - (85.0 + 300.0 / std::f64::consts::E)).abs() < 1e-9, "{mid}");
+        assert!((c.relaxed_viscous(true, 10.0) - 85.0).abs() < 1e-9);
+        // The given coefficient is the one used.
+        let (_, f_mid) = c.sliding_with_viscous(mid, 0.0, 1, 1.0, 0.0);
+        let (_, f_rest) = c.sliding_with_viscous(mid, 0.0, 1, 0.0, 0.0);
+        assert!((f_mid - f_rest - mid).abs() < 1e-9);
+        // Every reversal re-arms the high value.
+        let mut s = FrictionState::default();
+        s.start_motion(1, 0.1);
+        s.start_motion(-1, 0.7);
+        assert_eq!((s.reversed, s.reversal_time), (true, 0.7));
+        s.start_motion(-1, 0.9);
+        assert_eq!(s.reversal_time, 0.7);
+        s.start_motion(1, 1.3);
+        assert_eq!(s.reversal_time, 1.3);
     }
 
     #[test]

@@ -80,20 +80,21 @@ impl Core {
             valves: self.valves.effective(),
             motion: self.motion,
             reversed: self.friction.reversed,
+            reversal_time: ExactF64(self.friction.reversal_time),
             external_force: ExactF64(self.external_force),
         }
     }
 
     /// Decide the mode of a piston at rest (v = 0) at state `y`: slide if the drive
     /// beats the break-away force in a direction not blocked by a stop, else stuck.
-    fn resolve_at_rest(&mut self, y: &mut [f64; N_STATES]) {
+    fn resolve_at_rest(&mut self, t: f64, y: &mut [f64; N_STATES]) {
         y[V] = 0.0;
         let drive = self.model.drive(y, self.external_force);
         let breakaway = self.model.breakaway(y);
         for dir in [1i8, -1] {
             if load::direction_allowed(y[X], self.model.params.stroke, dir) && f64::from(dir) * drive > breakaway {
                 self.motion = Motion::Sliding { dir };
-                self.friction.start_motion(dir);
+                self.friction.start_motion(dir, t);
                 return;
             }
         }
@@ -138,7 +139,7 @@ impl HybridSystem<N_STATES> for Core {
         }
     }
 
-    fn on_event(&mut self, _t: f64, y: &mut [f64; N_STATES]) {
+    fn on_event(&mut self, t: f64, y: &mut [f64; N_STATES]) {
         let stroke = self.model.params.stroke;
         if let Motion::Sliding { dir } = self.motion {
             if load::gap_ahead(y[X], stroke, dir) <= 0.0 {
@@ -148,7 +149,7 @@ impl HybridSystem<N_STATES> for Core {
         }
         // A reversal located right next to a stop may leave x a rounding error beyond it.
         y[X] = y[X].clamp(0.0, stroke);
-        self.resolve_at_rest(y);
+        self.resolve_at_rest(t, y);
     }
 
     fn next_breakpoint(&self, t: f64) -> f64 {
@@ -269,7 +270,7 @@ impl Plant {
             supply_draw: SupplyDraw::new(),
         };
         let mut state = state;
-        core.resolve_at_rest(&mut state);
+        core.resolve_at_rest(start_time, &mut state);
         Ok(Plant { core, time: start_time, state, solver: SolverState::default() })
     }
 
@@ -307,9 +308,13 @@ impl Plant {
     /// chamber to supply); delays applied internally; a call with unchanged commands is a no-op.
     pub fn command_valves(&mut self, valve1_to_exhaust: bool, valve2_to_exhaust: bool) {
         let p = &self.core.model.params;
-        let (first, switch) = (p.first_actuation_delay, p.switching_delay);
+        let delays = valve::Delays {
+            first: p.first_actuation_delay,
+            switching: p.switching_delay,
+            supply_offset: p.supply_delay_offset,
+        };
         let before = self.core.valves.effective();
-        self.core.valves.command(self.time, [valve1_to_exhaust, valve2_to_exhaust], first, switch);
+        self.core.valves.command(self.time, [valve1_to_exhaust, valve2_to_exhaust], &delays);
         let after = self.core.valves.effective();
         if after != before {
             // a zero delay applies the change at once
@@ -325,7 +330,7 @@ impl Plant {
         }
         self.core.external_force = force;
         if self.core.motion == Motion::Stuck {
-            self.core.resolve_at_rest(&mut self.state);
+            self.core.resolve_at_rest(self.time, &mut self.state);
         }
     }
 
@@ -406,7 +411,7 @@ impl Plant {
         let (model, discrete) = (&self.core.model, self.core.discrete());
         let e = match self.solver.last_stage {
             Some(st) if st.matches(self.time, y, &discrete) => {
-                let (_, a, friction) = model.mechanics(&discrete, y);
+                let (_, a, friction) = model.mechanics(&discrete, self.time, y);
                 let supply_p = model.supply_pressure(self.time);
                 Eval { supply_p, mdot: [st.dy[M1], st.dy[M2]], a, friction, deriv: st.dy }
             }

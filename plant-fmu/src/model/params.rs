@@ -65,6 +65,13 @@ variables! {
         /// Hz cycle).
         pub switching_delay: f64 = 0.010 => "valve.switchDelay" .quantity(Time).range(0.0, 10.0),
             "Dead time of every later valve command change, >= 0 (section 4.3.1 bounds the AC solenoid delay at 10 ms)";
+        /// Extra dead time of a later change of a valve to supply, over `valve.switchDelay` (a change
+        /// to exhaust takes `valve.switchDelay` alone), s. Default 0: both directions alike, as the
+        /// thesis models them. A solenoid's pull-in and drop-out times differ; a nonzero value lets
+        /// the two chambers overlap at supply (offset > 0) or at exhaust (offset < 0) for that long
+        /// after each reversal. Must keep the delay to supply >= 0.
+        pub supply_delay_offset: f64 = 0.0 => "valve.supplyDelayOffset" .quantity(Time).range(-10.0, 10.0),
+            "Extra dead time of a later change to supply over valve.switchDelay (a change to exhaust takes valve.switchDelay), in [-valve.switchDelay, 10] s; 0 = both directions alike (the thesis's model)";
         /// Coulomb friction of actuator and load, N. Table 4.2 (22 N), eq 13.
         pub coulomb_friction: f64 = 22.0 => "friction.F_C" .quantity(Force).range(0.0, 1e5),
             "Coulomb friction F_C of actuator and load while sliding (eq 16, Table 4.2: 22 N)";
@@ -76,6 +83,13 @@ variables! {
         /// period after the valves reverse (section 3.6.1).
         pub viscous_friction_reversed: f64 = 375.0 => "friction.C_FV_reversed" .quantity(ViscousDamping).range(0.0, 1e6),
             "Velocity friction coefficient C_FV after the first reversal of motion (Table 4.2: 375 N s/m, section 3.6.1)";
+        /// Rate, 1/s, at which C_FV relaxes from its reversed value back to its first-stroke value
+        /// after each reversal of motion: C_FV(t) = C_FV + (C_FV_reversed - C_FV) exp(-rate (t -
+        /// t_reversal)). Default 0: no relaxation, the latched switch of section 3.6.1 / SIM12 (the
+        /// thesis identified 375 N s/m as the average over the 0.3 s after the valves reverse, and
+        /// noted the friction model was still poor just after switching).
+        pub viscous_decay_rate: f64 = 0.0 => "friction.C_FV_decayRate" .quantity(Frequency).range(0.0, 1e3),
+            "Rate at which C_FV relaxes from friction.C_FV_reversed back to friction.C_FV after each reversal of motion, in [0, 1000] 1/s; 0 = the latched switch of section 3.6.1 (Table 4.2)";
         /// Acceleration-dependent friction coefficient of eq 16, N s^2/m (= kg). Default 0: section
         /// 3.6.1 measured 43 N s^2/m but found the term gave unreliable results because the model's
         /// acceleration is poor after switching, and replaced it by the C_FV switch 75/375; Table 4.2
@@ -193,6 +207,8 @@ impl PlantParams {
         // C_FA < m keeps m a + C_FA |a| sign(v) = G strictly monotone in a (unique solution).
         check(names.acceleration_friction, self.acceleration_friction, Bound::Closed(0.0), Bound::Open(self.mass))?;
         check(names.x0, self.x0, Bound::Closed(0.0), Bound::Closed(self.stroke))?;
+        // The delay of a change to supply, switchDelay + offset, must not be negative.
+        check(names.supply_delay_offset, self.supply_delay_offset, Bound::Closed(-self.switching_delay), Bound::Closed(10.0))?;
         Ok(())
     }
 }
@@ -259,9 +275,13 @@ mod tests {
             ("valve.laminarBand", 0.7),
             ("valve.firstDelay", -0.001),
             ("valve.switchDelay", -0.001),
+            ("valve.supplyDelayOffset", -0.011),
+            ("valve.supplyDelayOffset", 10.5),
             ("friction.F_C", -1.0),
             ("friction.C_FV", -1.0),
             ("friction.C_FV_reversed", -1.0),
+            ("friction.C_FV_decayRate", -1.0),
+            ("friction.C_FV_decayRate", 2e3),
             ("friction.C_FA", 37.0),
             ("friction.C_FP", -1.0),
             ("friction.F_static", -1.0),

@@ -23,6 +23,8 @@ pub(super) struct Discrete {
     pub motion: Motion,
     /// The C_FV latch: the motion has reversed at least once (section 3.6.1).
     pub reversed: bool,
+    /// Time of the latest reversal of motion (the relaxing C_FV reads it).
+    pub reversal_time: ExactF64,
     /// External force on the load, N, positive toward +x.
     pub external_force: ExactF64,
 }
@@ -83,6 +85,7 @@ impl Constants {
             brake_coulomb: p.brake_coulomb,
             brake_static: p.brake_static,
             brake_viscous: p.brake_viscous,
+            viscous_decay_rate: p.viscous_decay_rate,
         };
         let gas = OrificeGas {
             b: p.critical_pressure_ratio,
@@ -140,9 +143,9 @@ impl Model {
         self.k.friction.breakaway(y[P1].max(0.0) - y[P2].max(0.0))
     }
 
-    /// Velocity, acceleration and friction force at `y` in the mode of `d`.
+    /// Velocity, acceleration and friction force at (t, `y`) in the mode of `d`.
     #[inline]
-    pub fn mechanics(&self, d: &Discrete, y: &[f64; N_STATES]) -> (f64, f64, f64) {
+    pub fn mechanics(&self, d: &Discrete, t: f64, y: &[f64; N_STATES]) -> (f64, f64, f64) {
         let drive = self.drive(y, d.external_force.0);
         match d.motion {
             Motion::Stuck => {
@@ -153,7 +156,13 @@ impl Model {
             }
             Motion::Sliding { dir } => {
                 let (p1, p2) = (y[P1].max(0.0), y[P2].max(0.0));
-                let (a, fr) = self.k.sliding.sliding(d.reversed, drive, dir, y[V], p1 - p2);
+                let sliding = &self.k.sliding;
+                let (a, fr) = if sliding.decays() {
+                    let viscous = sliding.relaxed_viscous(d.reversed, t - d.reversal_time.0);
+                    sliding.sliding_with_viscous(viscous, drive, dir, y[V], p1 - p2)
+                } else {
+                    sliding.sliding(d.reversed, drive, dir, y[V], p1 - p2)
+                };
                 (y[V], a, fr)
             }
         }
@@ -177,7 +186,7 @@ impl Model {
             }
         };
         let mdot = [flow(d.valves[0], p1), flow(d.valves[1], p2)];
-        let (v, a, friction) = self.mechanics(d, y);
+        let (v, a, friction) = self.mechanics(d, t, y);
         let volume = chamber::volumes(y[X], p.piston_area, p.stroke, p.dead_volume1, p.dead_volume2);
         let dv_dt = chamber::volume_rates(v, p.piston_area);
         let [rate1, rate2] = chamber::pressure_rates(p.polytropic_exponent, self.k.n_rt, volume, [p1, p2], mdot, dv_dt);

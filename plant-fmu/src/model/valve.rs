@@ -15,7 +15,8 @@
 //! effect is delayed: by the first-actuation delay if, when it is given, both
 //! valves are at supply and nothing is pending (closed mode: at initialisation or
 //! after a hold, section 3.5.1 / Table 4.2), otherwise by the switching delay
-//! (section 4.3.1). The effective time of a change is
+//! (section 4.3.1), plus, for a change to supply only, the supply offset (a solenoid
+//! whose pull-in and drop-out differ; 0 by default). The effective time of a change is
 //! max(command time + delay, last scheduled change of that valve), so a valve
 //! never applies its changes out of order. Pending changes live in a fixed array
 //! (no allocation ever). When a valve's buffer is full, the newest command
@@ -201,6 +202,17 @@ impl DelayLine {
     }
 }
 
+/// The dead times of the valve commands, s (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Delays {
+    /// A change commanded while both valves are at supply and nothing is pending.
+    pub first: f64,
+    /// Every later change to exhaust.
+    pub switching: f64,
+    /// Added to `switching` for a later change to supply (>= -switching).
+    pub supply_offset: f64,
+}
+
 /// See [`ValvePair::mark`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ValveMark {
@@ -241,9 +253,17 @@ impl ValvePair {
     }
 
     /// New commands at `now`. Unchanged commands are no-ops.
-    pub fn command(&mut self, now: f64, to_exhaust: [bool; 2], first_delay: f64, switch_delay: f64) {
-        let delay = if self.at_rest() { first_delay } else { switch_delay };
+    pub fn command(&mut self, now: f64, to_exhaust: [bool; 2], delays: &Delays) {
+        let first = self.at_rest();
         for (line, &cmd) in self.lines.iter_mut().zip(to_exhaust.iter()) {
+            // At rest both valves are at supply, so a first change is always to exhaust.
+            let delay = if first {
+                delays.first
+            } else if cmd {
+                delays.switching
+            } else {
+                delays.switching + delays.supply_offset
+            };
             line.command(now, cmd, delay);
         }
         self.apply_due(now);
@@ -285,6 +305,7 @@ mod tests {
     use super::*;
 
     const GAS: OrificeGas = OrificeGas { b: 0.3, laminar_band: 1e-3, gas_constant: 287.0, temperature: 293.0 };
+    const D: Delays = Delays { first: 0.030, switching: 0.010, supply_offset: 0.0 };
 
     /// Eqs 10-11 as printed (with the laminar line): the oracle for [`Orifice`].
     fn flow_function(r: f64, b: f64, laminar_band: f64) -> f64 {
@@ -343,8 +364,8 @@ mod tests {
     #[test]
     fn valve_rewind_undoes_apply_due() {
         let mut v = ValvePair::new();
-        v.command(0.0, [true, true], 0.030, 0.010);
-        v.command(0.04, [false, true], 0.030, 0.010);
+        v.command(0.0, [true, true], &D);
+        v.command(0.04, [false, true], &D);
         let before = v.clone();
         let mark = v.mark();
         v.apply_due(1.0);
@@ -408,39 +429,39 @@ mod tests {
     #[test]
     fn delay_first_then_switching() {
         let mut v = ValvePair::new();
-        v.command(1.0, [false, true], 0.030, 0.010);
+        v.command(1.0, [false, true], &D);
         assert_eq!(v.line(1).next_time(), Some(1.030));
         v.apply_due(1.0299);
         assert_eq!(v.effective(), [false, false]);
         v.apply_due(1.030);
         assert_eq!(v.effective(), [false, true]);
         // Later change of either valve: switching delay.
-        v.command(1.5, [true, false], 0.030, 0.010);
+        v.command(1.5, [true, false], &D);
         assert_eq!(v.line(0).next_time(), Some(1.510));
         assert_eq!(v.line(1).next_time(), Some(1.510));
         v.apply_due(1.51);
         assert_eq!(v.effective(), [true, false]);
         // Hold (both to supply) then a new move: first delay again.
-        v.command(2.0, [false, false], 0.030, 0.010);
+        v.command(2.0, [false, false], &D);
         v.apply_due(2.01);
         assert!(v.at_rest());
-        v.command(3.0, [true, false], 0.030, 0.010);
+        v.command(3.0, [true, false], &D);
         assert_eq!(v.line(0).next_time(), Some(3.030));
     }
 
     #[test]
     fn delay_order_preserved_and_no_op() {
         let mut v = ValvePair::new();
-        v.command(0.0, [false, true], 0.030, 0.010);
+        v.command(0.0, [false, true], &D);
         // Unchanged command: nothing new.
-        v.command(0.001, [false, true], 0.030, 0.010);
+        v.command(0.001, [false, true], &D);
         assert_eq!(v.line(1).pending_len(), 1);
         // Not at rest any more (pending): switching delay, but not before the earlier change.
-        v.command(0.005, [false, false], 0.030, 0.010);
+        v.command(0.005, [false, false], &D);
         let l = v.line(1);
         assert_eq!(l.pending(0).unwrap().time, 0.030);
         assert_eq!(l.pending(1).unwrap().time, 0.030); // max(0.015, 0.030)
-        v.command(0.025, [false, true], 0.030, 0.010);
+        v.command(0.025, [false, true], &D);
         assert_eq!(v.line(1).pending(2).unwrap().time, 0.035);
         let times: Vec<f64> = (0..3).map(|i| v.line(1).pending(i).unwrap().time).collect();
         assert!(times.windows(2).all(|w| w[0] <= w[1]));
@@ -448,6 +469,28 @@ mod tests {
         assert_eq!(v.effective(), [false, false]);
         v.apply_due(0.035);
         assert_eq!(v.effective(), [false, true]);
+    }
+
+    #[test]
+    fn supply_offset_delays_only_later_changes_to_supply() {
+        let d = Delays { first: 0.030, switching: 0.010, supply_offset: 0.004 };
+        let mut v = ValvePair::new();
+        v.command(0.0, [false, true], &d);
+        assert_eq!(v.line(1).next_time(), Some(0.030));
+        v.apply_due(0.030);
+        // A reversal: valve 1 to exhaust after 10 ms, valve 2 back to supply after 14 ms.
+        v.command(0.5, [true, false], &d);
+        assert_eq!(v.line(0).next_time(), Some(0.5 + 0.010));
+        assert_eq!(v.line(1).next_time(), Some(0.5 + 0.010 + 0.004));
+        v.apply_due(0.511);
+        assert_eq!(v.effective(), [true, true]);
+        v.apply_due(0.514);
+        assert_eq!(v.effective(), [true, false]);
+        // A negative offset: the change to supply comes first.
+        let d = Delays { supply_offset: -0.006, ..d };
+        v.command(1.0, [false, true], &d);
+        assert_eq!(v.line(0).next_time(), Some(1.0 + (0.010 - 0.006)));
+        assert_eq!(v.line(1).next_time(), Some(1.010));
     }
 
     #[test]
