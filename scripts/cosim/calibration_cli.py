@@ -133,14 +133,14 @@ def resume(args) -> dict:
 
 def verify_records(records: list[dict], data: Path) -> dict:
     """Run today's defaults, the best set (fewest misses, then lowest objective) and the best
-    set that keeps every statement the defaults meet (if one differs from the defaults) on all
+    set that keeps every statement the defaults meet (if there is one and it is not the best) on all
     scenarios; write ``verification.json``; return the counts and the time taken."""
     from .calibration_report import best_adoptable, best_record
 
     t_ver = time.perf_counter()
     sets = {"default": dict(C.DEFAULTS), "best": {p: best_record(records)[p] for p in C.PARAM_IDS}}
     adoptable = best_adoptable(records)
-    if adoptable is not None:
+    if adoptable is not None and any(adoptable[p] != sets["best"][p] for p in C.PARAM_IDS):
         sets["adoptable"] = {p: adoptable[p] for p in C.PARAM_IDS}
     ver = {k: asdict(C.verify(v)) for k, v in sets.items()}
     (data / "verification.json").write_text(json.dumps(ver, indent=1) + "\n")

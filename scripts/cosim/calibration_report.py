@@ -40,11 +40,12 @@ QUANTITIES = (
 # written here rather than derived; the numbers it rests on are in the sections below)
 NOT_ADOPTED = (
     "it leaves SIM18 unstable, EXP24 cycling and the stroke slow, the three misses the issue is about; "
-    "it moves values Table 4.2 or the controller's scheme 4 model take as given (the 30 ms first dead "
-    "time, b, the dead volumes, F_static, the 10 ms switching delay that `scheme4.valve.switchDelay` "
-    "mirrors) and needs both model changes; and as defaults it would change every generated study "
-    "built on them (precision, maps, tuning, the recorded thesis valve commands) for two amplitude "
-    "statements. It is the recommended starting point once scheme 4's plant model follows.")
+    "it moves values Table 4.2 or the controller's scheme 4 plant model take as given (the 30 ms first "
+    "dead time of Table 4.2; b, the dead volumes, F_static and the 10 ms switching delay that "
+    "`scheme4.model.*` and `scheme4.valve.*` mirror) and uses both model changes; and as defaults it "
+    "would change every generated study built on them (precision, maps, tuning, the recorded thesis "
+    "valve commands) for two amplitude statements. It is the recommended starting point once scheme "
+    "4's plant model follows it.")
 
 
 def load_records(data: Path) -> list[dict]:
@@ -115,6 +116,14 @@ def conflicts(ids: list[str], met: np.ndarray, focus: list[str]) -> list[tuple[s
     return out
 
 
+LOG_FLOOR = 1e-3  # mm
+
+
+def _band_distance(v: float, lo: float, hi: float) -> float:
+    """Log distance of v > 0 to [lo, hi] (lo <= 0: only the upper bound)."""
+    return max(0.0, math.log(v / hi), math.log(lo / v) if lo > 0 else 0.0)
+
+
 def pareto(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Indices of the points no other point beats in both x and y (both minimised), by x."""
     order = np.argsort(x, kind="stable")
@@ -169,12 +178,14 @@ def analysis(recs: list[dict]) -> list[str]:
     pp18 = _col(recs, "SIM18.window_pp_mm")
     settled = pp18 < 1.0
     if settled.any():
-        sd, ds = _col(recs, "valve.switchDelay")[settled], _col(recs, "delayToSupply")[settled]
+        sd, ds = _col(recs, "valve.switchDelay"), _col(recs, "delayToSupply")
+        mean = (sd + ds) / 2
         lim = {c: np.nanmax(_col(recs, f"{c}.window_pp_mm")[settled]) for c in ("SIM14", "SIM15", "EXP9", "EXP10")}
-        out.append(f"SIM18 settles in {int(settled.sum())} sets, all with valve.switchDelay <= {np.max(sd) * 1e3:.1f} ms "
-                   f"and the delay to supply <= {np.max(ds) * 1e3:.1f} ms (of 1-10 ms searched). In those sets the "
-                   "largest limit cycles are " + ", ".join(f"{c} {v:.2f} mm" for c, v in lim.items())
-                   + ": the short delay that lets SIM18 settle also shrinks the scheme-2 cycles below the thesis's.")
+        out.append(f"SIM18 settles in {int(settled.sum())} sets; the mean of the two later-switch delays is "
+                   f"{np.median(mean[settled]) * 1e3:.1f} ms in those (median) against {np.median(mean[~settled]) * 1e3:.1f} ms "
+                   "in the others. In the sets where SIM18 settles the largest limit cycles are "
+                   + ", ".join(f"{c} {v:.2f} mm" for c, v in lim.items())
+                   + ": what lets SIM18 settle also shrinks the scheme-2 cycles below the 4 and 7 mm of the rig.")
     else:
         out.append(f"SIM18 settles in none of the sets (smallest p-p {np.nanmin(pp18):.2f} mm).")
     pp24 = _col(recs, "EXP24.window_pp_mm")
@@ -190,29 +201,34 @@ def analysis(recs: list[dict]) -> list[str]:
 def _front_plot(recs, xq, yq, xbox, ybox, colour, path: Path, title: str, mark: dict[str, dict]):
     x, y, c = _col(recs, xq[0]), _col(recs, yq[0]), _col(recs, colour.id)
     ok = ~(np.isnan(x) | np.isnan(y))
+    # on a log axis a p-p of 0 (settled at rest) is drawn at the floor
+    if xq[2]:
+        x = np.maximum(x, LOG_FLOOR)
+    if yq[2]:
+        y = np.maximum(y, LOG_FLOOR)
     fig, ax = plt.subplots(figsize=(7.5, 5.2))
     sc = ax.scatter(x[ok], y[ok], c=c[ok], s=9, cmap="viridis", alpha=0.8)
     fig.colorbar(sc, ax=ax, label=f"{colour.id} ({colour.unit})")
-    ax.axvspan(*xbox, color="tab:green", alpha=0.12, lw=0)
-    ax.axhspan(*ybox, color="tab:blue", alpha=0.10, lw=0)
+    ax.axvspan(max(xbox[0], LOG_FLOOR), xbox[1], color="tab:green", alpha=0.12, lw=0)
+    ax.axhspan(max(ybox[0], LOG_FLOOR), ybox[1], color="tab:blue", alpha=0.10, lw=0)
     # the front: distance to each box, both minimised
-    dx = np.array([C._band_log(v, *xbox) for v in x[ok]])
-    dy = np.array([C._band_log(v, *ybox) for v in y[ok]])
+    dx = np.array([_band_distance(v, *xbox) for v in x[ok]])
+    dy = np.array([_band_distance(v, *ybox) for v in y[ok]])
     f = pareto(dx, dy)
     xs, ys = x[ok][f], y[ok][f]
     order = np.argsort(xs)
     ax.plot(xs[order], ys[order], "r.-", lw=1, ms=6, label="front (closest to both targets)")
     for label, r in mark.items():
-        ax.plot([r[xq[0]]], [r[yq[0]]], marker="*", ms=14, ls="", label=label,
+        ax.plot([max(r[xq[0]], LOG_FLOOR)], [max(r[yq[0]], LOG_FLOOR)], marker="*", ms=14, ls="", label=label,
                 color={"today's defaults": "black", "best set": "tab:red"}.get(label, "tab:orange"), mec="white")
     if xq[2]:
         ax.set_xscale("log")
     if yq[2]:
         ax.set_yscale("log")
     ax.set_xlabel(xq[1] + f"; green band: target {xbox[0]:g}-{xbox[1]:g}")
-    ax.set_ylabel(yq[1] + (f"; blue band: target < {ybox[1]:g}" if ybox[0] <= 1e-3 else
+    ax.set_ylabel(yq[1] + (f"; blue band: target < {ybox[1]:g}" if ybox[0] <= 0 else
                            f"; blue band: target {ybox[0]:g}-{ybox[1]:g}"))
-    ax.set_title(title, fontsize=10)
+    ax.set_title(title + f"\n{int(ok.sum())} sets; a p-p below {LOG_FLOOR:g} mm is drawn at {LOG_FLOOR:g}", fontsize=10)
     ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -255,13 +271,13 @@ def write(data: Path, doc: Path) -> Path:
     if adoptable is not None and adoptable is not best:
         marks["best set keeping all of today's"] = adoptable
 
-    _front_plot(recs, _q("SIM14.window_pp_mm"), _q("SIM18.window_pp_mm"), (1.4, 2.6), (1e-3, 1.0),
+    _front_plot(recs, _q("SIM14.window_pp_mm"), _q("SIM18.window_pp_mm"), (1.4, 2.6), (0.0, 1.0),
                 _param("valve.switchDelay"), fig_dir / "front_sim18_sim14.png",
                 "SIM18 must settle (p-p < 1 mm), SIM14 keep a 2 mm +-30 % cycle", marks)
-    _front_plot(recs, _q("EXP9.window_pp_mm"), _q("SIM18.window_pp_mm"), (2.8, 5.2), (1e-3, 1.0),
+    _front_plot(recs, _q("EXP9.window_pp_mm"), _q("SIM18.window_pp_mm"), (2.8, 5.2), (0.0, 1.0),
                 _param("delayToSupply"), fig_dir / "front_sim18_exp9.png",
                 "SIM18 must settle, EXP9 keep a 4 mm +-30 % cycle", marks)
-    _front_plot(recs, _q("SIM14.window_pp_mm"), _q("EXP24.window_pp_mm"), (1.4, 2.6), (1e-3, 1.0),
+    _front_plot(recs, _q("SIM14.window_pp_mm"), _q("EXP24.window_pp_mm"), (1.4, 2.6), (0.0, 1.0),
                 _param("friction.C_FV_decayRate"), fig_dir / "front_exp24_sim14.png",
                 "EXP24 without a sustained cycle (p-p < 1 mm) against SIM14's 2 mm cycle", marks)
     strokes = _col(recs, "EXP1.stroke_time_s")
@@ -289,8 +305,8 @@ def write(data: Path, doc: Path) -> Path:
         [("best set keeping all of today's", "adoptable")] if "adoptable" in ver else [])
     vd = ver["default"]
     exp_d, n_exp, all_d, n_all = count(vd)
-    adopt = ver.get("adoptable")
-    adopt_ok = adopt is not None and not broken(adopt) and count(adopt)[2] > all_d
+    adopt = ver.get("adoptable", ver["best"])
+    adopt_ok = not broken(adopt) and count(adopt)[2] > all_d
     adopted = adopt_ok and all(abs(adopt["values"][p.id] - p.default) <= 1e-12 * max(1.0, abs(p.default))
                                for p in C.PARAMETERS)
 
@@ -314,8 +330,8 @@ def write(data: Path, doc: Path) -> Path:
         verdict = ("the defaults are the calibrated set (it meets more statements and breaks none of those the "
                    "previous defaults met).")
     elif adopt_ok:
-        verdict = ("a set meets more statements without breaking any (the last column), but it does not meet "
-                   "them all, and the issue leaves a partial improvement to judgement: " + NOT_ADOPTED)
+        verdict = (f"the {columns[-1][0]} meets more statements without breaking any, but not all of them, "
+                   "and the issue leaves a partial improvement to judgement. Not adopted because " + NOT_ADOPTED)
     else:
         verdict = ("no evaluated set meets more statements than today's defaults without breaking one they "
                    "meet, so the defaults stay as they are; the sections below show which statements "
@@ -423,12 +439,13 @@ def write(data: Path, doc: Path) -> Path:
     w("")
     for line in analysis(recs):
         w(f"* {line}")
-    for label, key in columns:
-        g = ver[key].get("exp24_table_gains")
-        if g:
-            w(f"* EXP24 read with the gains Table 5.1 prints for it (tau_c 32 ms, K_p 92e-9, where the scenario "
-              f"takes section 5.7's 1 ms, 3e-9), {label}: {g['classification']}, p-p {g['window_pp_mm']:.2f} mm, "
-              f"final error {g['final_error_mm']:+.2f} mm, {g['stationary_spells']} stationary spells.")
+    gains = [(label, ver[key]["exp24_table_gains"]) for label, key in columns if ver[key].get("exp24_table_gains")]
+    if gains:
+        w("* EXP24 read with the gains Table 5.1 prints for it (tau_c 32 ms, K_p 92e-9, where the scenario takes "
+          "section 5.7's 1 ms, 3e-9) stops cycling but misses the other EXP24 statements: " + "; ".join(
+              f"{label}: {g['classification']}, p-p {g['window_pp_mm']:.2f} mm, final error "
+              f"{g['final_error_mm']:+.2f} mm, {g['stationary_spells']} stationary spell(s)" for label, g in gains)
+          + " (EXP24 must also end closer to the target than EXP23 and show at least 2 stationary spells).")
     w("")
     w("![SIM18 against SIM14](" + f"{rel}/front_sim18_sim14.png)")
     w("")
