@@ -25,8 +25,8 @@ CHECKED_CLOSED = [f"EXP{i}" for i in range(8, 25)] + [f"SIM{i}" for i in range(1
 # them as misses with the numbers.
 KNOWN_MISSES = {
     "SIM18": "model is unstable (about 27 mm p-p) where section 4.4 reports a less damped but "
-             "settling response; it settles only with valve.switchDelay <= 5 ms, which removes "
-             "the EXP9/SIM14/SIM15 limit cycles",
+             "settling response; in the calibration study (docs/calibration.md) none of the 499 "
+             "sets that make it settle keeps EXP9's 4 mm or EXP10's 7 mm limit cycle",
 }
 
 

@@ -34,9 +34,8 @@ from . import checks, paths, scenarios
 from .metrics import Metrics
 
 # ---------------------------------------------------------------------- the parameters
-# plant variable names of the dead volumes (one place: they are renamed cylinder.V_dead1/2
-# by the interface issue)
-DEAD_VOLUMES = ("chamber1.V_dead", "chamber2.V_dead")
+# the plant variables of the dead volumes (the study's one value sets both)
+DEAD_VOLUMES = ("cylinder.V_dead1", "cylinder.V_dead2")
 BRAKED = ("EXP22", "EXP23", "EXP24")
 
 
@@ -67,8 +66,8 @@ class Param:
 PARAMETERS: tuple[Param, ...] = (
     Param("valve.b", 0.15, 0.528, 0.3, False, "1",
           "critical pressure ratio of eqs 10-11; the thesis gives none. Section 3.3.2: a series of "
-          "restrictions chokes below the 0.528 of one ideal orifice (the upper end); ISO 6358 data of "
-          "small solenoid valves of the period lie around 0.2-0.45"),
+          "restrictions chokes below the 0.528 of one ideal orifice (the upper end); catalogue values "
+          "(ISO 6358) of small solenoid valves lie mostly between 0.2 and 0.5"),
     Param("valve.laminarBand", 5e-4, 1e-2, 1e-3, True, "1",
           "width of the linear flow region next to r = 1 (numerical; ISO 6358:2013 uses r > 0.999, "
           "wider bands stand for leakage-like flow near equalisation)"),
@@ -91,8 +90,9 @@ PARAMETERS: tuple[Param, ...] = (
           "the low-friction actuator; up to twice F_C"),
     Param("friction.C_FV_decayRate", 0.0, 10.0, 0.0, False, "1/s",
           "relaxation of C_FV from 375 back to 75 N s/m after each reversal (model change): 0 is the "
-          "latched switch of Table 4.2; 10/s (0.1 s) is the shortest time constant compatible with "
-          "375 N s/m being the average over the 0.3 s after the reversal (section 3.6.1)"),
+          "latched switch of Table 4.2; 10/s is a time constant of 0.1 s, a third of the 0.3 s over "
+          "which section 3.6.1 averaged the 375 N s/m (a decaying excess averages less than that "
+          "over those 0.3 s: 170 N s/m at 0.1 s)"),
     Param("brakeStaticRatio", 1.0, 1.5, 1.2, False, "1",
           "brake.F_static / brake.F_C of EXP22-24: section 5.7 gives the brake force (50, 100, "
           "300 N) only; a dry friction brake breaks away at 1.0-1.5 times its sliding force"),
