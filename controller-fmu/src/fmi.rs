@@ -125,6 +125,10 @@ impl FmuModel for DualModeController {
         }
         Ok(())
     }
+
+    fn check_restored(&self, time: f64) -> Result<(), String> {
+        self.controller.check_restored(time)
+    }
 }
 
 fmu::export_fmu!(DualModeController);

@@ -107,11 +107,13 @@ fn parameter_validation_names_the_variable() {
         assert_eq!(e2.name, name);
     }
     let e = ControllerParams { tau_c: -1.0, ..d() }.validate().unwrap_err();
-    assert_eq!(e.to_string(), "tau_c = -1: allowed range [0, inf)");
+    assert_eq!(e.to_string(), "tau_c = -1: allowed range [0, 10]");
     let e = ControllerParams { k_p: -9.2e-8, ..d() }.validate().unwrap_err();
-    assert_eq!(e.to_string(), "Kp = -9.2e-8: allowed range [0, inf)");
+    assert_eq!(e.to_string(), "Kp = -9.2e-8: allowed range [0, 1e-5]");
     let e = ControllerParams { x_tolerance: 0.0, ..d() }.validate().unwrap_err();
-    assert_eq!(e.to_string(), "arrival.xTolerance = 0: allowed range (0, inf)");
+    assert_eq!(e.to_string(), "arrival.xTolerance = 0: allowed range (0, 10]");
+    let e = ControllerParams { mode1_rate: 1e-300, ..d() }.validate().unwrap_err();
+    assert_eq!(e.to_string(), "mode1.rate = 1e-300: allowed range [10, 100000]");
     // zero gains are legal (scheme 1 is tau_c = K_p = 0; K_sw = 0 means "mode 1 to the target")
     assert!(ControllerParams { k_sw: 0.0, tau_c: 0.0, k_p: 0.0, hold_time: 0.0, ..d() }.validate().is_ok());
     assert!(d().validate().is_ok());

@@ -64,7 +64,16 @@ impl LogRecord {
     }
 }
 
-type Messages = Mutex<Vec<LogRecord>>;
+/// A function the recording logger calls after recording a message, while the FMU's call
+/// that logged it is still running: how a test makes an importer that calls back into the
+/// FMU from its logger (see [`Host::set_hook`]).
+pub type LogHook = Box<dyn FnMut(&LogRecord) + Send>;
+
+/// What the logger's environment pointer points at.
+struct Recorder {
+    messages: Mutex<Vec<LogRecord>>,
+    hook: Mutex<Option<LogHook>>,
+}
 
 /// # Safety
 /// `s` must be NULL or a NUL-terminated string.
@@ -96,7 +105,7 @@ unsafe fn lossy(s: *const c_char) -> String {
 compile_error!("the recording logger needs a calling convention where a variadic pointer argument is passed like a fixed one (x86_64, AArch64 Linux or Windows)");
 
 /// # Safety
-/// Called by the FMU as its logger with `env` pointing at a [`Messages`] (or NULL) and
+/// Called by the FMU as its logger with `env` pointing at a [`Recorder`] (or NULL) and
 /// NUL-terminated strings or NULL.
 unsafe extern "C" fn record(
     env: fmi2ComponentEnvironment,
@@ -109,7 +118,7 @@ unsafe extern "C" fn record(
     if env.is_null() {
         return;
     }
-    // SAFETY: the environment pointer is the `Messages` of the Host that made the callbacks
+    // SAFETY: the environment pointer is the `Recorder` of the Host that made the callbacks
     // (it outlives every instance the tests create with them), the strings come from the
     // layer, which always passes valid NUL-terminated strings.
     let record = unsafe {
@@ -122,8 +131,18 @@ unsafe extern "C" fn record(
         }
     };
     // SAFETY: see above.
-    let log = unsafe { &*(env as *const Messages) };
-    log.lock().unwrap_or_else(|p| p.into_inner()).push(record);
+    let recorder = unsafe { &*(env as *const Recorder) };
+    recorder.messages.lock().unwrap_or_else(|p| p.into_inner()).push(record.clone());
+    // The hook is taken out while it runs: a call it makes into the FMU may log again,
+    // and that message is only recorded.
+    let hook = recorder.hook.lock().unwrap_or_else(|p| p.into_inner()).take();
+    if let Some(mut hook) = hook {
+        hook(&record);
+        let mut slot = recorder.hook.lock().unwrap_or_else(|p| p.into_inner());
+        if slot.is_none() {
+            *slot = Some(hook);
+        }
+    }
 }
 
 /// The recording logger as the variadic callback type the FMU expects.
@@ -139,12 +158,12 @@ fn recording_logger() -> fmi2CallbackLogger {
 
 /// The importer side: callback structs (with and without a logger) and the recorded log.
 pub struct Host {
-    messages: Box<Messages>,
+    recorder: Box<Recorder>,
     functions: Box<fmi2CallbackFunctions>,
     silent: Box<fmi2CallbackFunctions>,
 }
 
-// SAFETY: the callback structs only point at `messages`, which is a Mutex.
+// SAFETY: the callback structs only point at the recorder, whose fields are Mutexes.
 unsafe impl Send for Host {}
 // SAFETY: as above.
 unsafe impl Sync for Host {}
@@ -157,8 +176,8 @@ impl Default for Host {
 
 impl Host {
     pub fn new() -> Self {
-        let messages: Box<Messages> = Box::new(Mutex::new(Vec::new()));
-        let env = &*messages as *const Messages as *mut c_void;
+        let recorder = Box::new(Recorder { messages: Mutex::new(Vec::new()), hook: Mutex::new(None) });
+        let env = &*recorder as *const Recorder as *mut c_void;
         let callbacks = |logger| {
             Box::new(fmi2CallbackFunctions {
                 logger,
@@ -170,7 +189,7 @@ impl Host {
         };
         let functions = callbacks(recording_logger());
         let silent = callbacks(None);
-        Host { messages, functions, silent }
+        Host { recorder, functions, silent }
     }
 
     /// Callbacks with the recording logger.
@@ -185,7 +204,13 @@ impl Host {
 
     /// Removes and returns every message recorded so far.
     pub fn take(&self) -> Vec<LogRecord> {
-        std::mem::take(&mut *self.messages.lock().unwrap_or_else(|p| p.into_inner()))
+        std::mem::take(&mut *self.recorder.messages.lock().unwrap_or_else(|p| p.into_inner()))
+    }
+
+    /// Makes the logger call `hook` after recording each message (None removes it). The
+    /// hook runs inside the FMU's call that logged, so it can call back into the FMU.
+    pub fn set_hook(&self, hook: Option<LogHook>) {
+        *self.recorder.hook.lock().unwrap_or_else(|p| p.into_inner()) = hook;
     }
 
     /// Takes the messages; true if any contains `needle`.

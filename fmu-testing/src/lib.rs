@@ -23,6 +23,7 @@ pub mod checks;
 pub mod dependencies;
 pub mod harness;
 pub mod host;
+pub mod hostile;
 pub mod quiet;
 pub mod random;
 pub mod script;

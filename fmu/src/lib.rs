@@ -68,7 +68,10 @@ pub trait FmuModel: Sized + Clone + Serialize + DeserializeOwned + 'static {
 
     /// Advances from `t` to `t + h` with `inputs`. A [`StepError::Refused`] must leave the
     /// model unchanged (the instance stays usable); a [`StepError::Failed`] puts the
-    /// instance into the Error state.
+    /// instance into the Error state. `t` is within round-off of the model's own time (it
+    /// may lie a few ulps before it, and so may `t + h`): the model steps from its own time
+    /// to `t + h`, or not at all if that is not later. The layer refuses the step (and
+    /// puts the instance into the Error state) if an output is then not finite.
     /// A warning logged here makes fmi2DoStep return fmi2Warning (when it reaches the
     /// importer's logger).
     fn do_step(&mut self, inputs: &Self::Inputs, t: f64, h: f64, log: &Log) -> Result<(), StepError>;
@@ -83,6 +86,16 @@ pub trait FmuModel: Sized + Clone + Serialize + DeserializeOwned + 'static {
         let _ = (parameters, log);
         Err("this model has no tunable parameters".into())
     }
+
+    /// Checks a model decoded from a serialized FMU state, which is untrusted input (the
+    /// checksum only catches accidental damage): every field must be one this model could
+    /// have produced, with parameters that pass the checks of `initialize`, finite
+    /// numbers within their physical ranges, consistent discrete state, and derived data
+    /// recomputed from the parameters rather than restored. `time` is the instance's time
+    /// in the same state. An `Err` names the field and what it must be; the layer then
+    /// refuses the state. It must also keep a restored state from raising the work of the
+    /// next [`FmuModel::do_step`] beyond what a valid state can cost.
+    fn check_restored(&self, time: f64) -> Result<(), String>;
 }
 
 /// The model's variable table and metadata: inputs, outputs, parameters.

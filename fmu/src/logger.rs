@@ -1,6 +1,7 @@
 //! Logging through the importer's callback. Messages always go out as `("%s", message)`
 //! so a `%` in a message can never be read as a format directive by the C side.
 
+use std::cell::Cell;
 use std::ffi::CString;
 
 use model_description::LOG_CATEGORIES;
@@ -14,12 +15,15 @@ fn category_bit(name: &str) -> Option<u32> {
     LOG_CATEGORIES.iter().position(|(n, _)| *n == name).map(|i| 1 << i)
 }
 
+/// The importer's logger callback with the instance's debug-logging settings. The
+/// settings are `Cell`s: the logger is shared by a running call and a call that arrives
+/// from inside one of its callbacks (which the layer refuses, with a message through it).
 pub struct Logger {
     callback: fmi2CallbackLogger,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
-    debug_logging: bool,
-    enabled_categories: u32,
+    debug_logging: Cell<bool>,
+    enabled_categories: Cell<u32>,
 }
 
 // SAFETY: the environment pointer belongs to the importer; we only hand it back to its own
@@ -41,8 +45,8 @@ impl Logger {
             callback,
             environment,
             instance_name: sanitize(instance_name),
-            debug_logging,
-            enabled_categories: u32::MAX,
+            debug_logging: Cell::new(debug_logging),
+            enabled_categories: Cell::new(u32::MAX),
         }
     }
 
@@ -52,7 +56,7 @@ impl Logger {
 
     /// `fmi2SetDebugLogging`: an empty category list means all categories (FMI 2.0
     /// section 2.1.5). Unknown names are returned so the caller can report them.
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<(), String> {
+    pub fn set_debug_logging(&self, on: bool, categories: &[String]) -> Result<(), String> {
         let mut mask = 0;
         for c in categories {
             mask |= category_bit(c).ok_or_else(|| {
@@ -60,13 +64,13 @@ impl Logger {
                 format!("unknown log category \"{c}\" (declared: {})", known.join(", "))
             })?;
         }
-        self.debug_logging = on;
+        self.debug_logging.set(on);
         if categories.is_empty() {
-            self.enabled_categories = u32::MAX;
+            self.enabled_categories.set(u32::MAX);
         } else if on {
-            self.enabled_categories = mask;
+            self.enabled_categories.set(mask);
         } else {
-            self.enabled_categories &= !mask;
+            self.enabled_categories.set(self.enabled_categories.get() & !mask);
         }
         Ok(())
     }
@@ -79,7 +83,8 @@ impl Logger {
             return true;
         }
         let all = category_bit("logAll").unwrap_or(0);
-        self.debug_logging && category_bit(category).is_some_and(|bit| self.enabled_categories & (bit | all) != 0)
+        self.debug_logging.get()
+            && category_bit(category).is_some_and(|bit| self.enabled_categories.get() & (bit | all) != 0)
     }
 
     pub fn log(&self, status: fmi2Status, category: &str, message: &str) {

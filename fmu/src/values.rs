@@ -2,7 +2,8 @@
 //! parameters and inputs and writes outputs here; the FMI layer does all checking of
 //! what the importer sends before a value lands here.
 
-use model_description::{ModelInfo, Value, ValueSink, ValueSource};
+use model_description::range::FmtValue;
+use model_description::{ModelInfo, Value, ValueSink, ValueSource, Variability};
 use serde::{Deserialize, Serialize};
 
 /// Value references are the positions in the variable table (checked when the layer
@@ -36,6 +37,53 @@ impl Values {
 
     pub fn is_empty(&self) -> bool {
         self.slots.is_empty()
+    }
+
+    /// Checks a value store decoded from a serialized FMU state (untrusted bytes) against
+    /// the variable table, as fmi2Set* would have checked each value: one slot per
+    /// variable, of the variable's type; every Real a finite number; every number within
+    /// the declared `[min, max]`; constants at their start value. The first slot that
+    /// fails is named.
+    pub fn check_restored(&self, info: &ModelInfo) -> Result<(), String> {
+        if self.slots.len() != info.variables.len() {
+            return Err(format!(
+                "it holds {} values, this FMU has {} variables",
+                self.slots.len(),
+                info.variables.len()
+            ));
+        }
+        for (slot, v) in self.slots.iter().zip(&info.variables) {
+            if slot.value_type() != v.value_type {
+                return Err(format!(
+                    "{} holds a {:?} value, but is of type {:?}",
+                    v.name,
+                    slot.value_type(),
+                    v.value_type
+                ));
+            }
+            let number = match slot {
+                Value::Real(x) => Some(*x),
+                Value::Integer(i) => Some(f64::from(*i)),
+                _ => None,
+            };
+            if let Some(x) = number {
+                if !x.is_finite() {
+                    return Err(format!("{} = {} is not a finite number", v.name, FmtValue(x)));
+                }
+                if !v.range.within_declared(x) {
+                    return Err(format!(
+                        "{} = {} is outside the allowed range {}",
+                        v.name,
+                        FmtValue(x),
+                        v.range_text()
+                    ));
+                }
+            }
+            if v.variability == Variability::Constant && v.start.as_ref() != Some(slot) {
+                return Err(format!("{} is a constant, but holds {slot:?} instead of its start value", v.name));
+            }
+        }
+        Ok(())
     }
 
     pub fn get(&self, vr: u32) -> Option<&Value> {

@@ -122,6 +122,13 @@ impl FmuModel for Toy {
         }
         Ok(())
     }
+
+    fn check_restored(&self, _time: f64) -> Result<(), String> {
+        if !(0.0..=10.0).contains(&self.gain) || !self.y.is_finite() || self.steps < 0 {
+            return Err(format!("gain {} in [0, 10], y {} finite, steps {} >= 0", self.gain, self.y, self.steps));
+        }
+        Ok(())
+    }
 }
 
 fn check_rate(p: &ToyParameters) -> Result<(), String> {
@@ -429,6 +436,32 @@ fn do_step_checks_its_arguments() {
         ok(fmi2DoStep(c, 0.0, 1.0, fmi2True));
         assert_eq!(fmi2DoStep(c, 1.0, 0.1, fmi2True), fmi2Status::fmi2Error);
         assert!(host.logged("stopTime"));
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn an_output_that_would_not_be_finite_fails_the_step() {
+    let host = Host::new();
+    // SAFETY: the components are instances of the Toy FMU this test made (or NULL); every array argument points to a local of the announced length.
+    unsafe {
+        let c = host.instantiate();
+        ok(set_real(c, GAIN, 10.0));
+        ok(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        ok(fmi2EnterInitializationMode(c));
+        ok(fmi2ExitInitializationMode(c));
+        ok(set_real(c, U, 1.0));
+        ok(fmi2DoStep(c, 0.0, 0.5, fmi2True));
+        ok(set_real(c, U, f64::MAX));
+        host.take();
+        // 10 * f64::MAX * 0.5 overflows: y would be inf
+        assert_eq!(fmi2DoStep(c, 0.5, 0.5, fmi2True), fmi2Status::fmi2Error);
+        assert!(host.logged("would make output y = inf would not be a finite number"), "no message naming y");
+        assert_eq!(fmu::api::state_of::<Toy>(c), Some(State::Error));
+        let (status, y) = get_real(c, Y);
+        assert_eq!(status, fmi2Status::fmi2OK);
+        assert_eq!(y, 5.0, "the output slot keeps the last accepted value");
+        ok(fmi2Reset(c));
         fmi2FreeInstance(c);
     }
 }

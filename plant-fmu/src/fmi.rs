@@ -85,6 +85,10 @@ impl FmuModel for PneumaticActuator {
             .advance_to(end)
             .map_err(|e| StepError::Failed(format!("integration from t = {t} to {end} failed: {e}")))
     }
+
+    fn check_restored(&self, time: f64) -> Result<(), String> {
+        self.plant.check_restored(time)
+    }
 }
 
 fmu::export_fmu!(PneumaticActuator);

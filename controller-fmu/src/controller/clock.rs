@@ -60,6 +60,37 @@ impl SampleClock {
         self.next_k = 1;
     }
 
+    /// Checks a clock restored from an FMU state against what [`Controller::step`] leaves
+    /// behind at `time` (the end of the last call): the `period` of the current mode
+    /// exactly (not an edited one, which would make the next call sample at it), a finite
+    /// anchor no later than `time`, and a next instant that is not due yet (up to the
+    /// tolerance) and at most one period ahead.
+    ///
+    /// [`Controller::step`]: super::Controller::step
+    pub(crate) fn check_restored(&self, period: f64, time: f64) -> Result<(), String> {
+        if self.period.to_bits() != period.to_bits() {
+            return Err(format!(
+                "its sample clock period {:e} s is not the period {period:e} s of its mode's sampling rate",
+                self.period
+            ));
+        }
+        let tol = self.tolerance(time);
+        if !(self.anchor.is_finite() && self.anchor <= time + tol) {
+            return Err(format!(
+                "its sample clock anchor {:e} s is not a finite time up to the time {time} s",
+                self.anchor
+            ));
+        }
+        let next = self.next_instant();
+        if !(next >= time - 2.0 * tol && next <= time + period + 2.0 * tol) {
+            return Err(format!(
+                "its next sample instant {next:e} s (anchor {:e} s + {} periods) is not within one period {period:e} s after the time {time} s",
+                self.anchor, self.next_k
+            ));
+        }
+        Ok(())
+    }
+
     /// If the caller's time jumped past unprocessed instants (a gap between calls, or a
     /// first call after the start time), drop the ones lagging `t` by more than half a
     /// period; an instant lagging by less (only float rounding can cause that between

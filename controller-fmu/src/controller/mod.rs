@@ -66,7 +66,7 @@ pub mod scheme4;
 mod state;
 
 pub use clock::REL_TOL;
-pub use params::{ControllerParams, ParamError, PositionSource, Scheme, MAX_RATE};
+pub use params::{ControllerParams, ParamError, PositionSource, Scheme, MAX_RATE, MIN_RATE};
 pub use scheme4::Scheme4Params;
 pub use state::{
     Controller, ControllerInputs, ControllerOutputs, InputError, Mode, StepReport, MAX_SAMPLES_PER_STEP, STEP_SIZE,

@@ -50,6 +50,39 @@ pub struct Bands {
 }
 
 impl InPositionMonitor {
+    /// Whether the position is inside the band since some sample.
+    pub fn inside(&self) -> bool {
+        self.inside_since.is_some()
+    }
+
+    /// Checks a monitor restored from an FMU state: a ring of [`RING`] entries with its
+    /// indices inside it, finite times no later than `last_sample` (the controller's last
+    /// sample instant), finite positions, and a run that started at one of those times.
+    pub fn check_restored(&self, last_sample: f64) -> Result<(), String> {
+        if self.times.len() != RING || self.positions.len() != RING || self.head >= RING || self.len > RING {
+            return Err(format!(
+                "its in-position history ({} times, {} positions, head {}, length {}) is not a ring of {RING}",
+                self.times.len(),
+                self.positions.len(),
+                self.head,
+                self.len
+            ));
+        }
+        let recorded = (0..self.len).map(|k| (self.head + RING - k) % RING);
+        for i in recorded {
+            let (t, x) = (self.times[i], self.positions[i]);
+            if !(t.is_finite() && t <= last_sample && x.is_finite()) {
+                return Err(format!("its in-position history holds ({t} s, {x} m), not a sampled time and position"));
+            }
+        }
+        if let Some(since) = self.inside_since {
+            if !(since.is_finite() && since <= last_sample) {
+                return Err(format!("its in-position run started at {since} s, not at a sample up to {last_sample} s"));
+            }
+        }
+        Ok(())
+    }
+
     /// Forget the run and the history (a new setpoint).
     pub fn restart(&mut self) {
         self.len = 0;

@@ -14,9 +14,17 @@ use super::scheme4::model::ModelParams;
 use super::scheme4::Scheme4Params;
 use serde::{Deserialize, Serialize};
 
-/// Highest accepted sampling rate (Hz). The thesis uses 200 Hz and 1 kHz (section 5.2);
-/// the cap keeps the per-call sample loop bounded for any accepted parameter set.
-pub const MAX_RATE: f64 = 1.0e6;
+/// Highest accepted sampling rate (Hz): 100 kHz, one sample per 10 us, the plant's shortest
+/// communication step; 100 times the thesis's fastest rate (1 kHz, section 5.2) and a
+/// thousand times faster than the 10 ms the valves need to switch (section 4.3.1), so
+/// faster sampling cannot change what the valves do.
+pub const MAX_RATE: f64 = 1.0e5;
+
+/// Lowest accepted sampling rate (Hz): 10 Hz. The thesis's moves last 0.3-0.6 s (figures
+/// 5.2-5.9) and its valves switch in 10-30 ms (Table 4.2, section 4.3.1); at 10 Hz a move
+/// still gets a few samples in mode 1 and the relay of mode 2 one decision per 100 ms.
+/// Slower rates are not a controller any more (at 1e-300 Hz it would never sample).
+pub const MIN_RATE: f64 = 10.0;
 
 /// The mode-2 control law (section 4.3.2; list in section 4.4; Table 5.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -93,29 +101,29 @@ variables! {
         /// s^2/m. 0.15 in eq 4.4 and section 4.4; 0.16 for EXP8-21 and 2.56 for the shortened
         /// mode 1 of EXP22-24 in Table 5.1, whose column header prints the unit as s^-1;
         /// section 4.3.1 gives m^-1 s^2.
-        pub k_sw: f64 = 0.16 => "Ksw" .tunable().quantity(SwitchingGain).min(0.0),
-            "Switching-curve constant K_sw: mode 1 ends when |x_d - x| <= K_sw v^2 moving toward the target (eq 4.3; Table 5.1: 0.16)";
+        pub k_sw: f64 = 0.16 => "Ksw" .tunable().quantity(SwitchingGain).range(0.0, 100.0),
+            "Switching-curve constant K_sw, in [0, 100] s^2/m: mode 1 ends when |x_d - x| <= K_sw v^2 moving toward the target (eq 4.3; Table 5.1: 0.16, 2.56 for EXP22-24). K_sw = 1 / (2 a) for a deceleration a, so 100 s^2/m is a braking of 5 mm/s^2, below anything an on-off valve drive does";
         /// s (schemes 2 and 3).
-        pub tau_c: f64 = 32e-3 => "tau_c" .tunable().quantity(Time).min(0.0),
-            "Velocity feedback time constant tau_c of schemes 2 and 3 (Table 5.1, EXP12: 32 ms)";
+        pub tau_c: f64 = 32e-3 => "tau_c" .tunable().quantity(Time).range(0.0, 10.0),
+            "Velocity feedback time constant tau_c of schemes 2 and 3, in [0, 10] s (Table 5.1, EXP12: 32 ms; 0.5 s for scheme 2, section 4.4). 10 s is more than 15 times longer than any move of the thesis: beyond it the velocity term alone decides the relay";
         /// m^3/N, i.e. metres per pascal of p1 - p2 (scheme 3).
-        pub k_p: f64 = 92e-9 => "Kp" .tunable().quantity(Compliance).min(0.0),
-            "Differential-pressure feedback gain K_p of scheme 3 (Table 5.1, EXP12: 92e-9 m^3/N)";
-        /// Hz; at most [`MAX_RATE`].
-        pub mode1_rate: f64 = 200.0 => "mode1.rate" .quantity(Frequency).above(0.0).max(MAX_RATE),
-            "Sampling rate in mode 1 (section 5.2: 200 Hz, limited by the squaring routine)";
-        /// Hz; also used while idle and holding; at most [`MAX_RATE`].
-        pub mode2_rate: f64 = 1000.0 => "mode2.rate" .quantity(Frequency).above(0.0).max(MAX_RATE),
-            "Sampling rate in mode 2, idle and holding (section 5.2: 1 kHz)";
+        pub k_p: f64 = 92e-9 => "Kp" .tunable().quantity(Compliance).range(0.0, 1e-5),
+            "Differential-pressure feedback gain K_p of scheme 3, in [0, 1e-5] m^3/N (Table 5.1, EXP12: 92e-9 m^3/N). 1e-5 m^3/N turns a pressure difference of 1 bar into 1 m of position error, more than any stroke, and is 20 times the largest gain of the thesis's design rule (K_p = 889e-9 tau_c with tau_c = 0.5 s, section 4.4)";
+        /// Hz, in [[`MIN_RATE`], [`MAX_RATE`]].
+        pub mode1_rate: f64 = 200.0 => "mode1.rate" .quantity(Frequency).range(MIN_RATE, MAX_RATE),
+            "Sampling rate in mode 1, in [10, 100000] Hz (section 5.2: 200 Hz, limited by the squaring routine). Below 10 Hz a move of the thesis (0.3-0.6 s) gets too few samples to end on the switching curve; above 100 kHz samples are closer than the plant's shortest communication step (10 us)";
+        /// Hz, in [[`MIN_RATE`], [`MAX_RATE`]]; also used while idle and holding.
+        pub mode2_rate: f64 = 1000.0 => "mode2.rate" .quantity(Frequency).range(MIN_RATE, MAX_RATE),
+            "Sampling rate in mode 2, idle and holding, in [10, 100000] Hz (section 5.2: 1 kHz). The valves switch in 10-30 ms (Table 4.2), so a relay sampled below 10 Hz no longer regulates; above 100 kHz samples are closer than the plant's shortest communication step (10 us)";
         /// m, on |x_d - x|.
-        pub x_tolerance: f64 = 1e-3 => "arrival.xTolerance" .tunable().quantity(Position).above(0.0),
-            "Position band for inPosition (> 0; default 1 mm, the thesis's +-1 mm target band)";
+        pub x_tolerance: f64 = 1e-3 => "arrival.xTolerance" .tunable().quantity(Position).above(0.0).max(10.0),
+            "Position band for inPosition, in (0, 10] m (default 1 mm, the thesis's +-1 mm target band; 10 m is the longest stroke the plant model accepts)";
         /// m/s, on the position's drift over `hold_time` (see [`super::monitor`]).
-        pub v_tolerance: f64 = 5e-3 => "arrival.vTolerance" .tunable().quantity(Velocity).above(0.0),
-            "Band on the mean velocity over arrival.holdTime for inPosition (> 0; default 5 mm/s)";
+        pub v_tolerance: f64 = 5e-3 => "arrival.vTolerance" .tunable().quantity(Velocity).above(0.0).max(100.0),
+            "Band on the mean velocity over arrival.holdTime for inPosition, in (0, 100] m/s (default 5 mm/s; pneumatic drives stay below 10 m/s)";
         /// s.
-        pub hold_time: f64 = 0.1 => "arrival.holdTime" .quantity(Time).min(0.0),
-            "Time both bands must hold before inPosition (default 0.1 s, the time a lock needs to engage, section 4.2)";
+        pub hold_time: f64 = 0.1 => "arrival.holdTime" .quantity(Time).range(0.0, 1e4),
+            "Time both bands must hold before inPosition, in [0, 10000] s (default 0.1 s, the time a lock needs to engage, section 4.2)";
         /// `false` (thesis): mode 2 keeps regulating after arrival. `true`: once in position,
         /// go to mode 3 (both valves to supply) until the setpoint changes.
         pub hold_on_arrival: bool = false => "holdOnArrival",
@@ -125,23 +133,23 @@ variables! {
         /// m, against the latched target. 1 um is far below anything the rig could resolve
         /// (LVDT quantisation 80 um, Table 3.1) and the 1 mm positioning band, yet far above
         /// the rounding noise of a double passed through a co-simulation master (~1e-17 m).
-        pub target_tolerance: f64 = 1e-6 => "targetChange.threshold" .tunable().quantity(Position).above(0.0),
-            "Smallest change of target.x that starts a new move (> 0; default 1 um, far below the 80 um position resolution of Table 3.1)";
+        pub target_tolerance: f64 = 1e-6 => "targetChange.threshold" .tunable().quantity(Position).above(0.0).max(10.0),
+            "Smallest change of target.x that starts a new move, in (0, 10] m (default 1 um, far below the 80 um position resolution of Table 3.1; 10 m is the longest stroke the plant model accepts)";
         // ---- scheme 4 (precision positioning): its tuning, the valve delays it plans with
         // and its model of the actuator (defaults: the actuator of Table 4.2 as the
         // PneumaticActuator FMU models it). Unused by schemes 1-3.
         /// m: the move is done when the position estimate is this close.
-        pub s4_tolerance: f64 = 30e-6 => "scheme4.tolerance" .quantity(Position).above(0.0),
-            "Scheme 4: the move is done when the position estimate is this close to the target (> 0)";
+        pub s4_tolerance: f64 = 30e-6 => "scheme4.tolerance" .quantity(Position).above(0.0).max(10.0),
+            "Scheme 4: the move is done when the position estimate is this close to the target, in (0, 10] m (10 m: the longest stroke the plant model accepts)";
         /// m: hysteresis of the hold.
-        pub s4_release_band: f64 = 90e-6 => "scheme4.releaseBand" .quantity(Position).above(0.0),
-            "Scheme 4: while holding, corrections resume only beyond this error (>= scheme4.tolerance)";
+        pub s4_release_band: f64 = 90e-6 => "scheme4.releaseBand" .quantity(Position).above(0.0).max(10.0),
+            "Scheme 4: while holding, corrections resume only beyond this error, in (0, 10] m (>= scheme4.tolerance)";
         /// m.
-        pub s4_new_move_band: f64 = 3e-3 => "scheme4.newMoveBand" .quantity(Position).above(0.0),
-            "Scheme 4: beyond this error at rest a new transport starts instead of a correction (>= scheme4.releaseBand)";
+        pub s4_new_move_band: f64 = 3e-3 => "scheme4.newMoveBand" .quantity(Position).above(0.0).max(10.0),
+            "Scheme 4: beyond this error at rest a new transport starts instead of a correction, in (0, 10] m (>= scheme4.releaseBand)";
         /// m: so that the correction moves toward the target instead of back.
-        pub s4_aim: f64 = 0.3e-3 => "scheme4.aim" .quantity(Position).min(0.0),
-            "Scheme 4: the landing aims this far short of the target; a correction completes the move (>= 0)";
+        pub s4_aim: f64 = 0.3e-3 => "scheme4.aim" .quantity(Position).range(0.0, 10.0),
+            "Scheme 4: the landing aims this far short of the target, in [0, 10] m; a correction completes the move";
         pub s4_identify_load: bool = true => "scheme4.identifyLoad",
             "Scheme 4: identify the moving mass and sliding friction during transport and plan with them";
         /// s (Table 4.2: solenoid dead time).
@@ -202,12 +210,12 @@ impl ControllerParams {
         PositionSource::from_int(i)
     }
 
-    /// Refuses every value outside its declared range: negative gains, non-positive or
-    /// non-finite rates (or rates above [`MAX_RATE`]), non-positive tolerances, a negative
-    /// hold time and anything non-finite. Three rules span several parameters, all of
-    /// scheme 4: its bands nest (tolerance <= release band <= new-move band) and its model's
-    /// supply is above its exhaust. The enums are valid by construction; an out-of-range
-    /// integer is refused by `Scheme::try_from` / `PositionSource::try_from`.
+    /// Refuses every value outside its declared range: negative or absurdly large gains,
+    /// rates outside [[`MIN_RATE`], [`MAX_RATE`]], non-positive tolerances, a negative hold
+    /// time and anything non-finite. Three rules span several parameters, all of scheme 4:
+    /// its bands nest (tolerance <= release band <= new-move band) and its model's supply
+    /// is above its exhaust. The enums are valid by construction; an out-of-range integer
+    /// is refused by `Scheme::try_from` / `PositionSource::try_from`.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.check_ranges()?;
         let names = &ControllerParams::NAMES;

@@ -45,17 +45,21 @@ pub enum Mode {
 variables! {
     /// Inputs, held (zero-order) over a `step` call. SI: m, m/s, Pa (absolute or gauge:
     /// only p1 - p2 is used). The defaults are the start values of the FMU: the EXP12 move
-    /// from 30 mm to 130 mm with the chambers at supply pressure.
+    /// from 30 mm to 130 mm with the chambers at supply pressure. The ranges are far
+    /// beyond any actuator and keep the switching functions finite: with the largest gains
+    /// |e| stays below 1e5 m, so a finite input never gives a non-finite output.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct ControllerInputs as inputs {
-        pub target_x: f64 = 0.13 => "target.x" .quantity(Position),
-            "Desired position x_d (m from the bump stop of chamber 1); a change larger than targetChange.threshold starts a new move (section 4.2)";
-        pub x: f64 = 0.03 => "piston.x" .quantity(Position), "Measured piston position x (section 3.4.3)";
-        pub v: f64 = 0.0 => "piston.v" .quantity(Velocity), "Measured piston velocity v = dx/dt (section 3.4.3)";
-        pub p1: f64 = 6.5e5 => "chamber1.p" .quantity(Pressure),
-            "Absolute pressure p1 in chamber 1, used by scheme 3 as dp = p1 - p2";
-        pub p2: f64 = 6.5e5 => "chamber2.p" .quantity(Pressure),
-            "Absolute pressure p2 in chamber 2, used by scheme 3 as dp = p1 - p2";
+        pub target_x: f64 = 0.13 => "target.x" .quantity(Position).range(-1e3, 1e3),
+            "Desired position x_d (m from the bump stop of chamber 1), in [-1000, 1000] m; a change larger than targetChange.threshold starts a new move (section 4.2)";
+        pub x: f64 = 0.03 => "piston.x" .quantity(Position).range(-1e3, 1e3),
+            "Measured piston position x (section 3.4.3), in [-1000, 1000] m";
+        pub v: f64 = 0.0 => "piston.v" .quantity(Velocity).range(-1e3, 1e3),
+            "Measured piston velocity v = dx/dt (section 3.4.3), in [-1000, 1000] m/s (three times the speed of sound in air)";
+        pub p1: f64 = 6.5e5 => "chamber1.p" .quantity(Pressure).range(-1e9, 1e9),
+            "Pressure p1 in chamber 1 (absolute or gauge), in [-1e9, 1e9] Pa, used by scheme 3 as dp = p1 - p2";
+        pub p2: f64 = 6.5e5 => "chamber2.p" .quantity(Pressure).range(-1e9, 1e9),
+            "Pressure p2 in chamber 2 (absolute or gauge), in [-1e9, 1e9] Pa, used by scheme 3 as dp = p1 - p2";
     }
 }
 
@@ -108,7 +112,8 @@ pub struct StepReport {
 /// A refused `step` call; the controller state is unchanged.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InputError {
-    /// The FMU name of an input of [`ControllerInputs`] (not finite), [`TIME`] (not finite,
+    /// The FMU name of an input of [`ControllerInputs`] (not finite, or outside its
+    /// declared range), [`TIME`] (not finite,
     /// or so large that the sample period is not resolvable), or [`STEP_SIZE`] (negative /
     /// not finite, or spanning more than
     /// [`MAX_SAMPLES_PER_STEP`] sample instants).
@@ -128,6 +133,15 @@ impl fmt::Display for InputError {
                 write!(f, "{} = {v}: spans more than {} controller sample instants", self.name, MAX_SAMPLES_PER_STEP)
             }
             STEP_SIZE => write!(f, "{} = {v}: must be finite and >= 0", self.name),
+            _ if self.value.is_finite() => {
+                let range = ControllerInputs::SPECS.iter().find(|s| s.name == self.name).map(|s| s.range.text());
+                write!(
+                    f,
+                    "{} = {v}: outside the allowed {}; no valve command issued",
+                    self.name,
+                    range.unwrap_or_default()
+                )
+            }
             _ => write!(f, "{} = {v}: must be finite; no valve command issued", self.name),
         }
     }
@@ -259,7 +273,7 @@ impl Controller {
         if !(h.is_finite() && h >= 0.0) {
             return Err(InputError { name: STEP_SIZE, value: h });
         }
-        // The inputs' declared ranges are unbounded: this refuses the non-finite ones.
+        // Non-finite inputs and inputs outside their declared ranges.
         inputs.check_ranges().map_err(|e| InputError { name: e.name, value: e.value })?;
         let end = t + h;
         let min_period = self.params.mode1_period().min(self.params.mode2_period());
@@ -268,8 +282,12 @@ impl Controller {
         }
         let mut clock = self.clock.clone();
         clock.drop_missed(t);
-        let fastest = self.params.mode1_rate.max(self.params.mode2_rate);
-        if (end - clock.next_instant()) * fastest > MAX_SAMPLES_PER_STEP {
+        // The work of one call is bounded by MAX_SAMPLES_PER_STEP, a constant: the instants
+        // are counted with the shortest period the clock can run at during the call (its
+        // own and both modes'), so no sampling rate and no restored clock can raise it.
+        let shortest = clock.period().min(self.params.mode1_period()).min(self.params.mode2_period());
+        let instants = (end - clock.next_instant()) / shortest;
+        if instants.is_nan() || instants > MAX_SAMPLES_PER_STEP {
             return Err(InputError { name: STEP_SIZE, value: h });
         }
         self.clock = clock;
@@ -279,8 +297,10 @@ impl Controller {
             let tk = self.clock.next_instant();
             self.sample(tk, inputs);
             samples = samples.saturating_add(1);
-            if self.clock.next_instant() <= tk {
-                break; // no float progress; cannot happen within the limits checked above
+            // No float progress, or more instants than counted above: neither can happen
+            // after the check, but the loop must end whatever the state says.
+            if self.clock.next_instant() <= tk || f64::from(samples) > MAX_SAMPLES_PER_STEP + 1.0 {
+                break;
             }
         }
         if let Some(s4) = self.scheme4.as_deref_mut() {
@@ -288,6 +308,59 @@ impl Controller {
             s4.commit(end);
         }
         Ok(StepReport { samples })
+    }
+
+    /// Checks a controller restored from an FMU state (untrusted bytes) against what
+    /// [`Controller::new`] and [`Controller::step`] can produce, at `time`, the end of the
+    /// last call: parameters through [`ControllerParams::validate`], the sample clock at
+    /// the period of the current mode (so a restored clock cannot make a call sample more
+    /// often than the rates allow), finite numbers, and mode, command, valves and timers
+    /// consistent with each other. The error names the first field that is not.
+    pub fn check_restored(&self, time: f64) -> Result<(), String> {
+        let p = &self.params;
+        p.validate().map_err(|e| format!("parameter {e}"))?;
+        let period = match self.mode {
+            Mode::TimeOptimal => p.mode1_period(),
+            _ => p.mode2_period(),
+        };
+        self.clock.check_restored(period, time)?;
+        for (what, x) in [
+            ("latched target", self.target),
+            ("position estimate", self.x_est),
+            ("last sampled velocity", self.v_prev),
+            ("last sample instant", self.t_prev),
+            ("error output", self.outputs.error),
+        ] {
+            if !x.is_finite() {
+                return Err(format!("its {what} {x} is not a finite number"));
+            }
+        }
+        if self.direction != 1.0 && self.direction != -1.0 {
+            return Err(format!("its move direction {} is neither +1 nor -1", self.direction));
+        }
+        if self.t_prev > time {
+            return Err(format!("its last sample instant {} s is after the time {time} s", self.t_prev));
+        }
+        self.monitor.check_restored(self.t_prev)?;
+        let o = &self.outputs;
+        let consistent = if !self.started {
+            self.mode == Mode::Idle && *o == ControllerOutputs::IDLE && !self.monitor.inside()
+        } else {
+            self.mode != Mode::Idle
+                && o.mode == self.mode as i32
+                && (-1..=1).contains(&o.command)
+                && law::valves(o.command) == (o.valve1_to_exhaust, o.valve2_to_exhaust)
+                && (!o.in_position || self.monitor.inside())
+                && (self.mode != Mode::TimeOptimal || f64::from(o.command) == self.direction)
+                && (self.mode != Mode::Holding || (p.hold_on_arrival && o.command == 0))
+        };
+        if !consistent {
+            return Err(format!(
+                "its mode {:?} (started: {}) does not fit its outputs {o:?} and timers",
+                self.mode, self.started
+            ));
+        }
+        Ok(())
     }
 
     /// One sample instant `tk`.

@@ -189,8 +189,16 @@ impl Run<'_> {
         let Some(s) = &self.slots[i] else { return Ok(()) };
         let (c, x) = (s.c, self.h.x);
         let bad = !start.is_finite() || stop.is_some_and(|t| t.is_nan() || t < start);
-        let expect =
-            self.legality(i, Function::SetupExperiment).unwrap_or(if bad { Expect::Error("") } else { Expect::Ok });
+        // A relative tolerance that is not a number > 0 means nothing; the standard does not
+        // say whether the FMU refuses it.
+        let meaningless_tolerance = tol_defined && !(tol.is_finite() && tol > 0.0);
+        let expect = self.legality(i, Function::SetupExperiment).unwrap_or(if bad {
+            Expect::Error("")
+        } else if meaningless_tolerance {
+            Expect::OkOrRefused
+        } else {
+            Expect::Ok
+        });
         let (stop_defined, stop_time) = (stop.is_some() as fmi2Boolean, stop.unwrap_or(f64::NAN));
         // SAFETY: a live instance of this FMU.
         let status = self.call(what, || unsafe {
@@ -241,8 +249,13 @@ impl Run<'_> {
         if expect == Expect::OkOrRefused {
             if matches!(status, fmi2Status::fmi2OK | fmi2Status::fmi2Warning) {
                 self.stats.steps += 1;
-                self.slots[i].as_mut().unwrap().pred.time = end;
+                // The step ends at t + h, or, if that lies before the instance's time (a
+                // step shorter than the master's round-off lag), where the instance is:
+                // time never goes backward.
+                let time = end.max(pred.time);
+                self.slots[i].as_mut().unwrap().pred.time = time;
                 self.check_reals_finite(c, &what)?;
+                self.check_last_successful_time(c, time, &what)?;
             } else if actual == Some(State::Error) && self.allow_model_failures {
                 self.stats.model_failures += 1;
                 if self.stats.failure_examples.is_empty() {
@@ -258,6 +271,17 @@ impl Run<'_> {
             }
         }
         self.check_state(i, &what)
+    }
+
+    /// fmi2LastSuccessfulTime after a successful step is the step's end, bitwise.
+    fn check_last_successful_time(&self, c: fmi2Component, time: f64, what: &str) -> Outcome {
+        let mut t = f64::NAN;
+        // SAFETY: a live instance; one output slot.
+        let s = unsafe { (self.h.x.get_real_status)(c, fmi2LastSuccessfulTime, &mut t) };
+        if s != fmi2Status::fmi2OK || t.to_bits() != time.to_bits() {
+            return self.fail(format!("{what}: fmi2LastSuccessfulTime = {t} ({s:?}), expected {time}"));
+        }
+        Ok(())
     }
 
     /// Every Real is finite after a successful step.

@@ -5,8 +5,9 @@ use std::ffi::CString;
 
 use model_description::{Value, ValueType};
 
-use super::{c_str, refused, slice, slice_mut, with_instance, Instance};
+use super::{c_str_argument, slice, slice_mut, with_instance, Instance};
 use crate::ffi::*;
+use crate::logger::Logger;
 use crate::state_machine::Function;
 use crate::values::Values;
 use crate::FmuModel;
@@ -21,10 +22,10 @@ macro_rules! getter {
             n: usize,
             value: *mut $c_type,
         ) -> fmi2Status {
-            let body = |inst: &mut Instance<M>| {
+            let body = |inst: &mut Instance<M>, logger: &Logger| {
                 // SAFETY: both arrays hold `n` elements (the caller's contract).
                 let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(value, n, "value")?) };
-                inst.get_values(vrs, $value_type)?;
+                inst.get_values(vrs, $value_type, logger)?;
                 for (o, &r) in out.iter_mut().zip(vrs) {
                     *o = $extract(&inst.values, r);
                 }
@@ -52,10 +53,10 @@ pub unsafe fn get_string<M: FmuModel>(
     n: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, logger: &Logger| {
         // SAFETY: both arrays hold `n` elements (the caller's contract).
         let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(value, n, "value")?) };
-        inst.get_values(vrs, ValueType::String)?;
+        inst.get_values(vrs, ValueType::String, logger)?;
         inst.returned_strings.clear();
         for &r in vrs {
             let text = inst.values.string(r).replace('\0', "");
@@ -80,7 +81,7 @@ macro_rules! setter {
             n: usize,
             value: *const $c_type,
         ) -> fmi2Status {
-            let body = |inst: &mut Instance<M>| {
+            let body = |inst: &mut Instance<M>, _: &Logger| {
                 // SAFETY: both arrays hold `n` elements (the caller's contract).
                 let (vrs, values) = unsafe { (slice(vr, n, "vr")?, slice(value, n, "value")?) };
                 inst.set_values(vrs, |i| $wrap(values[i]), $value_type)
@@ -105,16 +106,13 @@ pub unsafe fn set_string<M: FmuModel>(
     n: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
         // SAFETY: both arrays hold `n` elements (the caller's contract).
         let (vrs, raw) = unsafe { (slice(vr, n, "vr")?, slice(value, n, "value")?) };
         let mut texts = Vec::with_capacity(n);
-        for &s in raw {
+        for (i, &s) in raw.iter().enumerate() {
             // SAFETY: each string is NULL or valid (the caller's contract).
-            match unsafe { c_str(s) } {
-                Some(t) => texts.push(t.to_string()),
-                None => return refused("a string value is NULL or not UTF-8"),
-            }
+            texts.push(unsafe { c_str_argument(s, &format!("value[{i}]"))? }.to_string());
         }
         inst.set_values(vrs, |i| Value::String(texts[i].clone()), ValueType::String)
     };

@@ -3,16 +3,75 @@
 
 use std::ptr;
 
-use super::{refused, slice, slice_mut, with_instance, Failure, Instance};
+use super::{checked_outputs, refused, slice, slice_mut, time_tolerance, with_instance, Failure, Instance};
 use crate::ffi::*;
+use crate::logger::Logger;
 use crate::snapshot::{self, Snapshot, StoredState};
-use crate::state_machine::Function;
+use crate::state_machine::{Function, State};
 use crate::FmuModel;
+
+/// The states fmi2GetFMUstate can capture in this FMU: those the standard allows it in,
+/// less the ones synchronous stepping never enters (StepInProgress, StepFailed,
+/// StepCanceled) and Fatal, which allows nothing.
+const CAPTURED: [State; 5] =
+    [State::Instantiated, State::InitializationMode, State::StepComplete, State::Terminated, State::Error];
+
+impl<M: FmuModel> Instance<M> {
+    /// A snapshot decoded from a serialized FMU state, checked against what this FMU
+    /// itself could have captured, field by field (the bytes are untrusted: a buffer whose
+    /// checksum was recomputed after an edit passes the checksum). Outputs are recomputed
+    /// from the restored model where the FMU keeps them in step with it, not restored.
+    fn restorable(&self, mut snapshot: Snapshot<M>) -> Result<Snapshot<M>, String> {
+        let state = snapshot.state;
+        if !CAPTURED.contains(&state) {
+            return Err(format!(
+                "it is in state {state:?}, which fmi2GetFMUstate of this FMU never captures (only {CAPTURED:?})"
+            ));
+        }
+        snapshot.values.check_restored(&self.description.info).map_err(|e| format!("its value store: {e}"))?;
+        let (time, start) = (snapshot.time, snapshot.start_time);
+        if !start.is_finite() {
+            return Err(format!("its start time {start} is not a finite number"));
+        }
+        if !time.is_finite() {
+            return Err(format!("its time {time} is not a finite number"));
+        }
+        if let Some(stop) = snapshot.stop_time {
+            if !(stop.is_finite() && stop >= start) {
+                return Err(format!("its stop time {stop} is not a finite number >= its start time {start}"));
+            }
+            if time > stop + time_tolerance(stop) {
+                return Err(format!("its time {time} is after its stop time {stop}"));
+            }
+        }
+        let initialized = matches!(state, State::StepComplete | State::Terminated);
+        let before_initialization = matches!(state, State::Instantiated | State::InitializationMode);
+        match &snapshot.model {
+            None if initialized => return Err(format!("it has no model, but state {state:?} follows initialization")),
+            Some(_) if before_initialization => {
+                return Err(format!("it has a model, but state {state:?} comes before initialization"))
+            }
+            None if time != start => return Err(format!("its time {time} differs from its start time {start}")),
+            Some(_) if time < start => return Err(format!("its time {time} is before its start time {start}")),
+            _ => {}
+        }
+        if let Some(model) = &snapshot.model {
+            model.check_restored(time).map_err(|e| format!("its model: {e}"))?;
+            if initialized {
+                let outputs = checked_outputs(model).map_err(|e| format!("its model gives output {e}"))?;
+                Instance::<M>::write_outputs(&mut snapshot.values, &outputs);
+            }
+        }
+        // In initialization mode the outputs are computed from the parameters when read.
+        snapshot.outputs_fresh = false;
+        Ok(snapshot)
+    }
+}
 
 /// # Safety
 /// `state` must be NULL or a valid pointer to an `fmi2FMUstate` slot.
 pub unsafe fn get_fmu_state<M: FmuModel>(component: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
         if state.is_null() {
             return refused("FMUstate pointer is NULL");
         }
@@ -28,7 +87,7 @@ pub unsafe fn get_fmu_state<M: FmuModel>(component: fmi2Component, state: *mut f
 /// # Safety
 /// `component` must be a live instance.
 pub unsafe fn set_fmu_state<M: FmuModel>(component: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
         // SAFETY: the only reference to the state while it is restored.
         let stored = unsafe { inst.stored(state)? };
         inst.restore(&stored.snapshot);
@@ -41,7 +100,7 @@ pub unsafe fn set_fmu_state<M: FmuModel>(component: fmi2Component, state: fmi2FM
 /// # Safety
 /// `state` must be NULL or a valid pointer to an `fmi2FMUstate` slot.
 pub unsafe fn free_fmu_state<M: FmuModel>(component: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
         // SAFETY: `state` is NULL or a valid slot (the caller's contract).
         let Some(slot) = (unsafe { state.as_mut() }) else { return Ok(fmi2Status::fmi2OK) };
         if slot.is_null() {
@@ -68,7 +127,7 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
         // SAFETY: NULL or valid (the caller's contract).
         let Some(size) = (unsafe { size.as_mut() }) else { return refused("size pointer is NULL") };
         // SAFETY: the only reference to the state during this call.
@@ -90,7 +149,7 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
         // SAFETY: the only reference to the state during this call.
         let stored = unsafe { inst.stored(state)? };
         let serialized = match stored.serialized.take() {
@@ -123,16 +182,15 @@ pub unsafe fn deserialize_fmu_state<M: FmuModel>(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
         if state.is_null() {
             return refused("FMUstate pointer is NULL");
         }
         // SAFETY: `bytes` holds `size` readable bytes (the caller's contract).
         let buffer = unsafe { slice(bytes.cast::<u8>(), size, "serializedState")? };
         let snapshot: Snapshot<M> = snapshot::deserialize(buffer, &inst.description.guid).map_err(Failure::Refused)?;
-        if snapshot.values.len() != inst.values.len() {
-            return refused("serialized FMU state does not match this FMU's variable table");
-        }
+        let snapshot =
+            inst.restorable(snapshot).map_err(|e| Failure::Refused(format!("serialized FMU state refused: {e}")))?;
         // SAFETY: `state` is a valid slot (checked for NULL above, the caller's contract).
         unsafe { inst.store(state, snapshot) };
         Ok(fmi2Status::fmi2OK)

@@ -4,11 +4,10 @@ use std::os::raw::{c_char, c_int};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
-use super::{c_str, refused, slice, with_instance, Exported, Failure, Instance, INSTANCE_MAGIC};
+use super::{c_str, c_str_argument, refused, slice, with_instance, BadString, Component, Exported, Failure, Instance};
 use crate::ffi::*;
 use crate::logger::Logger;
 use crate::state_machine::{Function, State};
-use crate::values::Values;
 use crate::FmuModel;
 
 pub fn get_types_platform<M>() -> *const c_char {
@@ -37,20 +36,28 @@ pub unsafe fn instantiate<M: Exported>(
             return ptr::null_mut();
         };
         // SAFETY: NULL or a C string (the caller's contract).
-        let name = unsafe { c_str(instance_name) }.unwrap_or("");
-        let logger = Logger::new(
-            functions.logger,
-            functions.componentEnvironment,
-            if name.is_empty() { "?" } else { name },
-            logging_on != fmi2False,
-        );
+        let name = unsafe { c_str(instance_name) };
+        // A name that is not UTF-8 is refused, but the refusal is still logged under it.
+        let logged_name = match name {
+            Ok(n) if !n.is_empty() => n.to_string(),
+            // SAFETY: not NULL here (NULL gives `BadString::Null`).
+            Err(BadString::NotUtf8) => {
+                unsafe { std::ffi::CStr::from_ptr(instance_name) }.to_string_lossy().into_owned()
+            }
+            _ => "?".to_string(),
+        };
+        let logger =
+            Logger::new(functions.logger, functions.componentEnvironment, &logged_name, logging_on != fmi2False);
         let fail = |message: String| {
             logger.error(&format!("fmi2Instantiate: {message}"));
             ptr::null_mut()
         };
         let description = M::description();
-        if instance_name.is_null() || name.is_empty() {
-            return fail("the instance name is NULL or empty".into());
+        match name {
+            Ok("") => return fail("the instance name is empty".into()),
+            Ok(_) => {}
+            Err(BadString::Null) => return fail("the instance name is NULL".into()),
+            Err(BadString::NotUtf8) => return fail("the instance name is not valid UTF-8".into()),
         }
         if fmu_type != fmi2CoSimulation {
             return fail(format!(
@@ -60,28 +67,18 @@ pub unsafe fn instantiate<M: Exported>(
         }
         // SAFETY: NULL or a C string (the caller's contract).
         match unsafe { c_str(guid) } {
-            Some(g) if g == description.guid => {}
-            Some(g) => return fail(format!("GUID {g} does not match this FMU's GUID {}", description.guid)),
-            None => return fail("the GUID is NULL".into()),
+            Ok(g) if g == description.guid => {}
+            Ok(g) => return fail(format!("GUID {g} does not match this FMU's GUID {}", description.guid)),
+            Err(BadString::Null) => return fail("the GUID is NULL".into()),
+            Err(BadString::NotUtf8) => {
+                return fail(format!("the GUID is not valid UTF-8 (this FMU's GUID is {})", description.guid))
+            }
         }
         if let Some(defect) = &description.defect {
             return fail(format!("the model's variable table is invalid: {defect}"));
         }
-        let instance = Box::new(Instance::<M> {
-            magic: INSTANCE_MAGIC,
-            description,
-            logger,
-            state: State::Instantiated,
-            values: Values::from_start(&description.info),
-            model: None,
-            time: 0.0,
-            start_time: 0.0,
-            stop_time: None,
-            outputs_fresh: false,
-            stored_states: Vec::new(),
-            returned_strings: Vec::new(),
-        });
-        Box::into_raw(instance) as fmi2Component
+        let component = Box::new(Component::<M>::new(logger, Instance::new(description)));
+        Box::into_raw(component) as fmi2Component
     }));
     outcome.unwrap_or(ptr::null_mut())
 }
@@ -89,21 +86,23 @@ pub unsafe fn instantiate<M: Exported>(
 /// # Safety
 /// `component` must come from this FMU's `fmi2Instantiate` and not be freed yet.
 pub unsafe fn free_instance<M: FmuModel>(component: fmi2Component) {
-    // SAFETY: the caller's contract.
-    let status = unsafe { with_instance::<M>(component, Function::FreeInstance, |_| Ok(fmi2Status::fmi2OK)) };
+    // SAFETY: the caller's contract. A refused call (a foreign pointer, a call from inside
+    // one of the instance's own callbacks) frees nothing.
+    let status = unsafe { with_instance::<M>(component, Function::FreeInstance, |_, _| Ok(fmi2Status::fmi2OK)) };
     if status != fmi2Status::fmi2OK {
         return;
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: with_instance accepted the pointer, so it is one of our live boxes; the
-        // FMU states it owns are boxes this instance made and nobody else frees.
+        // SAFETY: with_instance accepted the pointer, so it is one of our live boxes and no
+        // call is running on it; the FMU states it owns are boxes this instance made and
+        // nobody else frees.
         unsafe {
-            let mut instance = Box::from_raw(component as *mut Instance<M>);
-            for state in instance.stored_states.drain(..) {
+            let mut component = Box::from_raw(component as *mut Component<M>);
+            for state in component.instance.get_mut().stored_states.drain(..) {
                 drop(Box::from_raw(state));
             }
-            instance.magic = 0;
-            drop(instance);
+            component.clear_tag();
+            drop(component);
         }
     }));
 }
@@ -116,18 +115,15 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
     n: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |_: &mut Instance<M>, logger: &Logger| {
         // SAFETY: `categories` holds `n` C strings (the caller's contract).
         let raw = unsafe { slice(categories, n, "categories")? };
         let mut names = Vec::with_capacity(n);
-        for &c in raw {
+        for (i, &c) in raw.iter().enumerate() {
             // SAFETY: as above.
-            match unsafe { c_str(c) } {
-                Some(name) => names.push(name.to_string()),
-                None => return refused("a category is NULL or not UTF-8"),
-            }
+            names.push(unsafe { c_str_argument(c, &format!("categories[{i}]"))? }.to_string());
         }
-        inst.logger.set_debug_logging(logging_on != fmi2False, &names).map_err(Failure::Refused)?;
+        logger.set_debug_logging(logging_on != fmi2False, &names).map_err(Failure::Refused)?;
         Ok(fmi2Status::fmi2OK)
     };
     // SAFETY: `component` is NULL or an instance of this FMU (the caller's contract).
@@ -138,13 +134,20 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
 /// `component` must be a live instance.
 pub unsafe fn setup_experiment<M: FmuModel>(
     component: fmi2Component,
-    _tolerance_defined: fmi2Boolean,
-    _tolerance: fmi2Real,
+    tolerance_defined: fmi2Boolean,
+    tolerance: fmi2Real,
     start_time: fmi2Real,
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
+        // A relative tolerance is a number > 0; the models keep their own error control,
+        // so a valid one is accepted and not used.
+        if tolerance_defined != fmi2False && !(tolerance.is_finite() && tolerance > 0.0) {
+            return refused(format!(
+                "tolerance = {tolerance} with toleranceDefined: must be a finite number > 0 (allowed range (0, inf))"
+            ));
+        }
         if !start_time.is_finite() {
             return refused(format!("startTime = {start_time} is not a finite number"));
         }
@@ -167,7 +170,7 @@ pub unsafe fn setup_experiment<M: FmuModel>(
 /// # Safety
 /// `component` must be a live instance.
 pub unsafe fn enter_initialization_mode<M: FmuModel>(component: fmi2Component) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
         inst.state = State::InitializationMode;
         inst.outputs_fresh = false;
         Ok(fmi2Status::fmi2OK)
@@ -179,9 +182,9 @@ pub unsafe fn enter_initialization_mode<M: FmuModel>(component: fmi2Component) -
 /// # Safety
 /// `component` must be a live instance.
 pub unsafe fn exit_initialization_mode<M: FmuModel>(component: fmi2Component) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
-        let model = inst.build_model()?;
-        Instance::write_outputs(&mut inst.values, &model);
+    let body = |inst: &mut Instance<M>, logger: &Logger| {
+        let (model, outputs) = inst.build_model(logger)?;
+        Instance::<M>::write_outputs(&mut inst.values, &outputs);
         inst.model = Some(model);
         inst.time = inst.start_time;
         inst.state = State::StepComplete;
@@ -194,7 +197,7 @@ pub unsafe fn exit_initialization_mode<M: FmuModel>(component: fmi2Component) ->
 /// # Safety
 /// `component` must be a live instance.
 pub unsafe fn terminate<M: FmuModel>(component: fmi2Component) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
         inst.state = State::Terminated;
         Ok(fmi2Status::fmi2OK)
     };
@@ -205,7 +208,7 @@ pub unsafe fn terminate<M: FmuModel>(component: fmi2Component) -> fmi2Status {
 /// # Safety
 /// `component` must be a live instance.
 pub unsafe fn reset<M: FmuModel>(component: fmi2Component) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, _: &Logger| {
         inst.reset();
         Ok(fmi2Status::fmi2OK)
     };

@@ -26,6 +26,7 @@ pub use fmu_state::*;
 pub use lifecycle::*;
 pub use stepping::*;
 
+use std::cell::{Cell, UnsafeCell};
 use std::ffi::{CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -68,15 +69,100 @@ pub trait Exported: FmuModel {
     fn description() -> &'static Description;
 }
 
-const INSTANCE_MAGIC: u64 = 0x504e_4555_4d46_4d55; // "PNEUMFMU"
+/// The first word of every instance of model `M`: a digest of what tells models (and
+/// versions of one model) apart, the model identifier, every variable's name and type,
+/// and the instance's size, computed at compile time. A pointer to another FMU's instance
+/// has another tag and is refused after reading that one word; a freed instance has its
+/// tag cleared.
+pub const fn instance_tag<M: FmuModel>() -> u64 {
+    const fn mix(mut hash: u64, bytes: &[u8]) -> u64 {
+        let mut i = 0;
+        while i < bytes.len() {
+            hash = (hash ^ bytes[i] as u64).wrapping_mul(0x100_0000_01b3);
+            i += 1;
+        }
+        (hash ^ 0xff).wrapping_mul(0x100_0000_01b3)
+    }
+    let mut hash = mix(0xcbf2_9ce4_8422_2325, b"pneumatic-fmu instance");
+    hash = mix(hash, M::ABOUT.model_identifier.as_bytes());
+    let groups = [M::Inputs::SPECS, M::Outputs::SPECS, M::Parameters::SPECS];
+    let mut g = 0;
+    while g < groups.len() {
+        let mut i = 0;
+        while i < groups[g].len() {
+            hash = mix(hash, groups[g][i].name.as_bytes());
+            hash = mix(hash, &[groups[g][i].value_type as u8]);
+            i += 1;
+        }
+        g += 1;
+    }
+    hash = mix(hash, &(std::mem::size_of::<Component<M>>() as u64).to_le_bytes());
+    hash | 1 // never the cleared tag 0
+}
 
-/// One FMU instance. `magic` comes first so a stale or foreign pointer is refused
-/// before anything else is read.
+/// What an `fmi2Component` of this FMU points to: a header the layer checks before it
+/// touches anything else, and the instance itself.
+///
+/// `tag` comes first (`repr(C)`), so any pointer to an instance of any FMU built with this
+/// layer can be told apart by its first word. `running` is the call-in-progress guard: a
+/// call that arrives while another one runs on the same instance (from inside one of its
+/// callbacks, the logger) is refused with a message instead of aliasing, or freeing, the
+/// instance under the running call. The logger sits beside the instance, not in it, so
+/// that refusal can still be logged.
 #[repr(C)]
-pub struct Instance<M: FmuModel> {
-    magic: u64,
-    description: &'static Description,
+pub struct Component<M: FmuModel> {
+    tag: u64,
+    running: Cell<Option<Function>>,
     logger: Logger,
+    instance: UnsafeCell<Instance<M>>,
+}
+
+impl<M: FmuModel> Component<M> {
+    const TAG: u64 = instance_tag::<M>();
+
+    pub(crate) fn new(logger: Logger, instance: Instance<M>) -> Self {
+        Component { tag: Self::TAG, running: Cell::new(None), logger, instance: UnsafeCell::new(instance) }
+    }
+
+    /// The component behind a pointer from the importer: NULL and pointers whose first word
+    /// is not this model's tag (another FMU's instance, a freed one) are refused.
+    ///
+    /// # Safety
+    /// `component` must be NULL or point to at least 8 readable bytes (an instance of some
+    /// FMU, live or freed by this one).
+    unsafe fn from_ptr<'a>(component: fmi2Component) -> Option<&'a Component<M>> {
+        if component.is_null() {
+            return None;
+        }
+        // SAFETY: the caller guarantees one readable word; it is only read, unaligned, so a
+        // foreign instance of any layout is not touched beyond it.
+        let tag = unsafe { (component as *const u64).read_unaligned() };
+        // SAFETY: the tag is this model's, so the pointer is one of our live boxes (a freed
+        // one has tag 0). Only shared references to the component are ever made; the
+        // instance inside is reached through `running`.
+        (tag == Self::TAG).then(|| unsafe { &*(component as *const Component<M>) })
+    }
+
+    /// Clears the tag before the memory is released, so a stale pointer is refused in
+    /// practice (calling a freed instance is still the importer's undefined behaviour).
+    pub(crate) fn clear_tag(&mut self) {
+        self.tag = 0;
+    }
+
+    /// The instance, for a call the guard admitted.
+    ///
+    /// # Safety
+    /// `running` must be set by the caller (no other reference to the instance exists).
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn instance(&self) -> &mut Instance<M> {
+        // SAFETY: the caller's contract: one call at a time holds this reference.
+        unsafe { &mut *self.instance.get() }
+    }
+}
+
+/// One FMU instance (inside its [`Component`]).
+pub struct Instance<M: FmuModel> {
+    description: &'static Description,
     state: State,
     values: Values,
     model: Option<M>,
@@ -120,55 +206,67 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Runs `body` for a live instance after the state-machine check, turning failures and
-/// panics into a status and a log line that names the function.
+/// Runs `body` for a live instance after the call-in-progress guard and the state-machine
+/// check, turning failures and panics into a status and a log line that names the
+/// function. The guard stays set until the outcome has been logged, so a call made from
+/// inside the logger callback is refused as well.
 ///
 /// # Safety
-/// `component` must be NULL or a pointer returned by this FMU's fmi2Instantiate that has
-/// not been freed.
+/// `component` must be NULL or a pointer to at least 8 readable bytes: an instance of this
+/// FMU that has not been freed, or an instance of another FMU (which is refused).
 unsafe fn with_instance<M: FmuModel>(
     component: fmi2Component,
     function: Function,
-    body: impl FnOnce(&mut Instance<M>) -> CallResult,
+    body: impl FnOnce(&mut Instance<M>, &Logger) -> CallResult,
 ) -> fmi2Status {
     // SAFETY: the caller's contract.
-    let Some(instance) = (unsafe { instance_from::<M>(component) }) else {
+    let Some(component) = (unsafe { Component::<M>::from_ptr(component) }) else {
         return fmi2Status::fmi2Error;
     };
-    if !function.allowed_in(instance.state) {
-        instance.logger.error(&format!(
-            "{}: illegal call sequence: not allowed in state {:?}",
+    if let Some(outer) = component.running.get() {
+        component.logger.error(&format!(
+            "{}: refused: called while {} is still running on this instance (from inside one of its callbacks); call it after that call has returned",
             function.name(),
-            instance.state
+            outer.name()
         ));
         return fmi2Status::fmi2Error;
     }
-    let outcome = catch_unwind(AssertUnwindSafe(|| body(&mut *instance)));
-    // SAFETY: the instance is still live: no body frees it (fmi2FreeInstance frees it
-    // after this returns), and a panic inside the body leaves the allocation in place.
-    let instance = unsafe { &mut *(component as *mut Instance<M>) };
+    component.running.set(Some(function));
+    // SAFETY: `running` is set, so this is the only reference to the instance.
+    let status = run(unsafe { component.instance() }, &component.logger, function, body);
+    component.running.set(None);
+    status
+}
+
+fn run<M: FmuModel>(
+    instance: &mut Instance<M>,
+    logger: &Logger,
+    function: Function,
+    body: impl FnOnce(&mut Instance<M>, &Logger) -> CallResult,
+) -> fmi2Status {
+    if !function.allowed_in(instance.state) {
+        logger.error(&format!("{}: illegal call sequence: not allowed in state {:?}", function.name(), instance.state));
+        return fmi2Status::fmi2Error;
+    }
+    let outcome = catch_unwind(AssertUnwindSafe(|| body(&mut *instance, logger)));
     match outcome {
         Ok(Ok(status)) => status,
         Ok(Err(Failure::Refused(message))) => {
-            instance.logger.error(&format!("{}: {message}", function.name()));
+            logger.error(&format!("{}: {message}", function.name()));
             fmi2Status::fmi2Error
         }
         Ok(Err(Failure::Failed(message))) => {
             instance.state = State::Error;
-            instance.logger.error(&format!("{}: {message}", function.name()));
+            logger.error(&format!("{}: {message}", function.name()));
             fmi2Status::fmi2Error
         }
         Ok(Err(Failure::Discard(message))) => {
-            instance.logger.log(
-                fmi2Status::fmi2Discard,
-                "logStatusDiscard",
-                &format!("{}: {message}", function.name()),
-            );
+            logger.log(fmi2Status::fmi2Discard, "logStatusDiscard", &format!("{}: {message}", function.name()));
             fmi2Status::fmi2Discard
         }
         Err(payload) => {
             instance.state = State::Error;
-            instance.logger.error(&format!(
+            logger.error(&format!(
                 "{}: internal error (panic: {}); the instance is now in the Error state, reset or free it",
                 function.name(),
                 panic_message(payload.as_ref())
@@ -178,31 +276,35 @@ unsafe fn with_instance<M: FmuModel>(
     }
 }
 
-/// A component pointer from the importer: NULL and pointers without our magic number are
-/// refused. A pointer to a freed instance is the importer's undefined behaviour; the magic
-/// is cleared on free so such a pointer is refused in practice.
-///
-/// # Safety
-/// `component` must be NULL or point to readable memory of at least a `u64` (an instance
-/// of this FMU, live or freed by it).
-unsafe fn instance_from<'a, M: FmuModel>(component: fmi2Component) -> Option<&'a mut Instance<M>> {
-    if component.is_null() {
-        return None;
-    }
-    // SAFETY: `magic` is the first field of the `repr(C)` instance, so reading it reads
-    // the first word the caller guarantees; only a matching magic is taken as an instance.
-    let instance = unsafe { &mut *(component as *mut Instance<M>) };
-    (instance.magic == INSTANCE_MAGIC).then_some(instance)
+/// Why a C string argument is unusable.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum BadString {
+    Null,
+    NotUtf8,
 }
 
 /// # Safety
 /// `s` must be NULL or a NUL-terminated string that stays valid for `'a`.
-unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a str> {
+unsafe fn c_str<'a>(s: fmi2String) -> Result<&'a str, BadString> {
     if s.is_null() {
-        None
+        Err(BadString::Null)
     } else {
         // SAFETY: the caller's contract.
-        unsafe { CStr::from_ptr(s) }.to_str().ok()
+        unsafe { CStr::from_ptr(s) }.to_str().map_err(|_| BadString::NotUtf8)
+    }
+}
+
+/// The C string argument `what` (for example `value[2]`), or a refusal that says whether
+/// it is NULL or not UTF-8.
+///
+/// # Safety
+/// As [`c_str`].
+unsafe fn c_str_argument<'a>(s: fmi2String, what: &str) -> Result<&'a str, Failure> {
+    // SAFETY: the caller's contract.
+    match unsafe { c_str(s) } {
+        Ok(text) => Ok(text),
+        Err(BadString::Null) => refused(format!("{what} is NULL")),
+        Err(BadString::NotUtf8) => refused(format!("{what} is not valid UTF-8")),
     }
 }
 
@@ -254,8 +356,19 @@ pub(crate) const fn first_parameter<M: FmuModel>() -> u32 {
 }
 
 impl<M: FmuModel> Instance<M> {
-    fn log(&self) -> Log<'_> {
-        Log::new(&self.logger)
+    pub(crate) fn new(description: &'static Description) -> Self {
+        Instance {
+            description,
+            state: State::Instantiated,
+            values: Values::from_start(&description.info),
+            model: None,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            outputs_fresh: false,
+            stored_states: Vec::new(),
+            returned_strings: Vec::new(),
+        }
     }
 
     fn variable(&self, vr: fmi2ValueReference, expected: ValueType) -> Result<&'static Variable, Failure> {
@@ -375,22 +488,28 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// A model built from the current parameters and inputs (an `Err` names the
-    /// parameter that does not fit and its allowed range).
-    fn build_model(&self) -> Result<M, Failure> {
+    /// parameter that does not fit and its allowed range), with outputs that are all
+    /// within their declared ranges (finite).
+    fn build_model(&self, logger: &Logger) -> Result<(M, M::Outputs), Failure> {
         let parameters =
             M::Parameters::read(&self.values, first_parameter::<M>()).map_err(|e| Failure::Refused(e.to_string()))?;
-        M::initialize(parameters, &self.inputs()?, self.start_time, &self.log()).map_err(Failure::Refused)
+        let model =
+            M::initialize(parameters, &self.inputs()?, self.start_time, &Log::new(logger)).map_err(Failure::Refused)?;
+        let outputs = checked_outputs(&model).map_err(|e| {
+            Failure::Refused(format!("with these parameters the initial output {e}; check the parameters"))
+        })?;
+        Ok((model, outputs))
     }
 
-    fn write_outputs(values: &mut Values, model: &M) {
-        model.outputs().write(values, first_output::<M>());
+    fn write_outputs(values: &mut Values, outputs: &M::Outputs) {
+        outputs.write(values, first_output::<M>());
     }
 
     /// In initialization mode outputs are computed on demand from the current parameters.
-    fn refresh_outputs(&mut self) -> Result<(), Failure> {
+    fn refresh_outputs(&mut self, logger: &Logger) -> Result<(), Failure> {
         if self.state == State::InitializationMode && !self.outputs_fresh {
-            let model = self.build_model()?;
-            Self::write_outputs(&mut self.values, &model);
+            let (_, outputs) = self.build_model(logger)?;
+            Self::write_outputs(&mut self.values, &outputs);
             self.outputs_fresh = true;
         }
         Ok(())
@@ -399,7 +518,7 @@ impl<M: FmuModel> Instance<M> {
     /// Checks the value references; in initialization mode computes the outputs first if
     /// any requested variable is one (parameters and inputs are read back as set, even
     /// while they do not fit together yet).
-    fn get_values(&mut self, vrs: &[fmi2ValueReference], expected: ValueType) -> Result<(), Failure> {
+    fn get_values(&mut self, vrs: &[fmi2ValueReference], expected: ValueType, logger: &Logger) -> Result<(), Failure> {
         let mut needs_outputs = false;
         for &vr in vrs {
             let variable = self.variable(vr, expected)?;
@@ -407,7 +526,7 @@ impl<M: FmuModel> Instance<M> {
                 matches!(variable.causality, Causality::Output | Causality::CalculatedParameter | Causality::Local);
         }
         if needs_outputs {
-            self.refresh_outputs()?;
+            self.refresh_outputs(logger)?;
         }
         Ok(())
     }
@@ -484,11 +603,33 @@ impl<M: FmuModel> Instance<M> {
     }
 }
 
-/// The instance's current state, for tests of the state machine.
+/// The model's outputs, if every one is within its declared range (finite); else the
+/// first that is not, as `name = value is not ... (allowed range ...)`.
+fn checked_outputs<M: FmuModel>(model: &M) -> Result<M::Outputs, String> {
+    let outputs = model.outputs();
+    match outputs.check_ranges() {
+        Ok(()) => Ok(outputs),
+        Err(e) => Err(format!(
+            "{} = {} would not be a finite number in its allowed {}",
+            e.name,
+            model_description::range::FmtValue(e.value),
+            e.allowed
+        )),
+    }
+}
+
+/// The instance's current state, for tests of the state machine (None for NULL, foreign
+/// and freed pointers, and while a call is running on the instance).
 ///
 /// # Safety
-/// `component` must be a live instance or NULL.
+/// `component` must be NULL or a pointer to at least 8 readable bytes (see
+/// [`with_instance`]).
 pub unsafe fn state_of<M: FmuModel>(component: fmi2Component) -> Option<State> {
     // SAFETY: the caller's contract.
-    unsafe { instance_from::<M>(component) }.map(|i| i.state)
+    let component = unsafe { Component::<M>::from_ptr(component) }?;
+    if component.running.get().is_some() {
+        return None;
+    }
+    // SAFETY: no call is running, so nothing else references the instance; it is only read.
+    Some(unsafe { (*component.instance.get()).state })
 }

@@ -3,9 +3,9 @@
 
 use std::os::raw::c_int;
 
-use super::{refused, time_tolerance, with_instance, CallResult, Failure, Instance};
+use super::{checked_outputs, refused, time_tolerance, with_instance, CallResult, Failure, Instance};
 use crate::ffi::*;
-use crate::logger::Log;
+use crate::logger::{Log, Logger};
 use crate::state_machine::Function;
 use crate::{FmuModel, StepError};
 
@@ -20,7 +20,7 @@ pub unsafe fn get_directional_derivative<M: FmuModel>(
     _dv_known: *const fmi2Real,
     _dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |_: &mut Instance<M>| {
+    let body = |_: &mut Instance<M>, _: &Logger| {
         refused("directional derivatives are not provided (providesDirectionalDerivative=\"false\")")
     };
     // SAFETY: the caller's contract.
@@ -36,7 +36,8 @@ pub unsafe fn set_real_input_derivatives<M: FmuModel>(
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
 ) -> fmi2Status {
-    let body = |_: &mut Instance<M>| refused("input derivatives are not used (canInterpolateInputs=\"false\")");
+    let body =
+        |_: &mut Instance<M>, _: &Logger| refused("input derivatives are not used (canInterpolateInputs=\"false\")");
     // SAFETY: the caller's contract.
     unsafe { with_instance::<M>(component, Function::SetRealInputDerivatives, body) }
 }
@@ -50,7 +51,9 @@ pub unsafe fn get_real_output_derivatives<M: FmuModel>(
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |_: &mut Instance<M>| refused("output derivatives are not provided (maxOutputDerivativeOrder=\"0\")");
+    let body = |_: &mut Instance<M>, _: &Logger| {
+        refused("output derivatives are not provided (maxOutputDerivativeOrder=\"0\")")
+    };
     // SAFETY: the caller's contract.
     unsafe { with_instance::<M>(component, Function::GetRealOutputDerivatives, body) }
 }
@@ -64,7 +67,7 @@ pub unsafe fn do_step<M: FmuModel>(
     _no_set_fmu_state_prior: fmi2Boolean,
 ) -> fmi2Status {
     let (t, h) = (current_communication_point, communication_step_size);
-    let body = |inst: &mut Instance<M>| {
+    let body = |inst: &mut Instance<M>, logger: &Logger| {
         if !h.is_finite() || h <= 0.0 {
             return refused(format!("communicationStepSize = {h} must be a finite number > 0"));
         }
@@ -75,10 +78,13 @@ pub unsafe fn do_step<M: FmuModel>(
                 time_tolerance(inst.time)
             ));
         }
-        // t may differ from the instance's time by the tolerance; the time follows the
-        // master's clock (t + h), so it does not drift from it over millions of steps. A
-        // model must therefore accept a t slightly before its own time.
-        let end = t + h;
+        // A communication point within round-off of the instance's time is taken as that
+        // time: the step runs from the instance's time to t + h, the master's clock (so the
+        // time does not drift from a master that computes its points as k h over millions
+        // of steps), and never to a time before the instance's own. A model therefore gets
+        // a t that may lie a few ulps before its own time, and a t + h that may too (a step
+        // shorter than the master's lag), and must take both as its own time.
+        let end = (t + h).max(inst.time);
         if let Some(stop) = inst.stop_time {
             if end > stop + time_tolerance(stop) {
                 return refused(format!("step to {end} would pass stopTime = {stop} given in fmi2SetupExperiment"));
@@ -88,12 +94,18 @@ pub unsafe fn do_step<M: FmuModel>(
         let Some(model) = inst.model.as_mut() else {
             return Err(Failure::Failed("no model is initialized".into()));
         };
-        let log = Log::new(&inst.logger);
-        model.do_step(&inputs, t, h, &log).map_err(|e| match e {
+        model.do_step(&inputs, t, h, &Log::new(logger)).map_err(|e| match e {
             StepError::Refused(message) => Failure::Refused(message),
             StepError::Failed(message) => Failure::Failed(message),
         })?;
-        Instance::write_outputs(&mut inst.values, model);
+        // Never fmi2OK with an output that is not finite (or outside its declared range):
+        // the step fails and names it; the output slots keep the last accepted values.
+        let outputs = checked_outputs(&*model).map_err(|e| {
+            Failure::Failed(format!(
+                "the step from t = {t} to {end} would make output {e}; the instance is now in the Error state"
+            ))
+        })?;
+        Instance::<M>::write_outputs(&mut inst.values, &outputs);
         inst.time = end;
         Ok(if log.warned() { fmi2Status::fmi2Warning } else { fmi2Status::fmi2OK })
     };
@@ -107,7 +119,7 @@ pub unsafe fn cancel_step<M: FmuModel>(component: fmi2Component) -> fmi2Status {
     // Allowed only in StepInProgress, which synchronous stepping never enters, so the
     // state-machine check answers every call.
     // SAFETY: the caller's contract.
-    unsafe { with_instance::<M>(component, Function::CancelStep, |_| Ok(fmi2Status::fmi2OK)) }
+    unsafe { with_instance::<M>(component, Function::CancelStep, |_, _| Ok(fmi2Status::fmi2OK)) }
 }
 
 #[allow(non_upper_case_globals)]
@@ -143,7 +155,7 @@ unsafe fn status_query<M: FmuModel, T>(
     value: *mut T,
     reports: Option<StatusAnswer<M, T>>,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| match reports {
+    let body = |inst: &mut Instance<M>, _: &Logger| match reports {
         Some((reported, answer)) if kind == reported => {
             // SAFETY: NULL or a valid pointer (the caller's contract).
             let Some(value) = (unsafe { value.as_mut() }) else { return refused("value pointer is NULL") };

@@ -35,7 +35,7 @@ pub use params::{ParamError, PlantParams};
 
 use friction::FrictionState;
 use integrator::{ExactF64, HybridSystem, SolverSettings, SolverState};
-use model_description::variables;
+use model_description::{variables, VariableGroup};
 use rhs::{Discrete, Eval, Model};
 use serde::{Deserialize, Serialize};
 use supply_draw::SupplyDraw;
@@ -438,6 +438,84 @@ impl Plant {
             supply_mdot: supply_draw::supply_mass_flow(valves, e.mdot),
             supply_m: self.core.supply_draw.total(valves, [y[M1], y[M2]]),
         }
+    }
+
+    /// Checks a plant restored from an FMU state (untrusted bytes) against what
+    /// [`Plant::new`] and [`Plant::advance_to`] can produce, at `time` (the instance's
+    /// time): parameters through [`PlantParams::validate`] (the constants derived from them
+    /// were recomputed when the state was decoded), the continuous state finite and in its
+    /// physical domain, a motion mode, friction latch, external force and valve delay lines
+    /// that fit it, a positive step proposal no larger than the solver allows, and a cached
+    /// derivative that is exactly the right-hand side at its own state. The first field
+    /// that fails is named.
+    pub fn check_restored(&self, time: f64) -> Result<(), String> {
+        let model = &self.core.model;
+        let p = &model.params;
+        p.validate().map_err(|e| format!("parameter {e}"))?;
+        let start = model.start_time;
+        if !(start.is_finite() && self.time.is_finite() && self.time >= start) {
+            return Err(format!("its time {} s is not a finite time after its start time {start} s", self.time));
+        }
+        if (self.time - time).abs() > 1e-9 * time.abs().max(1.0) {
+            return Err(format!("its time {} s is not the instance's time {time} s", self.time));
+        }
+        let y = &self.state;
+        if !(y[X] >= 0.0 && y[X] <= p.stroke) {
+            return Err(format!("piston.x = {} m is outside [0, cylinder.L = {}] m", y[X], p.stroke));
+        }
+        for (name, value) in
+            [("piston.v", y[V]), ("the integrated mass of valve 1", y[M1]), ("the integrated mass of valve 2", y[M2])]
+        {
+            if !value.is_finite() {
+                return Err(format!("{name} = {value} is not a finite number"));
+            }
+        }
+        for (name, value) in [("chamber1.p", y[P1]), ("chamber2.p", y[P2])] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(format!("{name} = {value} Pa is not a finite absolute pressure >= 0"));
+            }
+        }
+        let core = &self.core;
+        let motion_fits = match core.motion {
+            Motion::Stuck => y[V] == 0.0,
+            Motion::Sliding { dir } => {
+                (dir == 1 || dir == -1) && f64::from(dir) * y[V] >= 0.0 && core.friction.last_direction == dir
+            }
+        };
+        let friction = core.friction;
+        if !motion_fits
+            || !(-1..=1).contains(&friction.last_direction)
+            || (friction.reversed && friction.last_direction == 0)
+        {
+            return Err(format!(
+                "its motion {:?} does not fit piston.v = {} and the friction state {friction:?}",
+                core.motion, y[V]
+            ));
+        }
+        // The external force came from the load.F input: its declared range.
+        let force = PlantInputs { external_force: core.external_force, ..PlantInputs::default() };
+        force.check_ranges().map_err(|e| format!("its external force {e}"))?;
+        core.valves.check_restored(self.time, p.first_actuation_delay.max(p.switching_delay))?;
+        let step = self.solver.step;
+        if !(step > 0.0 && step <= p.max_step.max(integrator::INITIAL_STEP)) {
+            return Err(format!(
+                "its integrator's step proposal {step} s is not in (0, solver.maxStep = {}] s",
+                p.max_step
+            ));
+        }
+        if let Some(stage) = &self.solver.last_stage {
+            let key = &stage.key;
+            let key_fits = match key.motion {
+                Motion::Stuck => true,
+                Motion::Sliding { dir } => dir == 1 || dir == -1,
+            } && key.external_force.0.is_finite();
+            let all_finite = stage.t.is_finite() && stage.y.iter().chain(&stage.dy).all(|v| v.is_finite());
+            let recomputed = model.evaluate(key, stage.t, &stage.y).deriv;
+            if !key_fits || !all_finite || recomputed.iter().zip(&stage.dy).any(|(a, b)| a.to_bits() != b.to_bits()) {
+                return Err("its integrator's cached derivative is not the right-hand side at its own state".into());
+            }
+        }
+        Ok(())
     }
 
     /// Gas mass in each chamber, p V / (R T), kg.

@@ -189,6 +189,34 @@ impl DelayLine {
         self.len += 1;
     }
 
+    /// Checks a delay line restored from an FMU state against what [`DelayLine::command`]
+    /// and [`DelayLine::apply_due`] can leave at time `now` with delays of at most
+    /// `max_delay`: ring indices inside the buffer, finite change times in order and no
+    /// later than `now + max_delay`, each change to the other position than the one
+    /// before it.
+    pub fn check_restored(&self, now: f64, max_delay: f64) -> Result<(), String> {
+        if self.head >= DELAY_CAPACITY || self.len > DELAY_CAPACITY {
+            return Err(format!(
+                "its delay line (head {}, length {}) lies outside its {DELAY_CAPACITY} slots",
+                self.head, self.len
+            ));
+        }
+        let (mut position, mut previous) = (self.effective, f64::NEG_INFINITY);
+        for change in (0..self.len).filter_map(|i| self.pending(i)) {
+            if !(change.time >= previous && change.time <= now + max_delay) {
+                return Err(format!(
+                    "a pending change at t = {} s is not a finite time in order after {previous} s and at most {max_delay} s after the time {now} s",
+                    change.time
+                ));
+            }
+            if change.to_exhaust == position {
+                return Err(format!("a pending change at t = {} s changes nothing", change.time));
+            }
+            (position, previous) = (change.to_exhaust, change.time);
+        }
+        Ok(())
+    }
+
     /// Apply every pending change due at or before `now`.
     pub fn apply_due(&mut self, now: f64) {
         while let Some(c) = self.pending(0) {
@@ -289,6 +317,14 @@ impl ValvePair {
             line.head = head;
             line.len = len;
         }
+    }
+
+    /// [`DelayLine::check_restored`] for both valves.
+    pub fn check_restored(&self, now: f64, max_delay: f64) -> Result<(), String> {
+        for (i, line) in self.lines.iter().enumerate() {
+            line.check_restored(now, max_delay).map_err(|e| format!("valve {}: {e}", i + 1))?;
+        }
+        Ok(())
     }
 
     /// Earliest pending change time, if any.

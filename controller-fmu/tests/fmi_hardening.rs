@@ -1,0 +1,288 @@
+//! Crafted input against DualModeController through its C entry points: FMU states edited
+//! with a recomputed checksum (a sample clock that would hang the next step, state-machine
+//! states fmi2GetFMUstate never captures, non-finite and out-of-range values), gains and
+//! rates outside any meaningful range, outputs that would be non-finite, tolerance and
+//! string arguments, calls from inside the logger callback, and communication points
+//! behind the FMU's time. Each case is refused with a message naming what is wrong, and
+//! the instance stays usable.
+
+use controller_fmu::controller::ControllerParams;
+use controller_fmu::{vr, DualModeController};
+use fmu::State;
+use fmu_testing::hostile::{self, assert_states_refused, edit_state, encoded, patch_after, replace_all};
+use fmu_testing::{ok, Harness, Instance};
+
+fn harness() -> Harness {
+    Harness::new(fmu_testing::exports!(controller_fmu))
+}
+
+/// An instance at 1 ms steps, `steps` steps into the EXP12 move (mode 1 until about
+/// 0.2 s, then mode 2), with plausible measured inputs.
+fn running<'h>(h: &'h Harness, steps: usize) -> Instance<'h> {
+    let i = h.initialized("running", 0.0);
+    for k in 0..steps {
+        let t = k as f64 * 1e-3;
+        let s = (t / 0.3).min(1.0);
+        ok(i.set_real(vr("piston.x"), 0.03 + 0.1 * (3.0 * s * s - 2.0 * s * s * s)));
+        ok(i.set_real(vr("piston.v"), if s < 1.0 { 0.1 * 6.0 * s * (1.0 - s) / 0.3 } else { 0.0 }));
+        ok(i.do_step(t, 1e-3));
+    }
+    i
+}
+
+fn serialized(i: &Instance) -> Vec<u8> {
+    let mut s = i.get_fmu_state();
+    let bytes = i.serialize(s);
+    ok(i.free_fmu_state(&mut s));
+    bytes
+}
+
+fn f64_bytes(x: f64) -> [u8; 8] {
+    x.to_le_bytes()
+}
+
+#[test]
+fn crafted_sample_clocks_are_refused() {
+    let h = harness();
+    for (steps, mode) in [(50, 1), (400, 2)] {
+        let i = running(&h, steps);
+        assert_eq!(i.integer(vr("mode")), mode);
+        let bytes = serialized(&i);
+        let t = i.last_successful_time();
+        let params = encoded(&ControllerParams::default());
+        let mut cases = vec![];
+        // The clock follows the parameters: anchor (f64), period (f64), next sample index.
+        for (what, period) in [
+            ("period of 1 ulp of the time", f64::EPSILON * t),
+            ("period of 1e-12 s", 1e-12),
+            ("period of 0", 0.0),
+            ("negative period", -1e-3),
+            ("NaN period", f64::NAN),
+            ("period of another rate", 1.0 / 333.0),
+        ] {
+            let crafted = patch_after(&bytes, &params, 8, &f64_bytes(period));
+            cases.push((format!("mode {mode}: {what}"), crafted, vec!["period"]));
+        }
+        for (what, anchor) in
+            [("NaN anchor", f64::NAN), ("infinite anchor", f64::INFINITY), ("future anchor", t + 10.0)]
+        {
+            let crafted = patch_after(&bytes, &params, 0, &f64_bytes(anchor));
+            cases.push((format!("mode {mode}: {what}"), crafted, vec!["anchor"]));
+        }
+        assert_states_refused(&i, &cases);
+        // the intact buffer is accepted and restores a usable instance
+        let mut s = i.deserialize(&bytes).unwrap();
+        ok(i.set_fmu_state(s));
+        ok(i.do_step(t, 1e-3));
+        ok(i.free_fmu_state(&mut s));
+    }
+}
+
+#[test]
+fn state_machine_states_fmi2getfmustate_never_captures_are_refused() {
+    let h = harness();
+    let i = running(&h, 20);
+    let bytes = serialized(&i);
+    let states = [
+        (State::StepInProgress, "StepInProgress"),
+        (State::Fatal, "Fatal"),
+        (State::StepFailed, "StepFailed"),
+        (State::StepCanceled, "StepCanceled"),
+    ];
+    let cases: Vec<_> = states
+        .iter()
+        .map(|&(state, name)| {
+            let crafted = edit_state::<DualModeController>(&h, &bytes, |s| s.state = state);
+            (format!("state {name}"), crafted, vec![name])
+        })
+        .collect();
+    assert_states_refused(&i, &cases);
+    // a restored state never leaves an instance that can be neither reset nor freed
+    ok(i.reset());
+}
+
+#[test]
+fn crafted_values_and_parameters_are_refused() {
+    let h = harness();
+    let i = running(&h, 250);
+    let bytes = serialized(&i);
+    let cases: Vec<(&str, Vec<u8>, Vec<&str>)> = vec![
+        (
+            "output error = NaN in the value store",
+            edit_state::<DualModeController>(&h, &bytes, |s| s.values.set_real(vr("error"), f64::NAN)),
+            vec!["error", "NaN"],
+        ),
+        (
+            "input piston.v = inf in the value store",
+            edit_state::<DualModeController>(&h, &bytes, |s| s.values.set_real(vr("piston.v"), f64::INFINITY)),
+            vec!["piston.v"],
+        ),
+        (
+            "parameter tau_c = 1e300 in the value store",
+            edit_state::<DualModeController>(&h, &bytes, |s| s.values.set_real(vr("tau_c"), 1e300)),
+            vec!["tau_c", "range"],
+        ),
+        (
+            "the model's tau_c = NaN",
+            replace_all(
+                &bytes,
+                &encoded(&ControllerParams::default()),
+                &encoded(&ControllerParams { tau_c: f64::NAN, ..ControllerParams::default() }),
+            )
+            .0,
+            vec!["tau_c", "range"],
+        ),
+        (
+            "the model's mode1.rate = 1e-300 Hz",
+            replace_all(
+                &bytes,
+                &encoded(&ControllerParams::default()),
+                &encoded(&ControllerParams { mode1_rate: 1e-300, ..ControllerParams::default() }),
+            )
+            .0,
+            vec!["mode1.rate", "range"],
+        ),
+        ("time = NaN", edit_state::<DualModeController>(&h, &bytes, |s| s.time = f64::NAN), vec!["time", "NaN"]),
+        (
+            "start time after the time",
+            edit_state::<DualModeController>(&h, &bytes, |s| s.start_time = s.time + 1.0),
+            vec!["start"],
+        ),
+        (
+            "stop time before the start time",
+            edit_state::<DualModeController>(&h, &bytes, |s| s.stop_time = Some(-1.0)),
+            vec!["stop"],
+        ),
+        (
+            "no model after initialization",
+            edit_state::<DualModeController>(&h, &bytes, |s| s.model = None),
+            vec!["model"],
+        ),
+    ];
+    let cases: Vec<_> = cases.into_iter().map(|(what, b, n)| (what.to_string(), b, n)).collect();
+    assert_states_refused(&i, &cases);
+    let (_, n) = replace_all(&bytes, &encoded(&ControllerParams::default()), &encoded(&ControllerParams::default()));
+    assert_eq!(n, 1, "the model's parameters occur once in the payload");
+}
+
+#[test]
+fn gains_and_rates_have_meaningful_ranges() {
+    let h = harness();
+    let mut failures = vec![];
+    for (name, value) in [
+        ("tau_c", 1e300),
+        ("Kp", 1e300),
+        ("Ksw", 1e300),
+        ("mode1.rate", 1e-300),
+        ("mode2.rate", 1e-300),
+        ("mode1.rate", 1.0),
+        ("mode2.rate", 1e7),
+        ("inPosition.holdTime", 1e300),
+    ] {
+        let i = h.instantiate("ranges");
+        h.host.take();
+        let status = i.set_real(vr(name), value);
+        let log = h.host.take();
+        if status == fmu::ffi::fmi2Status::fmi2OK {
+            failures.push(format!("{name} = {value:e} accepted"));
+        } else if !log.iter().any(|r| r.is_error() && r.message.contains(name) && r.message.contains("range")) {
+            failures.push(format!("{name} = {value:e}: no message naming it and its range: {log:?}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // the defaults and the thesis's settings (Table 5.1: K_sw up to 2.56, tau_c 1 ms to
+    // 0.5 s, K_p up to 889e-9 tau_c) stay inside
+    let i = h.instantiate("thesis");
+    for (name, value) in [("Ksw", 2.56), ("tau_c", 0.5), ("Kp", 4.4e-7), ("mode1.rate", 200.0), ("mode2.rate", 1000.0)]
+    {
+        ok(i.set_real(vr(name), value));
+    }
+}
+
+/// Finite inputs whose difference overflowed (dp = p1 - p2 = inf) gave error = -inf with
+/// fmi2OK. The inputs have declared ranges now, and at the corners of every range (inputs
+/// and gains) the switching function stays finite.
+#[test]
+fn inputs_that_would_overflow_the_switching_function_are_refused() {
+    let h = harness();
+    let i = h.initialized("overflow", 0.0);
+    // inside the position band at once: mode 2, scheme 3, e = x_d - (x + tau_c v + K_p dp)
+    ok(i.set_real(vr("target.x"), 0.03));
+    ok(i.do_step(0.0, 1e-3));
+    assert_eq!(i.integer(vr("mode")), 2);
+    let mut failures = vec![];
+    for (name, value) in
+        [("chamber1.p", f64::MAX), ("chamber2.p", -f64::MAX), ("piston.v", 1e308), ("piston.x", -1e300)]
+    {
+        h.host.take();
+        let status = i.set_real(vr(name), value);
+        let log = h.host.take();
+        if status == fmu::ffi::fmi2Status::fmi2OK {
+            failures.push(format!("{name} = {value:e} accepted"));
+        } else if !log.iter().any(|r| r.is_error() && r.message.contains(name) && r.message.contains("range")) {
+            failures.push(format!("{name} = {value:e}: no message naming it and its range: {log:?}"));
+        }
+    }
+    ok(i.do_step(1e-3, 1e-3));
+    let (_, error) = i.get_real(vr("error"));
+    assert!(error.is_finite(), "error = {error} after the refused inputs");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+
+    // the corners of the declared ranges, with the largest gains: the error stays finite
+    let corner = h.instantiate("corner");
+    for (name, value) in [("tau_c", 10.0), ("Kp", 1e-5), ("Ksw", 100.0)] {
+        ok(corner.set_real(vr(name), value));
+    }
+    corner.init(0.0, &[]);
+    let mut t = 0.0;
+    for (xd, x, v, p1, p2) in [(1e3, -1e3, 1e3, 1e9, -1e9), (-1e3, 1e3, -1e3, -1e9, 1e9), (1e3, 1e3, 1e3, 1e9, -1e9)] {
+        for (name, value) in
+            [("target.x", xd), ("piston.x", x), ("piston.v", v), ("chamber1.p", p1), ("chamber2.p", p2)]
+        {
+            ok(corner.set_real(vr(name), value));
+        }
+        for _ in 0..10 {
+            ok(corner.do_step(t, 1e-3));
+            t += 1e-3;
+            assert!(corner.real(vr("error")).is_finite());
+        }
+    }
+}
+
+#[test]
+fn tolerance_with_tolerance_defined_is_checked() {
+    hostile::check_tolerance_argument(&harness());
+}
+
+#[test]
+fn non_utf8_instance_name_and_guid_are_refused_accurately() {
+    hostile::check_non_utf8_strings(&harness());
+}
+
+#[test]
+fn calls_from_inside_the_logger_are_refused() {
+    let h = harness();
+    let refused_set = |i: &Instance| {
+        assert_ne!(i.set_real(9999, 0.0), fmu::ffi::fmi2Status::fmi2OK);
+    };
+    // more samples than one per step: the controller warns from inside fmi2DoStep
+    let warning_step = |i: &Instance| {
+        ok(i.do_step(i.last_successful_time(), 0.01));
+    };
+    let refused_step = |i: &Instance| {
+        assert_ne!(i.do_step(i.last_successful_time(), -1.0), fmu::ffi::fmi2Status::fmi2OK);
+    };
+    hostile::check_reentrant_calls_refused(
+        &h,
+        &[
+            ("a refused fmi2SetReal", &refused_set),
+            ("fmi2DoStep logging a warning", &warning_step),
+            ("a refused fmi2DoStep", &refused_step),
+        ],
+    );
+}
+
+#[test]
+fn time_never_goes_backward() {
+    hostile::check_time_never_goes_backward(&harness());
+}

@@ -1,0 +1,300 @@
+//! Crafted input, as an adversarial importer would send it, and the checks that the FMU
+//! refuses it with a clear message and stays usable.
+//!
+//! * FMU states edited field by field with a valid checksum ([`edit_state`],
+//!   [`patch_after`], [`replace_all`], [`reseal`]): the CRC-32 of the serialized form
+//!   only catches accidental damage, so the FMU must check what a state says, not only
+//!   that it is intact. [`assert_states_refused`] checks a list of crafted buffers.
+//! * [`check_tolerance_argument`]: a negative, zero or NaN tolerance with
+//!   toleranceDefined.
+//! * [`check_non_utf8_strings`]: instance names and GUIDs that are not UTF-8.
+//! * [`check_reentrant_calls_refused`]: every function called from inside the FMU's own
+//!   logger callback, while the call that logged still runs on the same instance.
+//! * [`check_time_never_goes_backward`]: communication points a little behind the FMU's
+//!   time, with steps shorter than the lag.
+
+use std::ffi::CString;
+use std::ptr;
+use std::sync::{Arc, Mutex};
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use fmu::ffi::*;
+use fmu::snapshot::{self, Snapshot};
+use fmu::{Function, State};
+
+use crate::harness::{ok, Harness, Instance};
+use crate::host::LogRecord;
+
+// ---------------------------------------------------------------------------------------
+// Crafted FMU states
+
+/// The serialized form's parts (layout in `fmu::snapshot`): everything before the payload
+/// length, and the payload.
+fn split(bytes: &[u8]) -> (&[u8], &[u8]) {
+    let guid_len = u16::from_le_bytes([bytes[6], bytes[7]]) as usize;
+    let head = 8 + guid_len;
+    let payload_len = u64::from_le_bytes(bytes[head..head + 8].try_into().unwrap()) as usize;
+    (&bytes[..head], &bytes[head + 8..head + 8 + payload_len])
+}
+
+/// A serialized state with its payload replaced, the length and the CRC-32 recomputed.
+pub fn reseal(bytes: &[u8], payload: &[u8]) -> Vec<u8> {
+    let (head, _) = split(bytes);
+    let mut out = head.to_vec();
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(payload);
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
+/// The payload of a serialized state.
+pub fn payload(bytes: &[u8]) -> Vec<u8> {
+    split(bytes).1.to_vec()
+}
+
+/// Decodes a serialized state of the harness's FMU, lets `edit` change it (the layer's
+/// fields, the value store, the model as a whole) and encodes it again with a valid
+/// checksum.
+pub fn edit_state<M: Serialize + DeserializeOwned>(
+    h: &Harness,
+    bytes: &[u8],
+    edit: impl FnOnce(&mut Snapshot<M>),
+) -> Vec<u8> {
+    let mut state: Snapshot<M> = snapshot::deserialize(bytes, h.guid()).expect("a valid serialized state");
+    edit(&mut state);
+    snapshot::serialize(&state, h.guid()).expect("serialize the edited state")
+}
+
+/// The bytes `value` has in a serialized state's payload (postcard).
+pub fn encoded<T: Serialize>(value: &T) -> Vec<u8> {
+    postcard::to_stdvec(value).expect("postcard encodes the value")
+}
+
+/// Overwrites the payload bytes that start `skip` bytes after the one occurrence of
+/// `prefix` with `replacement` (how a private field of a model is edited: the encoded
+/// fields before it are the prefix), and reseals. Panics unless `prefix` occurs exactly
+/// once.
+pub fn patch_after(bytes: &[u8], prefix: &[u8], skip: usize, replacement: &[u8]) -> Vec<u8> {
+    let mut p = payload(bytes);
+    let hits: Vec<usize> = p.windows(prefix.len()).enumerate().filter(|(_, w)| *w == prefix).map(|(i, _)| i).collect();
+    assert_eq!(hits.len(), 1, "the prefix must occur exactly once in the payload (found {})", hits.len());
+    let at = hits[0] + prefix.len() + skip;
+    p[at..at + replacement.len()].copy_from_slice(replacement);
+    reseal(bytes, &p)
+}
+
+/// Replaces every occurrence of `from` in the payload by `to` (same length) and reseals;
+/// returns the buffer and the number of replacements.
+pub fn replace_all(bytes: &[u8], from: &[u8], to: &[u8]) -> (Vec<u8>, usize) {
+    assert_eq!(from.len(), to.len());
+    let mut p = payload(bytes);
+    let mut count = 0;
+    let mut i = 0;
+    while i + from.len() <= p.len() {
+        if &p[i..i + from.len()] == from {
+            p[i..i + from.len()].copy_from_slice(to);
+            count += 1;
+            i += from.len();
+        } else {
+            i += 1;
+        }
+    }
+    (reseal(bytes, &p), count)
+}
+
+/// Whether `crafted` is refused by fmi2DeSerializeFMUstate of the instance `i` with
+/// fmi2Error, no state and a log line containing every one of `needles`, leaving the
+/// instance's state as it was; `Err` says what went wrong.
+pub fn state_refusal(i: &Instance, crafted: &[u8], needles: &[&str], what: &str) -> Result<(), String> {
+    let h = i.h;
+    h.host.take();
+    let before = i.state();
+    let result = i.deserialize(crafted);
+    let log = h.host.take();
+    if let Ok(mut s) = result {
+        ok(i.free_fmu_state(&mut s));
+        return Err(format!("{what}: the crafted state was accepted"));
+    }
+    if result != Err(fmi2Status::fmi2Error) {
+        return Err(format!("{what}: {result:?}"));
+    }
+    let line = log.iter().find(|r| r.is_error() && r.message.starts_with("fmi2DeSerializeFMUstate"));
+    let Some(line) = line else { return Err(format!("{what}: refused without a log line: {log:?}")) };
+    for needle in needles {
+        if !line.message.contains(needle) {
+            return Err(format!("{what}: the message does not name {needle:?}: {}", line.message));
+        }
+    }
+    if i.state() != before {
+        return Err(format!("{what}: the refusal changed the instance's state"));
+    }
+    Ok(())
+}
+
+/// Every `(what, crafted buffer, needles)` must pass [`state_refusal`]; panics listing
+/// every one that does not.
+pub fn assert_states_refused(i: &Instance, cases: &[(String, Vec<u8>, Vec<&str>)]) {
+    let failures: Vec<String> =
+        cases.iter().filter_map(|(what, crafted, needles)| state_refusal(i, crafted, needles, what).err()).collect();
+    assert!(
+        failures.is_empty(),
+        "{} of {} crafted states not refused as they should be:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// fmi2SetupExperiment's tolerance
+
+/// A tolerance that is not a finite number > 0 is refused when toleranceDefined (with a
+/// message naming it), accepted and ignored when not; a valid one is accepted.
+pub fn check_tolerance_argument(h: &Harness) {
+    for bad in [-1.0, -1e-6, 0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let i = h.instantiate("tolerance");
+        h.host.take();
+        // SAFETY: a live instance of this FMU.
+        let status = unsafe { (h.x.setup_experiment)(i.c, fmi2True, bad, 0.0, fmi2False, 0.0) };
+        let log = h.host.take();
+        assert_eq!(status, fmi2Status::fmi2Error, "tolerance = {bad} with toleranceDefined accepted");
+        assert!(
+            log.iter().any(|r| r.is_error() && r.message.contains("tolerance") && r.message.contains("> 0")),
+            "tolerance = {bad}: no message naming the tolerance and its range: {log:?}"
+        );
+        assert_eq!(i.state(), Some(State::Instantiated));
+        // not defined: ignored
+        // SAFETY: as above.
+        ok(unsafe { (h.x.setup_experiment)(i.c, fmi2False, bad, 0.0, fmi2False, 0.0) });
+    }
+    let i = h.instantiate("tolerance");
+    // SAFETY: as above.
+    ok(unsafe { (h.x.setup_experiment)(i.c, fmi2True, 1e-6, 0.0, fmi2False, 0.0) });
+}
+
+// ---------------------------------------------------------------------------------------
+// Strings that are not UTF-8
+
+/// fmi2Instantiate with a name or GUID that is not UTF-8: NULL, and a message that says
+/// so (not that the string is missing).
+pub fn check_non_utf8_strings(h: &Harness) {
+    let bad = CString::new(vec![b'a', 0xff, 0xfe, b'z']).unwrap();
+    let guid = CString::new(h.guid()).unwrap();
+    let name = CString::new("utf8").unwrap();
+    for (what, name, guid, needle) in
+        [("instance name", bad.as_ptr(), guid.as_ptr(), "instance name"), ("GUID", name.as_ptr(), bad.as_ptr(), "GUID")]
+    {
+        h.host.take();
+        // SAFETY: valid NUL-terminated strings and callbacks.
+        let c = unsafe {
+            (h.x.instantiate)(name, fmi2CoSimulation, guid, ptr::null(), h.host.functions(), fmi2False, fmi2False)
+        };
+        let log = h.host.take();
+        assert!(c.is_null(), "a {what} that is not UTF-8 was accepted");
+        assert!(
+            log.iter().any(|r| r.is_error() && r.message.contains(needle) && r.message.contains("not valid UTF-8")),
+            "{what}: the message does not say the {what} is not valid UTF-8: {log:?}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Calls from inside the FMU's own callbacks
+
+/// A call that makes the FMU log while it runs, with what it is called in messages.
+pub type Provoke<'a> = (&'a str, &'a dyn Fn(&Instance));
+
+/// For each `provoke` (a call on the instance that makes the FMU log while the call runs),
+/// the logger calls every function of the FMU on the same instance, fmi2FreeInstance last:
+/// each must be refused (fmi2Error, a log line naming it), and once `provoke` returns the
+/// instance must still be live, in the state and with the values a twin instance has after
+/// the same `provoke` without the calls from its logger, and still step.
+pub fn check_reentrant_calls_refused(h: &Harness, provokes: &[Provoke]) {
+    // The hook must be 'static: it gets a harness of its own for the same exports.
+    let inner: &'static Harness = Box::leak(Box::new(Harness::new(h.x)));
+    for (what, provoke) in provokes {
+        let twin = h.initialized("twin", 0.0);
+        ok(twin.do_step(0.0, 1e-3));
+        provoke(&twin);
+        let expected = (twin.state(), twin.bits());
+        let i = h.initialized("reentrant", 0.0);
+        ok(i.do_step(0.0, 1e-3));
+        h.host.take();
+        let component = i.c as usize;
+        let results: Arc<Mutex<Vec<(Function, fmi2Status)>>> = Arc::default();
+        let record = results.clone();
+        h.host.set_hook(Some(Box::new(move |_: &LogRecord| {
+            let c = component as fmi2Component;
+            let mut out = record.lock().unwrap();
+            if !out.is_empty() {
+                return;
+            }
+            let mut functions: Vec<Function> =
+                Function::ALL.iter().copied().filter(|f| *f != Function::FreeInstance).collect();
+            functions.push(Function::FreeInstance);
+            for f in functions {
+                // SAFETY: the instance is live (a correct FMU refuses to free it here).
+                let status = unsafe { inner.call_well_formed(c, f) };
+                out.push((f, status));
+            }
+        })));
+        provoke(&i);
+        h.host.set_hook(None);
+        let log = h.host.take();
+        let results = results.lock().unwrap().clone();
+        assert!(!results.is_empty(), "{what}: the FMU did not log during the call, nothing was tried");
+        assert!(i.state().is_some(), "{what}: the instance was freed from inside its own logger callback");
+        for (f, status) in &results {
+            if *f != Function::FreeInstance {
+                assert_eq!(
+                    *status,
+                    fmi2Status::fmi2Error,
+                    "{what}: {} from inside the logger was not refused",
+                    f.name()
+                );
+            }
+            assert!(
+                log.iter().any(|r| r.is_error() && r.message.starts_with(f.name()) && r.message.contains("while")),
+                "{what}: no message for the refused {}: {log:?}",
+                f.name()
+            );
+        }
+        assert_eq!((i.state(), i.bits()), expected, "{what}: the calls from inside the logger changed the instance");
+        if i.state() == Some(State::StepComplete) {
+            ok(i.do_step(i.last_successful_time(), 1e-3));
+        }
+        h.host.take();
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Time
+
+/// Communication points a little behind the FMU's time (inside any round-off tolerance),
+/// with steps shorter than the lag: fmi2LastSuccessfulTime never decreases, and a normal
+/// step from there still works.
+pub fn check_time_never_goes_backward(h: &Harness) {
+    let i = h.initialized("time", 0.0);
+    let mut t = 0.0;
+    for _ in 0..10 {
+        ok(i.do_step(t, 1e-3));
+        t += 1e-3;
+    }
+    let mut last = i.last_successful_time();
+    let start = last;
+    for k in 0..200 {
+        let lag = 5e-10 * last.abs().max(1.0);
+        let status = i.do_step(last - lag, 0.4 * lag);
+        let now = i.last_successful_time();
+        assert!(now >= last, "step {k}: fmi2LastSuccessfulTime went back from {last} to {now} ({status:?})");
+        last = now;
+    }
+    assert!(last >= start);
+    let lag = 5e-10 * last.abs().max(1.0);
+    ok(i.do_step(last - lag, 1e-3));
+    assert!(i.last_successful_time() >= last);
+    h.host.take();
+}
