@@ -36,15 +36,16 @@ mod run;
 mod states;
 mod values;
 
-pub use ops::{op, sequence, BufArg, Callbacks, GuidArg, Op, RealArg, StateRef, Target, TimeArg, VrArg};
+pub use ops::{op, prelude, sequence, BufArg, Callbacks, GuidArg, Op, RealArg, StateRef, Target, TimeArg, VrArg};
 
 use std::time::{Duration, Instant};
 
-use proptest::test_runner::{Config, TestRunner};
+use proptest::strategy::{Strategy, ValueTree};
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 use crate::harness::Harness;
 use crate::host::install_panic_recorder;
-use crate::script::Script;
+use crate::script::{Script, Trace};
 use crate::standard::ModelDescription;
 use run::Run;
 
@@ -178,4 +179,63 @@ pub fn check_random_sequences(
     let stats = total.into_inner();
     eprintln!("{} (seed {seed}, {cases} cases): {stats:?}", h.info().model_name);
     stats
+}
+
+/// One random sequence drawn from `bytes`, how a coverage-guided fuzzer drives the same
+/// generator: the first byte chooses the prelude of [`sequence`] (live or initialized
+/// instances to start from), and each following chunk of [`BYTES_PER_CALL`] bytes seeds
+/// the generator of one call. A mutation of the bytes therefore changes one call, and
+/// inserting, erasing or crossing over chunks inserts, erases or exchanges calls.
+/// (Proptest's pass-through RNG, which reads the bytes directly, is no use here: the
+/// string strategies split its bytes between derived generators until they are
+/// exhausted, and on the zeros it then returns, rejection sampling never ends.)
+pub fn sequence_from_bytes(bytes: &[u8], max_len: usize) -> Vec<Op> {
+    let Some((&prelude, calls)) = bytes.split_first() else { return Vec::new() };
+    let mut all = ops::prelude(prelude);
+    for chunk in calls.chunks(BYTES_PER_CALL).take(max_len) {
+        let mut seed = [0u8; 32];
+        seed[..chunk.len()].copy_from_slice(chunk);
+        let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &seed);
+        let mut runner = TestRunner::new_with_rng(Config::default(), rng);
+        if let Ok(tree) = op().new_tree(&mut runner) {
+            all.push(tree.current());
+        }
+    }
+    all
+}
+
+/// The bytes of a fuzz input that make one call of [`sequence_from_bytes`].
+pub const BYTES_PER_CALL: usize = 8;
+
+/// The longest sequence the fuzz targets draw (the proptest tests draw up to 44 calls).
+pub const MAX_OPS_FROM_BYTES: usize = 48;
+
+/// What [`check_sequence`] needs once per process: the description as a master parses it
+/// and the trace of the fixed legal script on a fresh instance.
+pub struct Oracle {
+    description: ModelDescription,
+    reference: Trace,
+}
+
+impl Oracle {
+    pub fn new(h: &Harness, script: &Script) -> Self {
+        install_panic_recorder();
+        start_watchdog();
+        let reference = h.instantiate("reference").run(script);
+        h.host.take();
+        let description = ModelDescription::parse(&model_description::model_description_xml(h.info()));
+        Oracle { description, reference }
+    }
+}
+
+/// Runs `ops` with every check of [`check_random_sequences`] (no model failures allowed)
+/// and the final reset-and-replay of `script`; `Err` describes the first failure.
+pub fn check_sequence(h: &Harness, oracle: &Oracle, script: &Script, ops: &[Op]) -> Result<Stats, String> {
+    let mut run = Run::new(h, &oracle.description, false);
+    for op in ops {
+        run.history.push(format!("{op:?}"));
+        run.apply(op).map_err(|e| format!("{e}\nsequence:\n{}", run.history.join("\n")))?;
+    }
+    run.finish(script, &oracle.reference).map_err(|e| format!("{e}\nsequence:\n{}", run.history.join("\n")))?;
+    Ok(run.stats.clone())
 }

@@ -393,22 +393,30 @@ fn valid_instantiate(slot: u8) -> Op {
     }
 }
 
-/// A random sequence of up to `max_len` calls. Most start from one or two live
-/// instances, some already initialized, so the random part reaches every state.
+/// The calls a sequence starts with, chosen by `prelude` (0..6 as the proptest
+/// strategy draws it; any byte is taken modulo 6): none, one or two live instances, some
+/// with the first one initialized, so the random part reaches every state.
+pub fn prelude(prelude: u8) -> Vec<Op> {
+    let prelude = prelude % 6;
+    let mut all = Vec::with_capacity(5);
+    if prelude > 0 {
+        all.push(valid_instantiate(0));
+    }
+    if prelude % 2 == 0 {
+        all.push(valid_instantiate(1));
+    }
+    if prelude >= 3 {
+        all.push(Op::Setup { slot: 0, tol_defined: false, tol: 0.0, start: 0.0, stop: None });
+        all.push(Op::Simple { target: Target::Slot(0), f: Function::EnterInitializationMode });
+        all.push(Op::Simple { target: Target::Slot(0), f: Function::ExitInitializationMode });
+    }
+    all
+}
+
+/// A random sequence of up to `max_len` calls after a [`prelude`].
 pub fn sequence(max_len: usize) -> impl Strategy<Value = Vec<Op>> {
-    (0u8..6, prop::collection::vec(op(), 1..max_len)).prop_map(|(prelude, ops)| {
-        let mut all = Vec::with_capacity(ops.len() + 5);
-        if prelude > 0 {
-            all.push(valid_instantiate(0));
-        }
-        if prelude % 2 == 0 {
-            all.push(valid_instantiate(1));
-        }
-        if prelude >= 3 {
-            all.push(Op::Setup { slot: 0, tol_defined: false, tol: 0.0, start: 0.0, stop: None });
-            all.push(Op::Simple { target: Target::Slot(0), f: Function::EnterInitializationMode });
-            all.push(Op::Simple { target: Target::Slot(0), f: Function::ExitInitializationMode });
-        }
+    (0u8..6, prop::collection::vec(op(), 1..max_len)).prop_map(|(p, ops)| {
+        let mut all = prelude(p);
         all.extend(ops);
         all
     })

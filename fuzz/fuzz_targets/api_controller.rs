@@ -1,0 +1,6 @@
+//! Random API call sequences through the C entry points of DualModeController: see `pneumatic_fmu_fuzz::api`.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| pneumatic_fmu_fuzz::controller::api_target().run(data));

@@ -1,0 +1,67 @@
+//! The DualModeController targets: a legal script through modes 1 and 2 of a move, and
+//! step inputs for restored states.
+
+use std::sync::OnceLock;
+
+use controller_fmu::vr;
+use fmu::model_description::Value;
+use fmu_testing::{Harness, Instance, Script};
+
+use crate::api::ApiTarget;
+use crate::state::StateTarget;
+
+/// A synthetic plant: the piston runs from 30 mm toward the 130 mm target in 0.12 s and
+/// stops there, so the run passes through modes 1 and 2.
+fn inputs(k: usize) -> Vec<(u32, Value)> {
+    let t = k as f64 * 1e-3;
+    let s = (t / 0.12).min(1.0);
+    let pos = 0.03 + 0.1 * (3.0 * s * s - 2.0 * s * s * s);
+    let vel = if s < 1.0 { 0.1 * 6.0 * s * (1.0 - s) / 0.12 } else { 0.0 };
+    vec![
+        (vr("piston.x"), Value::Real(pos)),
+        (vr("piston.v"), Value::Real(vel)),
+        (vr("chamber1.p"), Value::Real(5.0e5 - 1e6 * t)),
+        (vr("chamber2.p"), Value::Real(3.0e5 + 1e6 * t)),
+    ]
+}
+
+fn script() -> Script<'static> {
+    Script { start: 0.0, step: 1e-3, steps: 180, parameters: vec![], inputs: &inputs }
+}
+
+/// Measured inputs from `drive`: a position and velocity around the target, a pressure
+/// difference, and now and then a new target.
+fn drive(i: &Instance, k: usize, drive: u8) {
+    let b = drive.rotate_right(k as u32);
+    let ok = fmu_testing::ok;
+    ok(i.set_real(vr("piston.x"), 0.12 + 0.002 * f64::from(b & 15)));
+    ok(i.set_real(vr("piston.v"), 0.05 * (f64::from(b >> 4) - 8.0)));
+    ok(i.set_real(vr("chamber1.p"), 4e5 + 1e4 * f64::from(b)));
+    if b & 0x81 == 0x81 {
+        ok(i.set_real(vr("target.x"), 0.05 + 0.001 * f64::from(b)));
+    }
+}
+
+fn harness() -> &'static Harness {
+    static H: OnceLock<&'static Harness> = OnceLock::new();
+    H.get_or_init(|| crate::leak(Harness::new(fmu_testing::exports!(controller_fmu))))
+}
+
+pub fn state_target() -> &'static StateTarget {
+    static T: OnceLock<StateTarget> = OnceLock::new();
+    T.get_or_init(|| StateTarget::new(harness(), script(), drive))
+}
+
+pub fn api_target() -> &'static ApiTarget {
+    static T: OnceLock<ApiTarget> = OnceLock::new();
+    T.get_or_init(|| ApiTarget::new(harness(), script()))
+}
+
+/// Rewrites the seed corpus of `state_controller`: states idle, in mode 1 on and between
+/// its samples, in mode 2, in position, and before and after initialization
+/// (`cargo test --features controller -- --ignored`).
+#[test]
+#[ignore]
+fn write_state_seeds() {
+    crate::write_corpus("state_controller", &state_target().seeds(&[0, 1, 12, 43, 90, 130, 175]));
+}
