@@ -1,6 +1,10 @@
 //! Crafted FMU states (payload from the fuzzer, checksum recomputed) against DualModeController: see `pneumatic_fmu_fuzz::state`.
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
+use libfuzzer_sys::{fuzz_mutator, fuzz_target};
 
 fuzz_target!(|data: &[u8]| pneumatic_fmu_fuzz::controller::state_target().run(data));
+
+fuzz_mutator!(|data: &mut [u8], size: usize, max_size: usize, seed: u32| {
+    pneumatic_fmu_fuzz::state::mutate_fields::<controller_fmu::DualModeController>(data, size, max_size, seed)
+});

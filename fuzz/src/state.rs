@@ -2,6 +2,13 @@
 //! serialized state; the envelope (magic, version, GUID, lengths) and the CRC-32 are made
 //! valid around it, so every mutation reaches the decoder and the FMU's own checks.
 //!
+//! Mutations are field-aware: [`mutate_fields`] decodes the payload as the FMU's snapshot
+//! type with a tracing postcard flavor, which records where every 8-byte number (an f64)
+//! and every one-byte value (a tag, a bool, a small integer) lies, and overwrites one of
+//! them in place with a value chosen to break an invariant (NaN, infinities, zero, a
+//! neighbour of the value, another field's value...); half the mutations are libFuzzer's
+//! own byte-level ones.
+//!
 //! Input layout: `[flags, drive, payload...]`. `flags` bit 0: pass `[payload...]` as the
 //! whole buffer instead (the envelope fuzzed too); bit 1: deserialize into an instance
 //! that is only instantiated (else one initialized at t = 0). `drive` chooses the inputs
@@ -13,6 +20,11 @@
 //! buffer that is accepted again, each step returns fmi2OK with finite outputs and a
 //! monotonic time, or refuses, or fails into the Error state; fmi2Reset then gives an
 //! instance whose legal run is bitwise that of a fresh one.
+
+use std::cell::RefCell;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use serde::de::DeserializeOwned;
 
 use fmu::ffi::fmi2Status;
 use fmu::model_description::ValueType;
@@ -37,6 +49,11 @@ pub struct StateTarget {
     script: Script<'static>,
     reference: Trace,
     drive: Drive,
+    /// Inputs run, refused at fmi2DeSerializeFMUstate, restored, restored in StepComplete
+    /// (then stepped): reported every 2^k runs with FUZZ_STATS=1, to see how far the
+    /// fuzzer gets past the checks.
+    counts: [AtomicU64; 4],
+    report: bool,
 }
 
 impl StateTarget {
@@ -47,7 +64,8 @@ impl StateTarget {
         ok(i.free_fmu_state(&mut s));
         let reference = h.instantiate("reference").run(&script);
         h.host.take();
-        StateTarget { h, template, script, reference, drive }
+        let report = std::env::var_os("FUZZ_STATS").is_some();
+        StateTarget { h, template, script, reference, drive, counts: Default::default(), report }
     }
 
     /// Serialized states of this FMU taken along `script` after each of `points` steps,
@@ -79,7 +97,19 @@ impl StateTarget {
         out
     }
 
+    fn count(&self, i: usize) {
+        let n = self.counts[i].fetch_add(1, Ordering::Relaxed) + 1;
+        if self.report && i == 0 && n.is_power_of_two() {
+            let c: Vec<u64> = self.counts.iter().map(|c| c.load(Ordering::Relaxed)).collect();
+            eprintln!(
+                "state target: {} runs, {} refused, {} restored, {} restored in StepComplete",
+                c[0], c[1], c[2], c[3]
+            );
+        }
+    }
+
     pub fn run(&self, data: &[u8]) {
+        self.count(0);
         let (flags, drive, payload) = match data {
             [f, d, rest @ ..] => (*f, *d, rest),
             _ => return,
@@ -91,6 +121,7 @@ impl StateTarget {
         let before = i.state();
         let state = match i.deserialize(&buffer) {
             Err(status) => {
+                self.count(1);
                 let log = h.host.take();
                 assert_eq!(status, fmi2Status::fmi2Error);
                 assert!(
@@ -103,6 +134,7 @@ impl StateTarget {
             Ok(s) => s,
         };
         ok(i.set_fmu_state(state));
+        self.count(2);
         let restored = i.state().expect("a live instance");
         assert!(CAPTURED.contains(&restored), "restored into {restored:?}");
         if restored != State::Instantiated {
@@ -114,6 +146,7 @@ impl StateTarget {
             i.deserialize(&again).unwrap_or_else(|_| panic!("re-serialized state refused: {:?}", h.host.take()));
         ok(i.free_fmu_state(&mut copy));
         if restored == State::StepComplete {
+            self.count(3);
             for k in 0..STEPS {
                 (self.drive)(&i, k, drive);
                 let t = i.last_successful_time();
@@ -149,4 +182,103 @@ fn assert_reals_finite(i: &Instance, state: State) {
             assert_eq!(state, State::InitializationMode, "fmi2GetReal({}) failed in {state:?}", v.name);
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------
+// Field-aware mutation
+
+/// A postcard flavor over a slice that records the offset and width of every read.
+struct Tracing<'de> {
+    data: &'de [u8],
+    at: usize,
+    reads: &'de RefCell<Vec<(usize, usize)>>,
+}
+
+impl<'de> postcard::de_flavors::Flavor<'de> for Tracing<'de> {
+    type Remainder = ();
+    type Source = &'de [u8];
+
+    fn pop(&mut self) -> postcard::Result<u8> {
+        self.try_take_n(1).map(|b| b[0])
+    }
+
+    fn try_take_n(&mut self, n: usize) -> postcard::Result<&'de [u8]> {
+        let end = self.at.checked_add(n).ok_or(postcard::Error::DeserializeUnexpectedEnd)?;
+        let bytes = self.data.get(self.at..end).ok_or(postcard::Error::DeserializeUnexpectedEnd)?;
+        self.reads.borrow_mut().push((self.at, n));
+        self.at += n;
+        Ok(bytes)
+    }
+
+    fn finalize(self) -> postcard::Result<()> {
+        Ok(())
+    }
+}
+
+/// The offsets and widths of the 8-byte and 1-byte values the payload holds as a
+/// `Snapshot<M>`, as far as it decodes.
+pub fn fields<M: DeserializeOwned>(payload: &[u8]) -> Vec<(usize, usize)> {
+    let reads = RefCell::new(Vec::new());
+    let flavor = Tracing { data: payload, at: 0, reads: &reads };
+    let mut deserializer = postcard::Deserializer::from_flavor(flavor);
+    let _ = <fmu::snapshot::Snapshot<M> as serde::Deserialize>::deserialize(&mut deserializer);
+    reads.into_inner().into_iter().filter(|&(_, n)| n == 8 || n == 1).collect()
+}
+
+/// Values that break the invariants of a number.
+const SPECIAL: [f64; 14] = [
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    f64::MAX,
+    f64::MIN_POSITIVE,
+    5e-324,
+    1e300,
+    1e-300,
+    1e-12,
+    1e9,
+];
+
+/// libFuzzer's custom mutator for a state target of model `M`: every other call
+/// overwrites one field of the payload (`data[2..size]`) in place, else libFuzzer's own
+/// mutation. Returns the new size.
+pub fn mutate_fields<M: DeserializeOwned>(data: &mut [u8], size: usize, max_size: usize, seed: u32) -> usize {
+    if size < 3 || seed % 2 == 0 {
+        return libfuzzer_sys::fuzzer_mutate(data, size, max_size);
+    }
+    let fields = fields::<M>(&data[2..size]);
+    if fields.is_empty() {
+        return libfuzzer_sys::fuzzer_mutate(data, size, max_size);
+    }
+    let mut r = seed.wrapping_mul(0x9e37_79b9);
+    let mut next = || {
+        r ^= r << 13;
+        r ^= r >> 17;
+        r ^= r << 5;
+        r as usize
+    };
+    let (at, width) = fields[next() % fields.len()];
+    let field = &mut data[2 + at..2 + at + width];
+    if width == 1 {
+        field[0] = [0u8, 1, 2, 3, 4, 5, 7, 8, 9, 0x7f, 0x80, 0xff][next() % 12];
+        return size;
+    }
+    let old = f64::from_le_bytes(field.try_into().unwrap());
+    // Another 8-byte field (there is at least this one).
+    let others: Vec<usize> = fields.iter().filter(|f| f.1 == 8).map(|f| f.0).collect();
+    let other_at = others[next() % others.len()];
+    let new = match next() % 8 {
+        0..=2 => SPECIAL[next() % SPECIAL.len()],
+        3 => f64::from_bits(old.to_bits().wrapping_add(1)),
+        4 => f64::from_bits(old.to_bits().wrapping_sub(1)),
+        5 => -old,
+        6 => old * [2.0, 0.5, 10.0, 0.1, 1e6, 1e-6][next() % 6],
+        _ => f64::from_le_bytes(data[2 + other_at..2 + other_at + 8].try_into().unwrap()),
+    };
+    data[2 + at..2 + at + 8].copy_from_slice(&new.to_le_bytes());
+    size
 }
