@@ -61,20 +61,22 @@ impl Range {
         self.min().is_some() || self.max().is_some()
     }
 
-    /// Whether `value` is a finite number inside the range, open ends excluded.
+    /// Whether `value` is a finite number inside the range, open ends excluded. Two
+    /// comparisons: NaN fails both, and an infinity fails the one with its end, or on an
+    /// unbounded side the one with that infinity itself (ends are finite numbers).
     #[inline]
     pub fn contains(&self, value: f64) -> bool {
         let above = match self.lo {
             Bound::Open(l) => value > l,
             Bound::Closed(l) => value >= l,
-            Bound::Unbounded => true,
+            Bound::Unbounded => value > f64::NEG_INFINITY,
         };
         let below = match self.hi {
             Bound::Open(h) => value < h,
             Bound::Closed(h) => value <= h,
-            Bound::Unbounded => true,
+            Bound::Unbounded => value < f64::INFINITY,
         };
-        value.is_finite() && above && below
+        above && below
     }
 
     /// Whether `value` lies in `[min, max]` as the XML declares it (ends included). NaN is

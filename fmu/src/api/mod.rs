@@ -501,6 +501,7 @@ impl<M: FmuModel> Instance<M> {
         Ok((model, outputs))
     }
 
+    #[inline(always)]
     fn write_outputs(values: &mut Values, outputs: &M::Outputs) {
         outputs.write(values, first_output::<M>());
     }
@@ -604,18 +605,47 @@ impl<M: FmuModel> Instance<M> {
 }
 
 /// The model's outputs, if every one is within its declared range (finite); else the
-/// first that is not, as `name = value is not ... (allowed range ...)`.
+/// first that is not, as [`output_refusal`] describes it.
 fn checked_outputs<M: FmuModel>(model: &M) -> Result<M::Outputs, String> {
     let outputs = model.outputs();
     match outputs.check_ranges() {
         Ok(()) => Ok(outputs),
-        Err(e) => Err(format!(
-            "{} = {} would not be a finite number in its allowed {}",
-            e.name,
-            model_description::range::FmtValue(e.value),
-            e.allowed
-        )),
+        Err(e) => Err(output_refusal(e)),
     }
+}
+
+/// Whether every Real of `group` is finite: each is written to a sink that adds up
+/// `x - x`, which is 0 for a finite number and NaN for NaN and the infinities. Two
+/// instructions per Real and no branch, for the check after every fmi2DoStep; which
+/// output it is, and its declared range, are found only when it fails.
+#[inline(always)]
+fn all_finite<G: VariableGroup>(group: &G) -> bool {
+    struct Finiteness(f64);
+    impl model_description::ValueSink for Finiteness {
+        #[inline(always)]
+        fn set_real(&mut self, _: u32, x: f64) {
+            self.0 += x - x;
+        }
+        fn set_integer(&mut self, _: u32, _: i32) {}
+        fn set_boolean(&mut self, _: u32, _: bool) {}
+        fn set_string(&mut self, _: u32, _: &str) {}
+    }
+    let mut sum = Finiteness(0.0);
+    group.write(&mut sum, 0);
+    sum.0 == 0.0
+}
+
+/// `name = value would not be a finite number in its allowed range ...`. Out of line: on
+/// the path of every fmi2DoStep only the range comparisons remain.
+#[cold]
+#[inline(never)]
+fn output_refusal(e: model_description::range::ParamError) -> String {
+    format!(
+        "{} = {} would not be a finite number in its allowed {}",
+        e.name,
+        model_description::range::FmtValue(e.value),
+        e.allowed
+    )
 }
 
 /// The instance's current state, for tests of the state machine (None for NULL, foreign

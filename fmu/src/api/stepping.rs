@@ -3,7 +3,9 @@
 
 use std::os::raw::c_int;
 
-use super::{checked_outputs, refused, time_tolerance, with_instance, CallResult, Failure, Instance};
+use model_description::VariableGroup;
+
+use super::{all_finite, output_refusal, refused, time_tolerance, with_instance, CallResult, Failure, Instance};
 use crate::ffi::*;
 use crate::logger::{Log, Logger};
 use crate::state_machine::Function;
@@ -84,7 +86,7 @@ pub unsafe fn do_step<M: FmuModel>(
         // of steps), and never to a time before the instance's own. A model therefore gets
         // a t that may lie a few ulps before its own time, and a t + h that may too (a step
         // shorter than the master's lag), and must take both as its own time.
-        let end = (t + h).max(inst.time);
+        let end = if t + h < inst.time { inst.time } else { t + h };
         if let Some(stop) = inst.stop_time {
             if end > stop + time_tolerance(stop) {
                 return refused(format!("step to {end} would pass stopTime = {stop} given in fmi2SetupExperiment"));
@@ -100,11 +102,13 @@ pub unsafe fn do_step<M: FmuModel>(
         })?;
         // Never fmi2OK with an output that is not finite (or outside its declared range):
         // the step fails and names it; the output slots keep the last accepted values.
-        let outputs = checked_outputs(&*model).map_err(|e| {
-            Failure::Failed(format!(
+        let outputs = model.outputs();
+        if !all_finite(&outputs) {
+            let e = outputs.check_ranges().err().map_or_else(|| "a Real output not finite".into(), output_refusal);
+            return Err(Failure::Failed(format!(
                 "the step from t = {t} to {end} would make output {e}; the instance is now in the Error state"
-            ))
-        })?;
+            )));
+        }
         Instance::<M>::write_outputs(&mut inst.values, &outputs);
         inst.time = end;
         Ok(if log.warned() { fmi2Status::fmi2Warning } else { fmi2Status::fmi2OK })
