@@ -6,6 +6,7 @@
 //! next) whenever the mode, and with it the period, changes (section 5.2: 200 Hz in mode
 //! 1, 1 kHz in mode 2).
 
+use model_description::range::FmtValue;
 use serde::{Deserialize, Serialize};
 
 /// Relative tolerance (as a fraction of the current sample period) used to decide whether
