@@ -1,7 +1,8 @@
 //! Both FMUs loaded by rust-fmi into one process and coupled at 1 ms (EXP12):
 //! fmi2Reset of both gives bitwise the same run again; closed-loop FMU states restore
 //! bitwise; a serialized controller state is refused by the plant and vice versa; eight
-//! coupled loops on eight threads give bitwise the sequential results.
+//! coupled loops on eight threads give bitwise the sequential results; every scheme-4
+//! state captured along closed-loop moves is accepted back.
 
 use conformance::fmi::traits::FmiStatus;
 use conformance::{first_difference, fmus, take_messages, Loop, Setup};
@@ -102,4 +103,42 @@ fn eight_coupled_loops_on_eight_threads_match_sequential_runs() {
         assert_eq!(first_difference(&sequential[i], &concurrent[i]), None, "loop {i}");
     }
     assert!(sequential.windows(2).all(|w| w[0] != w[1]), "the eight loops are different runs");
+}
+
+/// Scheme 4 in the real closed loop through two moves (transport, landing, settling,
+/// corrections, holding): every few steps the controller's state is captured, serialized,
+/// deserialized and set back. fmi2DeSerializeFMUstate checks a restored planner field by
+/// field; none of the states fmi2GetFMUstate captured along the way may be refused, and
+/// setting each back changes nothing (the run is bitwise that of a loop never restored).
+#[test]
+fn scheme4_states_along_closed_loop_moves_are_all_accepted() {
+    let f = fmus();
+    let mut setup = Setup::exp12();
+    setup.controller_integer = vec![("scheme".into(), 4)];
+    let mut restored = Loop::new(f, "s4states", &setup, 0.0, 1e-3).unwrap();
+    let mut plain = Loop::new(f, "s4plain", &setup, 0.0, 1e-3).unwrap();
+    let mut modes = std::collections::BTreeSet::new();
+    let mut checked = 0;
+    for k in 0..3000 {
+        if k == 1500 {
+            restored.set_target(0.06).unwrap();
+            plain.set_target(0.06).unwrap();
+        }
+        restored.step().unwrap();
+        plain.step().unwrap();
+        modes.insert(restored.sample().mode);
+        if k % 5 == 0 {
+            let c = &mut restored.controller;
+            let s = c.inst.get_fmu_state().unwrap();
+            let bytes = c.inst.serialize_fmu_state(&s).unwrap();
+            let back = c.inst.deserialize_fmu_state(&bytes).unwrap_or_else(|e| {
+                panic!("step {k}: a captured scheme-4 state refused: {e:?} {:?}", take_messages(&c.name))
+            });
+            assert!(c.inst.set_fmu_state(&back).ok().is_ok(), "step {k}: {:?}", take_messages(&c.name));
+            checked += 1;
+        }
+    }
+    assert!([1, 2, 4].iter().all(|m| modes.contains(m)), "phases seen: {modes:?}");
+    assert_eq!(restored.bits(), plain.bits(), "setting the captured states back changed the run");
+    println!("{checked} scheme-4 states accepted; phases seen {modes:?}");
 }

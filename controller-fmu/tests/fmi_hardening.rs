@@ -6,8 +6,9 @@
 //! behind the FMU's time. Each case is refused with a message naming what is wrong, and
 //! the instance stays usable.
 
-use controller_fmu::controller::ControllerParams;
+use controller_fmu::controller::{ControllerParams, Scheme};
 use controller_fmu::{vr, DualModeController};
+use fmu::model_description::Value;
 use fmu::State;
 use fmu_testing::hostile::{self, assert_states_refused, edit_state, encoded, patch_after, replace_all};
 use fmu_testing::{ok, Harness, Instance};
@@ -163,6 +164,76 @@ fn crafted_values_and_parameters_are_refused() {
     assert_states_refused(&i, &cases);
     let (_, n) = replace_all(&bytes, &encoded(&ControllerParams::default()), &encoded(&ControllerParams::default()));
     assert_eq!(n, 1, "the model's parameters occur once in the payload");
+}
+
+/// Scheme 4's planner inside a controller state: its actuator model (mass, friction and
+/// the constants derived from them), its account of the valve commands in flight and its
+/// move direction, edited in place (offsets after the planner's copy of its parameters,
+/// checked against the values they must hold first). Each is refused naming the field
+/// and the allowed range.
+#[test]
+fn crafted_scheme4_planners_are_refused() {
+    let h = harness();
+    let i = h.instantiate("scheme4");
+    i.init(0.0, &[(vr("scheme"), Value::Integer(4))]);
+    for k in 0..150 {
+        let t = k as f64 * 1e-3;
+        let s = (t / 0.12).min(1.0);
+        ok(i.set_real(vr("piston.x"), 0.03 + 0.1 * (3.0 * s * s - 2.0 * s * s * s)));
+        ok(i.set_real(vr("piston.v"), if s < 1.0 { 0.1 * 6.0 * s * (1.0 - s) / 0.12 } else { 0.0 }));
+        ok(i.do_step(t, 1e-3));
+    }
+    let bytes = serialized(&i);
+    let params = ControllerParams { scheme: Scheme::Precision, ..ControllerParams::default() };
+    let s4 = params.scheme4();
+    let prefix = encoded(&s4);
+    let payload = hostile::payload(&bytes);
+    let at = payload.windows(prefix.len()).position(|w| w == prefix).expect("the planner's parameters") + prefix.len();
+    // The planner's model parameters (17 numbers, f64 each in the order of ModelParams),
+    // its 4 derived constants, then per valve: base (1 byte), 32 change times, 32 values,
+    // the count (1 byte); then the two delays and the last change; phase, stage, direction.
+    let model = &s4.model;
+    let field = |skip: usize| f64::from_le_bytes(payload[at + skip..at + skip + 8].try_into().unwrap());
+    let (mass, coulomb, static_friction, first_delay, direction) =
+        (0, 13 * 8, 17 * 8, 22 * 8 + 2 * 290, 22 * 8 + 2 * 290 + 3 * 8 + 2);
+    assert_eq!(field(coulomb), model.coulomb, "layout: the model's Coulomb friction");
+    assert_eq!(field(first_delay), s4.first_delay, "layout: the valve first-actuation delay");
+    assert_eq!(field(direction), 1.0, "layout: the move direction");
+    let names = &ControllerParams::NAMES;
+    let identified = field(mass);
+    assert!(identified > 0.3 * model.mass && identified < 3.0 * model.mass);
+    let case = |what: &str, skip: usize, x: f64, needles: Vec<&'static str>| {
+        (what.to_string(), patch_after(&bytes, &prefix, skip, &f64_bytes(x)), needles)
+    };
+    let cases = vec![
+        case(
+            "mass 100 times the parameter",
+            mass,
+            100.0 * model.mass,
+            vec![names.s4_mass, "allowed range (11.1, 111) kg"],
+        ),
+        case("NaN mass", mass, f64::NAN, vec![names.s4_mass, "allowed range"]),
+        case("NaN Coulomb friction", coulomb, f64::NAN, vec![names.s4_coulomb, "allowed range [0, 10000) N"]),
+        case("negative static friction", static_friction, -1.0, vec![names.s4_static_friction, "allowed range ["]),
+        case("a derived constant", 18 * 8, 1.0, vec!["derived constants", "allowed"]),
+        case("a delay of 0", first_delay, 0.0, vec![names.s4_first_delay, "allowed: equal"]),
+        case("direction 0", direction, 0.0, vec!["direction 0", "allowed -1, +1"]),
+        (
+            "33 changes in flight at valve 1".to_string(),
+            {
+                let count = 22 * 8 + 1 + 32 * 8 + 32;
+                assert!(payload[at + count] as usize <= 32, "layout: valve 1's change count");
+                patch_after(&bytes, &prefix, count, &[33])
+            },
+            vec!["valve 1 account: 33 changes", "allowed range [0, 32]"],
+        ),
+    ];
+    assert_states_refused(&i, &cases);
+    // the intact buffer is accepted and restores a usable instance
+    let mut s = i.deserialize(&bytes).unwrap();
+    ok(i.set_fmu_state(s));
+    ok(i.do_step(0.15, 1e-3));
+    ok(i.free_fmu_state(&mut s));
 }
 
 #[test]

@@ -71,22 +71,28 @@ impl SampleClock {
     pub(crate) fn check_restored(&self, period: f64, time: f64) -> Result<(), String> {
         if self.period.to_bits() != period.to_bits() {
             return Err(format!(
-                "its sample clock period {:e} s is not the period {period:e} s of its mode's sampling rate",
-                self.period
+                "its sample clock period {} s is not the period {} s of its mode's sampling rate (allowed: exactly that)",
+                FmtValue(self.period),
+                FmtValue(period)
             ));
         }
         let tol = self.tolerance(time);
         if !(self.anchor.is_finite() && self.anchor <= time + tol) {
             return Err(format!(
-                "its sample clock anchor {:e} s is not a finite time up to the time {time} s",
-                self.anchor
+                "its sample clock anchor {} s is not a finite time up to the time {} s",
+                FmtValue(self.anchor),
+                FmtValue(time)
             ));
         }
         let next = self.next_instant();
         if !(next >= time - 2.0 * tol && next <= time + period + 2.0 * tol) {
             return Err(format!(
-                "its next sample instant {next:e} s (anchor {:e} s + {} periods) is not within one period {period:e} s after the time {time} s",
-                self.anchor, self.next_k
+                "its next sample instant {} s (anchor {} s + {} periods) is not within one period {} s after the time {} s",
+                FmtValue(next),
+                FmtValue(self.anchor),
+                self.next_k,
+                FmtValue(period),
+                FmtValue(time)
             ));
         }
         Ok(())

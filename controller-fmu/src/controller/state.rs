@@ -314,13 +314,24 @@ impl Controller {
     /// [`Controller::new`] and [`Controller::step`] can produce, at `time`, the end of the
     /// last call: parameters through [`ControllerParams::validate`], the sample clock at
     /// the period of the current mode (so a restored clock cannot make a call sample more
-    /// often than the rates allow), finite numbers, and mode, command, valves and timers
-    /// consistent with each other. The error names the first field that is not.
+    /// often than the rates allow), finite numbers, mode, command, valves and timers
+    /// consistent with each other, and scheme 4's planner exactly when scheme 4 is chosen
+    /// (checked by [`Scheme4::check_restored`]). The error names the first field that is
+    /// not.
     pub fn check_restored(&self, time: f64) -> Result<(), String> {
         let p = &self.params;
         p.validate().map_err(|e| format!("parameter {e}"))?;
-        let period = match self.mode {
-            Mode::TimeOptimal => p.mode1_period(),
+        let s4 = self.scheme4.as_deref();
+        if s4.is_some() != (p.scheme == Scheme::Precision) {
+            return Err(format!(
+                "it has {} scheme 4 planner with scheme {:?}",
+                if s4.is_some() { "a" } else { "no" },
+                p.scheme
+            ));
+        }
+        // Scheme 4 samples at mode2.rate throughout.
+        let period = match (s4, self.mode) {
+            (None, Mode::TimeOptimal) => p.mode1_period(),
             _ => p.mode2_period(),
         };
         self.clock.check_restored(period, time)?;
@@ -343,22 +354,33 @@ impl Controller {
         }
         self.monitor.check_restored(self.t_prev)?;
         let o = &self.outputs;
+        let valves = (o.valve1_to_exhaust, o.valve2_to_exhaust);
         let consistent = if !self.started {
             self.mode == Mode::Idle && *o == ControllerOutputs::IDLE && !self.monitor.inside()
         } else {
             self.mode != Mode::Idle
                 && o.mode == self.mode as i32
-                && (-1..=1).contains(&o.command)
-                && law::valves(o.command) == (o.valve1_to_exhaust, o.valve2_to_exhaust)
                 && (!o.in_position || self.monitor.inside())
-                && (self.mode != Mode::TimeOptimal || f64::from(o.command) == self.direction)
-                && (self.mode != Mode::Holding || (p.hold_on_arrival && o.command == 0))
+                && match s4 {
+                    Some(_) => o.command == law::command_of(valves),
+                    None => {
+                        (-1..=1).contains(&o.command)
+                            && law::valves(o.command) == valves
+                            && !matches!(self.mode, Mode::Landing | Mode::Correcting)
+                            && (self.mode != Mode::TimeOptimal || f64::from(o.command) == self.direction)
+                            && (self.mode != Mode::Holding || (p.hold_on_arrival && o.command == 0))
+                    }
+                }
         };
         if !consistent {
             return Err(format!(
                 "its mode {:?} (started: {}) does not fit its outputs {o:?} and timers",
                 self.mode, self.started
             ));
+        }
+        if let Some(s4) = s4 {
+            s4.check_restored(&p.scheme4(), self.mode as i32, period, time)
+                .map_err(|e| format!("its scheme 4 planner: {e}"))?;
         }
         Ok(())
     }

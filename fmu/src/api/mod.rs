@@ -623,6 +623,7 @@ fn all_finite<G: VariableGroup>(group: &G) -> bool {
     struct Finiteness(f64);
     impl model_description::ValueSink for Finiteness {
         #[inline(always)]
+        #[allow(clippy::eq_op)] // x - x is the test: 0 when finite, NaN when not
         fn set_real(&mut self, _: u32, x: f64) {
             self.0 += x - x;
         }

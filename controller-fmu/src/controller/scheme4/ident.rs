@@ -42,6 +42,31 @@ impl Default for LoadIdentifier {
     }
 }
 
+impl LoadIdentifier {
+    /// Checks an identifier restored from an FMU state: its ring indices inside the ring
+    /// and every number finite.
+    pub fn check_restored(&self) -> Result<(), String> {
+        if self.head > WINDOW {
+            return Err(format!(
+                "its load identifier's ring head {} is outside the allowed range [0, {WINDOW}]",
+                self.head
+            ));
+        }
+        if self.filled > WINDOW + 1 {
+            return Err(format!(
+                "its load identifier's ring holds {} samples, outside the allowed range [0, {}]",
+                self.filled,
+                WINDOW + 1
+            ));
+        }
+        let numbers = self.v.iter().chain(&self.drive).chain(self.ata.iter().flatten()).chain(&self.atb);
+        if let Some(x) = numbers.into_iter().find(|x| !x.is_finite()) {
+            return Err(format!("its load identifier holds {x}, not a finite number"));
+        }
+        Ok(())
+    }
+}
+
 /// An estimate of the load.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoadEstimate {
@@ -92,7 +117,8 @@ impl LoadIdentifier {
             }
             self.atb[i] += phi[i] * a;
         }
-        self.pairs += 1;
+        // saturating: a restored count cannot overflow it
+        self.pairs = self.pairs.saturating_add(1);
     }
 
     /// The least-squares estimate once at least `min_pairs` pairs are in and the
@@ -152,5 +178,32 @@ mod tests {
         let e = id.estimate(50).unwrap();
         assert!((e.mass - m).abs() < 0.05 * m, "{e:?}");
         assert!((e.coulomb - f).abs() < 15.0, "{e:?}");
+    }
+
+    #[test]
+    fn a_restored_identifier_outside_its_ring_or_not_finite_is_refused() {
+        let mut id = LoadIdentifier::default();
+        for k in 0..30 {
+            id.add(0.01 * k as f64, 900.0, 1e-3);
+        }
+        id.check_restored().expect("an identifier add made");
+        type Edit = fn(&mut LoadIdentifier);
+        let edits: [(Edit, &str); 4] = [
+            (|i| i.head = WINDOW + 1, "ring head 11 is outside the allowed range [0, 10]"),
+            (|i| i.filled = usize::MAX, "outside the allowed range [0, 11]"),
+            (|i| i.ata[2][1] = f64::INFINITY, "holds inf, not a finite number"),
+            (|i| i.v[3] = f64::NAN, "holds NaN"),
+        ];
+        for (edit, needle) in edits {
+            let mut c = id;
+            edit(&mut c);
+            let e = c.check_restored().unwrap_err();
+            assert!(e.contains(needle), "{needle:?} not in {e}");
+        }
+        // the pair count saturates instead of overflowing
+        let mut c = id;
+        c.pairs = u32::MAX;
+        c.add(1.0, 900.0, 1e-3);
+        assert_eq!(c.pairs, u32::MAX);
     }
 }

@@ -46,6 +46,8 @@ use self::ident::LoadIdentifier;
 use self::model::{thrust, ActuatorModel, ModelParams, ModelState, Schedule, Valves, VENT};
 use self::plan::{Landing, Plan, Predictor};
 use self::valves::ValveTimeline;
+use crate::controller::ControllerParams;
+use model_description::range::FmtValue;
 
 /// Resolution of the position reading the sub-count estimate works within, m (Table 3.1).
 pub const POSITION_RESOLUTION: f64 = 80e-6;
@@ -97,6 +99,17 @@ pub const TERMINAL_MARGIN: f64 = 0.85;
 
 /// Longest balancing pulse at rest, samples.
 pub const REST_MAX_PULSE: usize = 40;
+
+/// An identified mass is used only between these multiples of `scheme4.model.m`
+/// (exclusive): outside, the fit is taken for noise.
+pub const IDENTIFIED_MASS: (f64, f64) = (0.3, 3.0);
+
+/// An identified Coulomb friction is used only in this range, N (upper bound exclusive).
+pub const IDENTIFIED_COULOMB: (f64, f64) = (0.0, 1e4);
+
+/// A supply pressure read at the first sample is taken only below this multiple of
+/// `scheme4.model.p_supply` (and above the exhaust pressure).
+pub const SUPPLY_READING_MAX: f64 = 4.0;
 
 /// Tuning of scheme 4 (SI), built from the `scheme4.*` rows of
 /// [`ControllerParams`](crate::controller::ControllerParams) (`ControllerParams::scheme4`).
@@ -267,6 +280,136 @@ impl Scheme4 {
         self.phase
     }
 
+    /// Checks a planner restored from an FMU state (untrusted bytes) against what
+    /// [`Scheme4::new`] and [`Scheme4::sample`] can leave at `time` with `params` (the
+    /// controller's scheme4.* parameters), the controller's `mode` and sample `period`: the
+    /// same parameters; an actuator model whose parameters are the nominal ones but for what
+    /// load identification and break-away learning refine, and whose derived constants are
+    /// those of its parameters; the valve account, plan and identifier within their
+    /// capacities with finite, ordered times; the phase the controller reports; signs that
+    /// are signs; every number finite but the infinite "never" and "not yet" marks. The
+    /// error names the field and what it may be.
+    pub fn check_restored(&self, params: &Scheme4Params, mode: i32, period: f64, time: f64) -> Result<(), String> {
+        if self.params != *params {
+            return Err(
+                "its copy of the scheme4.* parameters differs from the controller's (it must equal them)".into()
+            );
+        }
+        self.check_restored_model()?;
+        self.valves.check_restored(params.first_delay, params.switch_delay, period, time)?;
+        self.plan.check_restored()?;
+        self.ident.check_restored()?;
+        if self.started && self.phase as i32 != mode {
+            return Err(format!(
+                "its phase {:?} (mode {}) is not the controller's mode {mode}",
+                self.phase, self.phase as i32
+            ));
+        }
+        if self.dir != 1.0 && self.dir != -1.0 {
+            return Err(format!("its move direction {} is not one of the allowed -1, +1", self.dir));
+        }
+        if ![-1.0, 0.0, 1.0].contains(&self.last_vsign) {
+            return Err(format!("its last velocity sign {} is not one of the allowed -1, 0, +1", self.last_vsign));
+        }
+        for (what, x) in [
+            ("position estimate", self.x_est),
+            ("last sampled velocity", self.v_prev),
+            ("last sample instant", self.t_prev),
+            ("supply estimate's instant", self.t_supply0),
+            ("vent flow asymmetry", self.debt),
+        ] {
+            if !x.is_finite() {
+                return Err(format!("its {what} {x} is not a finite number"));
+            }
+        }
+        for (what, x) in [
+            ("correction lock", self.correction_lock),
+            ("balancing start", self.balance_from),
+            ("balancing pulse end", self.balance_pulse_until),
+        ] {
+            if x.is_nan() {
+                return Err(format!("its {what} is NaN, not a time (or an infinite never / not yet)"));
+            }
+        }
+        if let Some((from, landing)) = self.correction {
+            if !(from.is_finite() && landing.is_finite()) {
+                return Err(format!(
+                    "its last correction ({from} m, predicted {landing} m) holds a number that is not finite"
+                ));
+            }
+        }
+        // (before the first sample both are 0, whatever the start time)
+        for (what, t) in [("last sample instant", self.t_prev), ("supply estimate's instant", self.t_supply0)] {
+            if self.started && t > time {
+                return Err(format!("its {what} {t} s is after the time {time} s (allowed: up to it)"));
+            }
+        }
+        // The supply the first sample read (closed mode), or the parameter.
+        let m = &params.model;
+        let (lo, hi) = (m.exhaust_pressure, SUPPLY_READING_MAX * m.supply_pressure);
+        if self.supply0 != m.supply_pressure && !(self.supply0 > lo && self.supply0 < hi) {
+            return Err(format!(
+                "its supply estimate {} Pa is outside the allowed range ({lo}, {hi}) Pa (above scheme4.model.p_exhaust, below {SUPPLY_READING_MAX} scheme4.model.p_supply), and is not scheme4.model.p_supply",
+                FmtValue(self.supply0)
+            ));
+        }
+        Ok(())
+    }
+
+    /// The actuator model of a restored planner: identification replaces the mass and the
+    /// Coulomb friction by an estimate it accepts only within [`IDENTIFIED_MASS`] and
+    /// [`IDENTIFIED_COULOMB`] (and the static friction with it), break-away learning raises
+    /// the static friction and lowers it never below [`Scheme4::base_static`]; nothing
+    /// else changes, and the derived constants are those of the parameters.
+    fn check_restored_model(&self) -> Result<(), String> {
+        let names = &ControllerParams::NAMES;
+        let (p, nominal) = (&self.model.p, &self.params.model);
+        let (lo, hi) = (IDENTIFIED_MASS.0 * nominal.mass, IDENTIFIED_MASS.1 * nominal.mass);
+        if p.mass != nominal.mass && !(p.mass > lo && p.mass < hi) {
+            return Err(format!(
+                "its model's identified {} = {} kg is outside the allowed range ({}, {}) kg ({} to {} times the parameter)",
+                names.s4_mass,
+                FmtValue(p.mass),
+                FmtValue(lo),
+                FmtValue(hi),
+                IDENTIFIED_MASS.0,
+                IDENTIFIED_MASS.1
+            ));
+        }
+        let (lo, hi) = IDENTIFIED_COULOMB;
+        if p.coulomb != nominal.coulomb && !(p.coulomb >= lo && p.coulomb < hi) {
+            return Err(format!(
+                "its model's identified {} = {} N is outside the allowed range [{lo}, {}) N",
+                names.s4_coulomb,
+                FmtValue(p.coulomb),
+                FmtValue(hi)
+            ));
+        }
+        let floor = self.base_static(p);
+        if !(p.static_friction.is_finite() && p.static_friction >= floor) {
+            return Err(format!(
+                "its model's learnt {} = {} N is outside the allowed range [{}, inf) N (its {} plus the parameters' {} - {})",
+                names.s4_static_friction,
+                FmtValue(p.static_friction),
+                FmtValue(floor),
+                names.s4_coulomb,
+                names.s4_static_friction,
+                names.s4_coulomb
+            ));
+        }
+        let refined = ModelParams { mass: p.mass, coulomb: p.coulomb, static_friction: p.static_friction, ..*nominal };
+        if *p != refined {
+            return Err(format!(
+                "its model's parameters other than {}, {} and {} differ from the scheme4.model.* parameters (allowed: equal to them)",
+                names.s4_mass, names.s4_coulomb, names.s4_static_friction
+            ));
+        }
+        if self.model != ActuatorModel::new(*p) {
+            return Err("its model's derived constants are not those of its parameters (allowed: exactly those)".into());
+        }
+        Ok(())
+    }
+
     /// The controller's position estimate (sub-count), m.
     pub fn position(&self) -> f64 {
         self.x_est
@@ -411,7 +554,11 @@ impl Scheme4 {
             // Closed mode at the start: both chambers read the supply pressure.
             let p = p1.max(p2);
             let m = &self.params.model;
-            if (p1 - p2).abs() < 0.1e5 && v == 0.0 && p > m.exhaust_pressure && p < 4.0 * m.supply_pressure {
+            if (p1 - p2).abs() < 0.1e5
+                && v == 0.0
+                && p > m.exhaust_pressure
+                && p < SUPPLY_READING_MAX * m.supply_pressure
+            {
                 self.supply0 = p1.max(p2);
             }
             self.t_supply0 = t;
@@ -445,7 +592,8 @@ impl Scheme4 {
             self.ident.add(v * self.dir, drive, period);
             if let Some(e) = self.ident.estimate(60) {
                 let nominal = &self.params.model;
-                if e.mass > 0.3 * nominal.mass && e.mass < 3.0 * nominal.mass && e.coulomb >= 0.0 && e.coulomb < 1e4 {
+                let mass_ok = e.mass > IDENTIFIED_MASS.0 * nominal.mass && e.mass < IDENTIFIED_MASS.1 * nominal.mass;
+                if mass_ok && e.coulomb >= IDENTIFIED_COULOMB.0 && e.coulomb < IDENTIFIED_COULOMB.1 {
                     let mut p = *nominal;
                     p.mass = e.mass;
                     p.static_friction = nominal.static_friction - nominal.coulomb + e.coulomb;
@@ -1040,3 +1188,119 @@ fn nearest_clean_landing<F: Fn(usize) -> Plan>(
     best
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A planner 0.15 s into a move from 30 mm toward 130 mm at 1 kHz (transport, landing
+    /// and settling), as the controller drives it; with the time of its last call.
+    fn moved() -> (Scheme4, f64) {
+        let mut s = Scheme4::new(Scheme4Params::default());
+        let h = 1e-3;
+        for k in 0..150 {
+            let t = k as f64 * h;
+            let u = (t / 0.12).min(1.0);
+            let x = 0.03 + 0.1 * (3.0 * u * u - 2.0 * u * u * u);
+            let v = if u < 1.0 { 0.1 * 6.0 * u * (1.0 - u) / 0.12 } else { 0.0 };
+            s.sample(t, h, 0.13, x, v, 5.0e5 - 1e6 * t, 3.0e5 + 1e6 * t, k == 0);
+            s.commit(t + h);
+        }
+        (s, 150.0 * h)
+    }
+
+    #[test]
+    fn a_restored_planner_that_sample_cannot_produce_is_refused_naming_the_field() {
+        let (s, time) = moved();
+        let params = Scheme4Params::default();
+        let mode = s.phase as i32;
+        let check = |c: &Scheme4| c.check_restored(&params, mode, 1e-3, time);
+        check(&s).expect("the planner as sample left it");
+        let names = &ControllerParams::NAMES;
+        let floor = format!("[{}, inf)", FmtValue(s.base_static(&s.model.p)));
+        let p0 = s.model.p;
+        let model = move |edit: fn(&mut ModelParams)| {
+            let mut p = p0;
+            edit(&mut p);
+            ActuatorModel::new(p)
+        };
+        type Edit = Box<dyn Fn(&mut Scheme4)>;
+        let cases: Vec<(&str, Edit, Vec<&str>)> = vec![
+            ("other parameters", Box::new(|c| c.params.aim = 1.0), vec!["scheme4.*", "must equal"]),
+            (
+                "mass x10",
+                Box::new(move |c| c.model = model(|p| p.mass *= 10.0)),
+                vec![names.s4_mass, "allowed range", "kg"],
+            ),
+            (
+                "mass NaN",
+                Box::new(move |c| c.model = model(|p| p.mass = f64::NAN)),
+                vec![names.s4_mass, "allowed range"],
+            ),
+            (
+                "coulomb 1e6",
+                Box::new(move |c| c.model = model(|p| p.coulomb = 1e6)),
+                vec![names.s4_coulomb, "allowed range [0, 10000)"],
+            ),
+            (
+                "coulomb < 0",
+                Box::new(move |c| c.model = model(|p| p.coulomb = -1.0)),
+                vec![names.s4_coulomb, "allowed range"],
+            ),
+            (
+                "static friction below its floor",
+                Box::new(move |c| c.model = model(|p| p.static_friction -= 1.0)),
+                vec![names.s4_static_friction, &floor],
+            ),
+            (
+                "static friction inf",
+                Box::new(move |c| c.model = model(|p| p.static_friction = f64::INFINITY)),
+                vec![names.s4_static_friction, "allowed range"],
+            ),
+            (
+                "another area",
+                Box::new(move |c| c.model = model(|p| p.area *= 2.0)),
+                vec!["scheme4.model.*", "equal to them"],
+            ),
+            ("phase", Box::new(|c| c.phase = Phase::Correcting), vec!["phase", "mode"]),
+            ("direction 0", Box::new(|c| c.dir = 0.0), vec!["direction 0", "-1, +1"]),
+            ("velocity sign NaN", Box::new(|c| c.last_vsign = f64::NAN), vec!["velocity sign NaN", "-1, 0, +1"]),
+            ("estimate inf", Box::new(|c| c.x_est = f64::INFINITY), vec!["position estimate inf", "finite"]),
+            ("debt NaN", Box::new(|c| c.debt = f64::NAN), vec!["vent flow asymmetry NaN", "finite"]),
+            ("lock NaN", Box::new(|c| c.correction_lock = f64::NAN), vec!["correction lock", "NaN"]),
+            ("correction NaN", Box::new(|c| c.correction = Some((0.1, f64::NAN))), vec!["last correction", "finite"]),
+            (
+                "last sample ahead",
+                Box::new(move |c| c.t_prev = time + 1.0),
+                vec!["last sample instant", "after the time"],
+            ),
+            (
+                "supply estimate 1e9",
+                Box::new(|c| c.supply0 = 1e9),
+                vec!["supply estimate 1000000000 Pa", "allowed range (100000, 2600000) Pa"],
+            ),
+        ];
+        let failures: Vec<String> = cases
+            .iter()
+            .filter_map(|(what, edit, needles)| {
+                let mut c = s.clone();
+                edit(&mut c);
+                match check(&c) {
+                    Ok(()) => Some(format!("{what}: accepted")),
+                    Err(e) => {
+                        needles.iter().find(|n| !e.contains(**n)).map(|n| format!("{what}: {e:?} does not name {n:?}"))
+                    }
+                }
+            })
+            .collect();
+        assert!(failures.is_empty(), "{}", failures.join("\n"));
+        // identification and learning within their bounds are accepted
+        let mut c = s.clone();
+        c.model = model(|p| {
+            p.mass *= 2.5;
+            p.coulomb = 300.0;
+            p.static_friction = 390.0; // the floor, 300 N, and three learning steps up
+        });
+        check(&c).expect("an identified and learnt model");
+    }
+}

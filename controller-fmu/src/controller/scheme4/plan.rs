@@ -36,6 +36,20 @@ impl Plan {
         }
     }
 
+    /// Checks a plan restored from an FMU state: at most [`PLAN_CAPACITY`] commands at
+    /// finite times in order.
+    pub fn check_restored(&self) -> Result<(), String> {
+        let times = self.times.get(..self.len).ok_or_else(|| {
+            format!("its plan has {} commands, outside the allowed range [0, {PLAN_CAPACITY}]", self.len)
+        })?;
+        if times.iter().any(|t| !t.is_finite()) || times.windows(2).any(|w| w[0] > w[1]) {
+            return Err(format!(
+                "its plan's command times {times:?} s are not finite times in order (allowed: finite, ascending)"
+            ));
+        }
+        Ok(())
+    }
+
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
@@ -223,5 +237,28 @@ impl Predictor<'_> {
         let supply_te = self.supply - self.model.p.supply_rate * (te - t);
         self.model.simulate(&mut b, sched, te, te + self.period, supply_te, f64::INFINITY);
         (a.p1 - a.p2, b.p1 - b.p2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_restored_plan_beyond_its_capacity_or_out_of_order_is_refused() {
+        let plan = Plan::new().with(0.1, VENT).with(0.2, (false, true));
+        plan.check_restored().expect("a plan push made");
+        type Edit = fn(&mut Plan);
+        let edits: [(Edit, &str); 3] = [
+            (|p| p.len = PLAN_CAPACITY + 1, "5 commands, outside the allowed range [0, 4]"),
+            (|p| p.times[1] = f64::NAN, "not finite times in order"),
+            (|p| p.times[1] = 0.05, "allowed: finite, ascending"),
+        ];
+        for (edit, needle) in edits {
+            let mut p = plan;
+            edit(&mut p);
+            let e = p.check_restored().unwrap_err();
+            assert!(e.contains(needle), "{e}");
+        }
     }
 }

@@ -66,6 +66,19 @@ impl Line {
         self.len += 1;
     }
 
+    /// Checks a line restored from an FMU state: at most [`CAPACITY`] changes, at finite
+    /// times in order and no later than `latest`.
+    fn check_restored(&self, latest: f64) -> Result<(), String> {
+        if self.len > CAPACITY {
+            return Err(format!("{} changes in flight, outside the allowed range [0, {CAPACITY}]", self.len));
+        }
+        let times = &self.times[..self.len];
+        if times.iter().any(|t| !(t.is_finite() && *t <= latest)) || times.windows(2).any(|w| w[0] > w[1]) {
+            return Err(format!("changes at {times:?} s, not finite times in order up to {latest} s (allowed: ascending, at most a sample period and the longer delay after the time)"));
+        }
+        Ok(())
+    }
+
     /// Forget the changes in effect at `t` (fold them into the base).
     fn fold(&mut self, t: f64) {
         let mut n = 0;
@@ -119,6 +132,30 @@ impl ValveTimeline {
     /// Effect time of the last change scheduled so far (-inf before any).
     pub fn last_change(&self) -> f64 {
         self.last_change
+    }
+
+    /// Checks a timeline restored from an FMU state at `time`: the delays it was made with,
+    /// and lines whose changes lie at most one sample period plus a delay ahead (a command
+    /// reaches the valves at the next communication point, `period` later).
+    pub fn check_restored(&self, first_delay: f64, switch_delay: f64, period: f64, time: f64) -> Result<(), String> {
+        if self.first_delay.to_bits() != first_delay.to_bits() || self.switch_delay.to_bits() != switch_delay.to_bits()
+        {
+            return Err(format!(
+                "its valve delays {} s and {} s are not scheme4.valve.firstDelay = {first_delay} s and scheme4.valve.switchDelay = {switch_delay} s (allowed: equal to them)",
+                self.first_delay, self.switch_delay
+            ));
+        }
+        let latest = time + period + first_delay.max(switch_delay) + TIME_EPS;
+        for (k, line) in self.lines.iter().enumerate() {
+            line.check_restored(latest).map_err(|e| format!("its valve {} account: {e}", k + 1))?;
+        }
+        if self.last_change.is_nan() || self.last_change > latest {
+            return Err(format!(
+                "its last valve change at {} s is not a time in the allowed range [-inf, {latest}] s",
+                self.last_change
+            ));
+        }
+        Ok(())
     }
 
     /// The valves receive `state` at `t` (a communication point).
@@ -197,5 +234,32 @@ mod tests {
         v.command(0.3, (true, false));
         assert_eq!(v.at(0.329), (false, false));
         assert_eq!(v.at(0.330), (true, false));
+    }
+
+    #[test]
+    fn a_restored_timeline_with_more_or_later_changes_than_commands_make_is_refused() {
+        let mut v = ValveTimeline::new(0.030, 0.010);
+        v.command(0.001, (false, true));
+        v.command(0.040, (true, false));
+        let (time, period) = (0.040, 1e-3);
+        v.check_restored(0.030, 0.010, period, time).expect("a timeline command made");
+        type Edit = fn(&mut ValveTimeline);
+        let edits: [(Edit, &str); 6] = [
+            (
+                |v| v.lines[0].len = CAPACITY + 1,
+                "valve 1 account: 33 changes in flight, outside the allowed range [0, 32]",
+            ),
+            (|v| v.lines[1].times[0] = f64::NAN, "valve 2 account: changes at [NaN"),
+            (|v| v.lines[1].times[1] = 0.0, "not finite times in order"),
+            (|v| v.lines[1].times[1] = 1.0, "up to 0.0"),
+            (|v| v.last_change = f64::NAN, "last valve change at NaN s is not a time in the allowed range"),
+            (|v| v.first_delay = 0.0, "scheme4.valve.firstDelay = 0.03 s"),
+        ];
+        for (edit, needle) in edits {
+            let mut c = v;
+            edit(&mut c);
+            let e = c.check_restored(0.030, 0.010, period, time).unwrap_err();
+            assert!(e.contains(needle), "{needle:?} not in {e}");
+        }
     }
 }
