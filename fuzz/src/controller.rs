@@ -58,10 +58,14 @@ pub fn api_target() -> &'static ApiTarget {
 }
 
 /// Rewrites the seed corpus of `state_controller`: states idle, in mode 1 on and between
-/// its samples, in mode 2, in position, and before and after initialization
+/// its samples, in mode 2, in position, and before and after initialization, with scheme
+/// 3 (the default) and with scheme 4, whose planner is part of the state
 /// (`cargo test --features controller -- --ignored`).
 #[test]
 #[ignore]
 fn write_state_seeds() {
-    crate::write_corpus("state_controller", &state_target().seeds(&[0, 1, 12, 43, 90, 130, 175]));
+    let points = [0, 1, 12, 43, 90, 130, 175];
+    let scheme4 = Script { parameters: vec![(vr("scheme"), Value::Integer(4))], ..script() };
+    let t = state_target();
+    crate::write_corpus("state_controller", &[t.seeds(&script(), &points), t.seeds(&scheme4, &points)].concat());
 }

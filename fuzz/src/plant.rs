@@ -56,5 +56,5 @@ pub fn api_target() -> &'static ApiTarget {
 #[test]
 #[ignore]
 fn write_state_seeds() {
-    crate::write_corpus("state_plant", &state_target().seeds(&[0, 15, 45, 62, 100, 140, 170]));
+    crate::write_corpus("state_plant", &state_target().seeds(&script(), &[0, 15, 45, 62, 100, 140, 170]));
 }

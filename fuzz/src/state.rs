@@ -68,9 +68,10 @@ impl StateTarget {
         StateTarget { h, template, script, reference, drive, counts: Default::default(), report }
     }
 
-    /// Serialized states of this FMU taken along `script` after each of `points` steps,
-    /// and in the states before and after stepping, as seed inputs (`[0, 0, payload]`).
-    pub fn seeds(&self, points: &[usize]) -> Vec<Vec<u8>> {
+    /// Serialized states of this FMU taken along `script` (the target's own, or one with
+    /// other parameters) after each of `points` steps, and in the states before and after
+    /// stepping, as seed inputs (`[0, 0, payload]`).
+    pub fn seeds(&self, script: &Script, points: &[usize]) -> Vec<Vec<u8>> {
         let h = self.h;
         let seed = |i: &Instance| {
             let mut s = i.get_fmu_state();
@@ -80,14 +81,17 @@ impl StateTarget {
         };
         let mut out = vec![];
         let i = h.instantiate("seed");
+        for (vr, v) in &script.parameters {
+            ok(i.set_value(*vr, v));
+        }
         out.push(seed(&i));
-        ok(i.setup(0.0, Some(10.0)));
+        ok(i.setup(script.start, Some(10.0)));
         ok(i.enter());
         out.push(seed(&i));
         ok(i.exit());
         let mut done = 0;
         for &k in points {
-            i.continue_run(&self.script, done, k);
+            i.continue_run(script, done, k);
             done = k;
             out.push(seed(&i));
         }
