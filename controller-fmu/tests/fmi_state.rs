@@ -61,3 +61,17 @@ fn state_in_mode_1_and_mode_2() {
     }
     eprintln!("serialized controller state: {sizes:?} bytes");
 }
+
+/// The seed corpus of the `state_controller` fuzz target holds states this FMU accepts (else the
+/// fuzzer would start from states refused at the decoder and never reach the model).
+#[test]
+fn fuzz_seed_states_are_accepted() {
+    let h = Harness::new(fmu_testing::exports!(controller_fmu));
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/state_controller");
+    let n = fmu_testing::hostile::check_state_seeds(
+        &h,
+        &dir,
+        "cd fuzz && cargo test --release --features controller -- --ignored",
+    );
+    assert!(n >= 10, "{n} seeds");
+}

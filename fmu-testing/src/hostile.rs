@@ -105,6 +105,53 @@ pub fn replace_all(bytes: &[u8], from: &[u8], to: &[u8]) -> (Vec<u8>, usize) {
     (reseal(bytes, &p), count)
 }
 
+/// Every seed `fuzz/corpus/<target>/seed-*` of a state fuzz target in `dir` (`[flags = 0,
+/// drive, payload]`) must still be a state the FMU accepts: the payload in the envelope of
+/// one of its own states, deserialized by an initialized instance. A seed of an older
+/// state layout is refused like any crafted state, and then the fuzzer never gets past
+/// the decoder. Panics naming the stale seeds and how to rewrite them; returns how many
+/// were checked.
+pub fn check_state_seeds(h: &Harness, dir: &std::path::Path, rewrite: &str) -> usize {
+    let i = h.initialized("seeds", 0.0);
+    let mut template = i.get_fmu_state();
+    let envelope = i.serialize(template);
+    ok(i.free_fmu_state(&mut template));
+    let mut seeds: Vec<_> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("seed-")))
+        .collect();
+    seeds.sort();
+    assert!(!seeds.is_empty(), "no seeds in {}", dir.display());
+    let stale: Vec<String> = seeds
+        .iter()
+        .filter_map(|path| {
+            let bytes = std::fs::read(path).unwrap();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            let [0, _, payload @ ..] = bytes.as_slice() else {
+                return Some(format!("{name}: not [0, drive, payload]"));
+            };
+            h.host.take();
+            match i.deserialize(&reseal(&envelope, payload)) {
+                Ok(mut s) => {
+                    ok(i.free_fmu_state(&mut s));
+                    None
+                }
+                Err(_) => Some(format!("{name}: {:?}", h.host.take().last().map(|r| r.message.clone()))),
+            }
+        })
+        .collect();
+    assert!(
+        stale.is_empty(),
+        "{} of {} seeds in {} are refused (a state layout changed; rewrite them with `{rewrite}`):\n{}",
+        stale.len(),
+        seeds.len(),
+        dir.display(),
+        stale.join("\n")
+    );
+    seeds.len()
+}
+
 /// Whether `crafted` is refused by fmi2DeSerializeFMUstate of the instance `i` with
 /// fmi2Error, no state and a log line containing every one of `needles`, leaving the
 /// instance's state as it was; `Err` says what went wrong.

@@ -93,3 +93,17 @@ fn state_while_stuck_after_moving_and_before_the_first_reversal() {
     let sliding = (40..200).find(|&k| !p[k].2 && p[k].1 > 0.05).expect("sliding toward +x");
     check_fmu_state(&h, &script, sliding, &perturb, 80, &|_| {});
 }
+
+/// The seed corpus of the `state_plant` fuzz target holds states this FMU accepts (else the
+/// fuzzer would start from states refused at the decoder and never reach the model).
+#[test]
+fn fuzz_seed_states_are_accepted() {
+    let h = Harness::new(fmu_testing::exports!(plant_fmu));
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/state_plant");
+    let n = fmu_testing::hostile::check_state_seeds(
+        &h,
+        &dir,
+        "cd fuzz && cargo test --release --features plant -- --ignored",
+    );
+    assert!(n >= 10, "{n} seeds");
+}
