@@ -8,6 +8,7 @@
 
 use controller_fmu::controller::{ControllerParams, Scheme};
 use controller_fmu::{vr, DualModeController};
+use fmu::ffi::fmi2Status;
 use fmu::model_description::Value;
 use fmu::State;
 use fmu_testing::hostile::{self, assert_states_refused, edit_state, encoded, patch_after, replace_all};
@@ -248,7 +249,7 @@ fn gains_and_rates_have_meaningful_ranges() {
         ("mode2.rate", 1e-300),
         ("mode1.rate", 1.0),
         ("mode2.rate", 1e7),
-        ("inPosition.holdTime", 1e300),
+        ("arrival.holdTime", 1e300),
     ] {
         let i = h.instantiate("ranges");
         h.host.take();
@@ -336,9 +337,10 @@ fn calls_from_inside_the_logger_are_refused() {
     let refused_set = |i: &Instance| {
         assert_ne!(i.set_real(9999, 0.0), fmu::ffi::fmi2Status::fmi2OK);
     };
-    // more samples than one per step: the controller warns from inside fmi2DoStep
+    // a step longer than the largest safe step: the controller warns from inside
+    // fmi2DoStep, which returns fmi2Warning
     let warning_step = |i: &Instance| {
-        ok(i.do_step(i.last_successful_time(), 0.01));
+        assert_eq!(i.do_step(i.last_successful_time(), 0.01), fmu::ffi::fmi2Status::fmi2Warning);
     };
     let refused_step = |i: &Instance| {
         assert_ne!(i.do_step(i.last_successful_time(), -1.0), fmu::ffi::fmi2Status::fmi2OK);
@@ -356,4 +358,76 @@ fn calls_from_inside_the_logger_are_refused() {
 #[test]
 fn time_never_goes_backward() {
     hostile::check_time_never_goes_backward(&harness());
+}
+
+/// A tunable parameter set between steps goes through the checks of fmi2Set* and of
+/// initialization: a value that is not finite, outside the declared range, or at an open
+/// end the controller refuses is refused with its name and allowed range, changes nothing
+/// (the run goes on bitwise as a twin's that never saw it), and an accepted retune is
+/// part of the FMU state: captured, serialized and restored, it passes the restored-state
+/// checks and continues bitwise.
+#[test]
+fn retuned_values_are_checked_and_a_retuned_state_restores() {
+    let h = harness();
+    let twin = running(&h, 250);
+    let i = running(&h, 250);
+    let names = &ControllerParams::NAMES;
+    let mut cases = vec![];
+    for name in [names.k_sw, names.tau_c, names.k_p, names.x_tolerance, names.v_tolerance, names.target_tolerance] {
+        for bad in [f64::NAN, f64::INFINITY, -1.0, 1e300] {
+            cases.push((name, bad));
+        }
+    }
+    // within the declared [min, max] but at an open end, which the controller refuses
+    cases.extend([(names.x_tolerance, 0.0), (names.v_tolerance, 0.0), (names.target_tolerance, 0.0)]);
+    let mut failures = vec![];
+    for (name, bad) in &cases {
+        let vr = h.vr(name);
+        let before = i.real(vr);
+        h.host.take();
+        let status = i.set_real(vr, *bad);
+        let log = h.host.take();
+        let named = log.iter().any(|r| r.is_error() && r.message.contains(name) && r.message.contains("allowed range"));
+        if status != fmi2Status::fmi2Error || !named || i.real(vr).to_bits() != before.to_bits() {
+            failures.push(format!("{name} = {bad}: {status:?}, value now {}, log {log:?}", i.real(vr)));
+        }
+        assert_eq!(i.state(), Some(State::StepComplete), "{name} = {bad}: the refusal changed the state");
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} retunes not refused as they should be:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+    let step_both = |k: usize| {
+        for x in [&twin, &i] {
+            let t = x.last_successful_time();
+            ok(x.set_real(vr("piston.x"), 0.13 - 1e-3 * (k as f64 * 0.01).cos()));
+            ok(x.do_step(t, 1e-3));
+        }
+    };
+    for k in 0..50 {
+        step_both(k);
+        assert_eq!(twin.bits(), i.bits(), "step {k}: a refused retune changed the run");
+    }
+    // an accepted retune, captured and restored into a fresh instance
+    for x in [&twin, &i] {
+        ok(x.set_real(vr("tau_c"), 0.05));
+        ok(x.set_real(vr("arrival.xTolerance"), 2e-3));
+    }
+    let bytes = serialized(&i);
+    let fresh = h.initialized("fresh", 0.0);
+    let mut s =
+        fresh.deserialize(&bytes).unwrap_or_else(|e| panic!("a retuned state refused: {e:?} {:?}", h.host.take()));
+    ok(fresh.set_fmu_state(s));
+    ok(fresh.free_fmu_state(&mut s));
+    assert_eq!(fresh.real(vr("tau_c")), 0.05);
+    for k in 50..100 {
+        step_both(k);
+        let t = fresh.last_successful_time();
+        ok(fresh.set_real(vr("piston.x"), 0.13 - 1e-3 * (k as f64 * 0.01).cos()));
+        ok(fresh.do_step(t, 1e-3));
+        assert_eq!(fresh.bits(), i.bits(), "step {k}: the restored retuned state runs differently");
+    }
 }

@@ -131,7 +131,7 @@ fn refused_tunable_sets_change_nothing() {
     // SAFETY: both arrays hold two elements; `b.c` is a live instance of this FMU.
     let status = unsafe { (h.x.set_real)(b.c, vrs.as_ptr(), 2, values.as_ptr()) };
     assert_eq!(status, fmi2Status::fmi2Error);
-    assert!(h.host.logged("arrival.xTolerance = 0: allowed range (0, inf)"));
+    assert!(h.host.logged("arrival.xTolerance = 0: allowed range (0, 10]"));
     assert_eq!((b.real(kp), b.real(x_tol)), (92e-9, 1e-3), "neither value was taken");
     assert_eq!(b.state(), Some(fmu::State::StepComplete));
     // a fixed parameter is not settable between steps

@@ -32,7 +32,7 @@ fn drive(i: &Instance, k: usize, drive: u8) {
     fmu_testing::ok(i.set_boolean(vr("valve1.toExhaust"), bits & 1 == 1));
     fmu_testing::ok(i.set_boolean(vr("valve2.toExhaust"), bits & 2 == 2));
     let force = if drive & 0x80 == 0x80 { -50.0 } else { 0.0 };
-    fmu_testing::ok(i.set_real(vr("load.F"), force));
+    fmu_testing::ok(i.set_real(vr("external.F"), force));
 }
 
 fn harness() -> &'static Harness {

@@ -75,9 +75,9 @@ fn crafted_parameters_values_and_states_are_refused() {
     let (x_beyond_stroke, _) = replace_all(&bytes, &time_and_x, &beyond);
     let cases: Vec<(&str, Vec<u8>, Vec<&str>)> = vec![
         (
-            "the model's supply.p0 = NaN",
+            "the model's source.p0 = NaN",
             with(PlantParams { supply_pressure: f64::NAN, ..PlantParams::default() }),
-            vec!["supply.p0", "range"],
+            vec!["source.p0", "range"],
         ),
         ("the model's load.m = 0", with(PlantParams { mass: 0.0, ..PlantParams::default() }), vec!["load.m", "range"]),
         (
@@ -103,9 +103,9 @@ fn crafted_parameters_values_and_states_are_refused() {
             vec!["sensor.x"],
         ),
         (
-            "input load.F = 1e30 in the value store",
-            edit_state::<PneumaticActuator>(&h, &bytes, |s| s.values.set_real(vr("load.F"), 1e30)),
-            vec!["load.F", "range"],
+            "input external.F = 1e30 in the value store",
+            edit_state::<PneumaticActuator>(&h, &bytes, |s| s.values.set_real(vr("external.F"), 1e30)),
+            vec!["external.F", "range"],
         ),
         (
             "parameter load.m = -1 in the value store",

@@ -81,10 +81,10 @@ macro_rules! setter {
             n: usize,
             value: *const $c_type,
         ) -> fmi2Status {
-            let body = |inst: &mut Instance<M>, _: &Logger| {
+            let body = |inst: &mut Instance<M>, logger: &Logger| {
                 // SAFETY: both arrays hold `n` elements (the caller's contract).
                 let (vrs, values) = unsafe { (slice(vr, n, "vr")?, slice(value, n, "value")?) };
-                inst.set_values(vrs, |i| $wrap(values[i]), $value_type)
+                inst.set_values(vrs, |i| $wrap(values[i]), $value_type, logger)
             };
             // SAFETY: `component` is NULL or an instance of this FMU (the caller's contract).
             unsafe { with_instance::<M>(component, $function, body) }
@@ -106,7 +106,7 @@ pub unsafe fn set_string<M: FmuModel>(
     n: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>, _: &Logger| {
+    let body = |inst: &mut Instance<M>, logger: &Logger| {
         // SAFETY: both arrays hold `n` elements (the caller's contract).
         let (vrs, raw) = unsafe { (slice(vr, n, "vr")?, slice(value, n, "value")?) };
         let mut texts = Vec::with_capacity(n);
@@ -114,7 +114,7 @@ pub unsafe fn set_string<M: FmuModel>(
             // SAFETY: each string is NULL or valid (the caller's contract).
             texts.push(unsafe { c_str_argument(s, &format!("value[{i}]"))? }.to_string());
         }
-        inst.set_values(vrs, |i| Value::String(texts[i].clone()), ValueType::String)
+        inst.set_values(vrs, |i| Value::String(texts[i].clone()), ValueType::String, logger)
     };
     // SAFETY: `component` is NULL or an instance of this FMU (the caller's contract).
     unsafe { with_instance::<M>(component, Function::SetString, body) }

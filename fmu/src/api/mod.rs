@@ -438,6 +438,7 @@ impl<M: FmuModel> Instance<M> {
         vrs: &[fmi2ValueReference],
         values: impl Fn(usize) -> Value,
         expected: ValueType,
+        logger: &Logger,
     ) -> CallResult {
         let mut retunes = false;
         for (i, &vr) in vrs.iter().enumerate() {
@@ -447,7 +448,7 @@ impl<M: FmuModel> Instance<M> {
             retunes |= variable.causality == Causality::Parameter && self.state == State::StepComplete;
         }
         if retunes {
-            return self.retune(vrs, values);
+            return self.retune(vrs, values, logger);
         }
         for (i, &vr) in vrs.iter().enumerate() {
             self.values.put(vr, values(i));
@@ -461,14 +462,14 @@ impl<M: FmuModel> Instance<M> {
     /// Tunable parameters set in step mode (the batch passed the checks of `set_values`):
     /// the model checks the whole new parameter set and takes it from its next step on; if
     /// it refuses, the previous values go back into the store, so the call changes nothing.
-    fn retune(&mut self, vrs: &[fmi2ValueReference], values: impl Fn(usize) -> Value) -> CallResult {
+    fn retune(&mut self, vrs: &[fmi2ValueReference], values: impl Fn(usize) -> Value, logger: &Logger) -> CallResult {
         let previous: Vec<Value> = vrs.iter().map(|&vr| self.values.get(vr).cloned().expect("checked")).collect();
         for (i, &vr) in vrs.iter().enumerate() {
             self.values.put(vr, values(i));
         }
         let outcome = M::Parameters::read(&self.values, first_parameter::<M>()).map_err(|e| e.to_string()).and_then(
             |parameters| match self.model.as_mut() {
-                Some(model) => model.retune(parameters, &Log::new(&self.logger)),
+                Some(model) => model.retune(parameters, &Log::new(logger)),
                 None => Err("no model is initialized".into()),
             },
         );

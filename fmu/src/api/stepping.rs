@@ -96,7 +96,8 @@ pub unsafe fn do_step<M: FmuModel>(
         let Some(model) = inst.model.as_mut() else {
             return Err(Failure::Failed("no model is initialized".into()));
         };
-        model.do_step(&inputs, t, h, &Log::new(logger)).map_err(|e| match e {
+        let log = Log::new(logger);
+        model.do_step(&inputs, t, h, &log).map_err(|e| match e {
             StepError::Refused(message) => Failure::Refused(message),
             StepError::Failed(message) => Failure::Failed(message),
         })?;

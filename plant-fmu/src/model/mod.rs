@@ -492,7 +492,7 @@ impl Plant {
                 core.motion, y[V]
             ));
         }
-        // The external force came from the load.F input: its declared range.
+        // The external force came from the external.F input: its declared range.
         let force = PlantInputs { external_force: core.external_force, ..PlantInputs::default() };
         force.check_ranges().map_err(|e| format!("its external force {e}"))?;
         core.valves.check_restored(self.time, p.first_actuation_delay.max(p.switching_delay))?;
