@@ -11,7 +11,7 @@ use controller_fmu::{vr, DualModeController};
 use fmu::ffi::fmi2Status;
 use fmu::model_description::Value;
 use fmu::State;
-use fmu_testing::hostile::{self, assert_states_refused, edit_state, encoded, patch_after, replace_all};
+use fmu_testing::hostile::{self, assert_states_refused, edit_state, encoded, patch_after, replace_all, serialized};
 use fmu_testing::{ok, Harness, Instance};
 
 fn harness() -> Harness {
@@ -30,13 +30,6 @@ fn running<'h>(h: &'h Harness, steps: usize) -> Instance<'h> {
         ok(i.do_step(t, 1e-3));
     }
     i
-}
-
-fn serialized(i: &Instance) -> Vec<u8> {
-    let mut s = i.get_fmu_state();
-    let bytes = i.serialize(s);
-    ok(i.free_fmu_state(&mut s));
-    bytes
 }
 
 fn f64_bytes(x: f64) -> [u8; 8] {
@@ -83,24 +76,7 @@ fn crafted_sample_clocks_are_refused() {
 #[test]
 fn state_machine_states_fmi2getfmustate_never_captures_are_refused() {
     let h = harness();
-    let i = running(&h, 20);
-    let bytes = serialized(&i);
-    let states = [
-        (State::StepInProgress, "StepInProgress"),
-        (State::Fatal, "Fatal"),
-        (State::StepFailed, "StepFailed"),
-        (State::StepCanceled, "StepCanceled"),
-    ];
-    let cases: Vec<_> = states
-        .iter()
-        .map(|&(state, name)| {
-            let crafted = edit_state::<DualModeController>(&h, &bytes, |s| s.state = state);
-            (format!("state {name}"), crafted, vec![name])
-        })
-        .collect();
-    assert_states_refused(&i, &cases);
-    // a restored state never leaves an instance that can be neither reset nor freed
-    ok(i.reset());
+    hostile::check_uncaptured_states_refused::<DualModeController>(&running(&h, 20));
 }
 
 #[test]

@@ -152,6 +152,38 @@ pub fn check_state_seeds(h: &Harness, dir: &std::path::Path, rewrite: &str) -> u
     seeds.len()
 }
 
+/// The serialized form of the instance's current state.
+pub fn serialized(i: &Instance) -> Vec<u8> {
+    let mut s = i.get_fmu_state();
+    let bytes = i.serialize(s);
+    ok(i.free_fmu_state(&mut s));
+    bytes
+}
+
+/// The state-machine states fmi2GetFMUstate never captures (a call in progress, Fatal, a
+/// failed or canceled step), each written into the current state of `i`, an instance of
+/// the FMU whose model is `M`: every one must be refused naming it, and the instance can
+/// still be reset (no restored state leaves an instance that can be neither reset nor
+/// freed).
+pub fn check_uncaptured_states_refused<M: Serialize + DeserializeOwned>(i: &Instance) {
+    let bytes = serialized(i);
+    let states = [
+        (State::StepInProgress, "StepInProgress"),
+        (State::Fatal, "Fatal"),
+        (State::StepFailed, "StepFailed"),
+        (State::StepCanceled, "StepCanceled"),
+    ];
+    let cases: Vec<_> = states
+        .iter()
+        .map(|&(state, name)| {
+            let crafted = edit_state::<M>(i.h, &bytes, |s| s.state = state);
+            (format!("state {name}"), crafted, vec![name])
+        })
+        .collect();
+    assert_states_refused(i, &cases);
+    ok(i.reset());
+}
+
 /// Whether `crafted` is refused by fmi2DeSerializeFMUstate of the instance `i` with
 /// fmi2Error, no state and a log line containing every one of `needles`, leaving the
 /// instance's state as it was; `Err` says what went wrong.

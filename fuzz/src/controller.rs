@@ -1,14 +1,9 @@
 //! The DualModeController targets: a legal script through modes 1 and 2 of a move, and
 //! step inputs for restored states.
 
-use std::sync::OnceLock;
-
 use controller_fmu::vr;
 use fmu::model_description::Value;
-use fmu_testing::{Harness, Instance, Script};
-
-use crate::api::ApiTarget;
-use crate::state::StateTarget;
+use fmu_testing::{Instance, Script};
 
 /// A synthetic plant: the piston runs from 30 mm toward the 130 mm target in 0.12 s and
 /// stops there, so the run passes through modes 1 and 2.
@@ -42,20 +37,7 @@ fn drive(i: &Instance, k: usize, drive: u8) {
     }
 }
 
-fn harness() -> &'static Harness {
-    static H: OnceLock<&'static Harness> = OnceLock::new();
-    H.get_or_init(|| crate::leak(Harness::new(fmu_testing::exports!(controller_fmu))))
-}
-
-pub fn state_target() -> &'static StateTarget {
-    static T: OnceLock<StateTarget> = OnceLock::new();
-    T.get_or_init(|| StateTarget::new(harness(), script(), drive))
-}
-
-pub fn api_target() -> &'static ApiTarget {
-    static T: OnceLock<ApiTarget> = OnceLock::new();
-    T.get_or_init(|| ApiTarget::new(harness(), script()))
-}
+fmu_targets!(controller_fmu);
 
 /// Rewrites the seed corpus of `state_controller`: states idle, in mode 1 on and between
 /// its samples, in mode 2, in position, and before and after initialization, with scheme

@@ -12,24 +12,45 @@
 //! Any failed check panics, and libFuzzer's panic hook turns every panic, also one the
 //! layer would catch, into a crash report with the input.
 
-pub mod api;
-pub mod state;
-
 #[cfg(all(feature = "plant", feature = "controller"))]
 compile_error!("build one FMU at a time (--features plant, or --features controller): both define the fmi2* symbols");
 
-#[cfg(feature = "controller")]
-pub mod controller;
-#[cfg(feature = "plant")]
-pub mod plant;
-
 use fmu_testing::Harness;
+
+/// In an FMU's module (beside its `script` and `drive`): `harness()`, made once per
+/// process for the FMU crate `$fmu`, and its `state_target()` and `api_target()`.
+macro_rules! fmu_targets {
+    ($fmu:ident) => {
+        fn harness() -> &'static fmu_testing::Harness {
+            static H: std::sync::OnceLock<&'static fmu_testing::Harness> = std::sync::OnceLock::new();
+            H.get_or_init(|| crate::leak(fmu_testing::Harness::new(fmu_testing::exports!($fmu))))
+        }
+
+        pub fn state_target() -> &'static crate::state::StateTarget {
+            static T: std::sync::OnceLock<crate::state::StateTarget> = std::sync::OnceLock::new();
+            T.get_or_init(|| crate::state::StateTarget::new(harness(), script(), drive))
+        }
+
+        pub fn api_target() -> &'static crate::api::ApiTarget {
+            static T: std::sync::OnceLock<crate::api::ApiTarget> = std::sync::OnceLock::new();
+            T.get_or_init(|| crate::api::ApiTarget::new(harness(), script()))
+        }
+    };
+}
 
 /// The harness of a target, made once per process and never freed (libFuzzer calls the
 /// target from one thread, many times).
 pub fn leak(h: Harness) -> &'static Harness {
     Box::leak(Box::new(h))
 }
+
+pub mod api;
+pub mod state;
+
+#[cfg(feature = "controller")]
+pub mod controller;
+#[cfg(feature = "plant")]
+pub mod plant;
 
 /// Writes `seeds` as the files `seed-NN` of the corpus directory `fuzz/corpus/<target>`.
 pub fn write_corpus(target: &str, seeds: &[Vec<u8>]) {

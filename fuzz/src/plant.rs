@@ -1,14 +1,9 @@
 //! The PneumaticActuator targets: a legal script with valve switches (moving, braking,
 //! sticking, reversing), and step inputs for restored states.
 
-use std::sync::OnceLock;
-
 use fmu::model_description::Value;
-use fmu_testing::{Harness, Instance, Script};
+use fmu_testing::{Instance, Script};
 use plant_fmu::vr;
-
-use crate::api::ApiTarget;
-use crate::state::StateTarget;
 
 /// Chamber 2 to exhaust at 0 (moves +x after the first-actuation delay), both to supply at
 /// 60 ms (brakes), chamber 1 to exhaust at 120 ms (stops, sticks, reverses).
@@ -35,20 +30,7 @@ fn drive(i: &Instance, k: usize, drive: u8) {
     fmu_testing::ok(i.set_real(vr("external.F"), force));
 }
 
-fn harness() -> &'static Harness {
-    static H: OnceLock<&'static Harness> = OnceLock::new();
-    H.get_or_init(|| crate::leak(Harness::new(fmu_testing::exports!(plant_fmu))))
-}
-
-pub fn state_target() -> &'static StateTarget {
-    static T: OnceLock<StateTarget> = OnceLock::new();
-    T.get_or_init(|| StateTarget::new(harness(), script(), drive))
-}
-
-pub fn api_target() -> &'static ApiTarget {
-    static T: OnceLock<ApiTarget> = OnceLock::new();
-    T.get_or_init(|| ApiTarget::new(harness(), script()))
-}
+fmu_targets!(plant_fmu);
 
 /// Rewrites the seed corpus of `state_plant`: states at rest before the first actuation,
 /// with a valve change pending, sliding, braking, stuck and reversing, and before and

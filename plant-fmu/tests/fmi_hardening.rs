@@ -6,8 +6,7 @@
 //! message naming what is wrong, and the instance stays usable.
 
 use fmu::ffi::fmi2Status;
-use fmu::State;
-use fmu_testing::hostile::{self, assert_states_refused, edit_state, encoded, replace_all};
+use fmu_testing::hostile::{self, assert_states_refused, edit_state, encoded, replace_all, serialized};
 use fmu_testing::{ok, Harness, Instance};
 use plant_fmu::model::PlantParams;
 use plant_fmu::{vr, PneumaticActuator};
@@ -27,33 +26,10 @@ fn moving(h: &Harness) -> Instance<'_> {
     i
 }
 
-fn serialized(i: &Instance) -> Vec<u8> {
-    let mut s = i.get_fmu_state();
-    let bytes = i.serialize(s);
-    ok(i.free_fmu_state(&mut s));
-    bytes
-}
-
 #[test]
 fn state_machine_states_fmi2getfmustate_never_captures_are_refused() {
     let h = harness();
-    let i = moving(&h);
-    let bytes = serialized(&i);
-    let states = [
-        (State::StepInProgress, "StepInProgress"),
-        (State::Fatal, "Fatal"),
-        (State::StepFailed, "StepFailed"),
-        (State::StepCanceled, "StepCanceled"),
-    ];
-    let cases: Vec<_> = states
-        .iter()
-        .map(|&(state, name)| {
-            let crafted = edit_state::<PneumaticActuator>(&h, &bytes, |s| s.state = state);
-            (format!("state {name}"), crafted, vec![name])
-        })
-        .collect();
-    assert_states_refused(&i, &cases);
-    ok(i.reset());
+    hostile::check_uncaptured_states_refused::<PneumaticActuator>(&moving(&h));
 }
 
 #[test]
