@@ -492,6 +492,16 @@ impl Plant {
                 core.motion, y[V]
             ));
         }
+        // The latest reversal happened while the plant ran (0 before the first one).
+        let reversal = friction.reversal_time;
+        let reversal_fits =
+            if friction.reversed { reversal >= start && reversal <= self.time } else { reversal == 0.0 };
+        if !reversal_fits {
+            return Err(format!(
+                "its friction's latest reversal time {reversal} s is outside [{start}, {}] s (0 before the first reversal)",
+                self.time
+            ));
+        }
         // The external force came from the external.F input: its declared range.
         let force = PlantInputs { external_force: core.external_force, ..PlantInputs::default() };
         force.check_ranges().map_err(|e| format!("its external force {e}"))?;
@@ -531,5 +541,29 @@ impl Plant {
     /// Cumulative integral of each valve's net mass flow into its chamber since start, kg.
     pub fn integrated_valve_mass(&self) -> [f64; 2] {
         [self.state[M1], self.state[M2]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The friction's latest reversal time is checked in a restored plant: 0 before the
+    /// first reversal, else between the start and the plant's time.
+    #[test]
+    fn a_restored_reversal_time_outside_the_run_is_refused() {
+        let plant = Plant::new(PlantParams::default(), 0.0).unwrap();
+        plant.check_restored(0.0).expect("a new plant");
+        let with = |reversed: bool, reversal_time: f64| {
+            let mut p = plant.clone();
+            p.time = 0.4;
+            p.core.friction = FrictionState { reversed, last_direction: 1, reversal_time };
+            p.check_restored(0.4)
+        };
+        with(true, 0.3).expect("a reversal during the run");
+        for (reversed, t) in [(true, 0.5), (true, -1.0), (true, f64::NAN), (false, 0.3)] {
+            let e = with(reversed, t).expect_err("a reversal time the run cannot produce");
+            assert!(e.contains("reversal time") && e.contains("[0, 0.4]"), "{e}");
+        }
     }
 }
