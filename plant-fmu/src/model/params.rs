@@ -208,7 +208,12 @@ impl PlantParams {
         check(names.acceleration_friction, self.acceleration_friction, Bound::Closed(0.0), Bound::Open(self.mass))?;
         check(names.x0, self.x0, Bound::Closed(0.0), Bound::Closed(self.stroke))?;
         // The delay of a change to supply, switchDelay + offset, must not be negative.
-        check(names.supply_delay_offset, self.supply_delay_offset, Bound::Closed(-self.switching_delay), Bound::Closed(10.0))?;
+        check(
+            names.supply_delay_offset,
+            self.supply_delay_offset,
+            Bound::Closed(-self.switching_delay),
+            Bound::Closed(10.0),
+        )?;
         Ok(())
     }
 }

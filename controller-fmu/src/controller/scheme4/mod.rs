@@ -1188,7 +1188,6 @@ fn nearest_clean_landing<F: Fn(usize) -> Plan>(
     best
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -187,7 +187,13 @@ impl Predictor<'_> {
             match stop {
                 None if moving && s.v == 0.0 => {
                     if !s.stuck {
-                        return Landing { x: s.x, t: t_now, valid: false, pressure: 0.5 * (s.p1 + s.p2), neutral: neutral_at };
+                        return Landing {
+                            x: s.x,
+                            t: t_now,
+                            valid: false,
+                            pressure: 0.5 * (s.p1 + s.p2),
+                            neutral: neutral_at,
+                        };
                     }
                     stop = Some((s.x, t_now, 0.5 * (s.p1 + s.p2)));
                 }
@@ -200,7 +206,13 @@ impl Predictor<'_> {
                 None => {
                     // coasting longer than allowed after the vent: not a clean landing
                     if t_now > neutral_at + self.max_coast {
-                        return Landing { x: s.x, t: t_now, valid: false, pressure: 0.5 * (s.p1 + s.p2), neutral: neutral_at };
+                        return Landing {
+                            x: s.x,
+                            t: t_now,
+                            valid: false,
+                            pressure: 0.5 * (s.p1 + s.p2),
+                            neutral: neutral_at,
+                        };
                     }
                 }
             }
@@ -214,16 +226,16 @@ impl Predictor<'_> {
                 neutral: neutral_at,
                 valid: moved_after < 20e-6 && x > 1e-6 && x < stroke - 1e-6 && ts - neutral_at <= self.max_coast,
             },
-            None if !moving => {
-                Landing {
-                    x: x0,
-                    t: t + horizon,
-                    pressure: 0.5 * (s.p1 + s.p2),
-                    valid: (s.x - x0).abs() < 20e-6,
-                    neutral: neutral_at,
-                }
+            None if !moving => Landing {
+                x: x0,
+                t: t + horizon,
+                pressure: 0.5 * (s.p1 + s.p2),
+                valid: (s.x - x0).abs() < 20e-6,
+                neutral: neutral_at,
+            },
+            None => {
+                Landing { x: s.x, t: t + horizon, pressure: 0.5 * (s.p1 + s.p2), valid: false, neutral: neutral_at }
             }
-            None => Landing { x: s.x, t: t + horizon, pressure: 0.5 * (s.p1 + s.p2), valid: false, neutral: neutral_at },
         }
     }
 
