@@ -50,15 +50,20 @@ def iso_fmu(tmp_path_factory) -> Path:
 IDEAL = {"m": 60.0, "A": 1.5e-3, "ps": 5.0e5, "pe": 1.0e5, "friction": 200.0, "deadTime": 0.012}
 
 
+def _strokes(model):
+    """Both full strokes and three reversal strokes from different start positions."""
+    plus, minus = E.full_stroke(model, +1), E.full_stroke(model, -1)
+    first = E.reversal_stroke(model, None, 0.125, 0.0)
+    k = (first.x_stop - first.record.x[first.i_reverse]) / first.record.v[first.i_reverse] ** 2
+    rev = [first] + [E.reversal_stroke(model, x, 0.125, k) for x in (0.03, 0.06)]
+    return plus, minus, rev
+
+
 @pytest.fixture(scope="module")
 def ideal_strokes(ideal_fmu):
     """Constant deceleration after the reversal (no pressure lag), a 12 ms dead time."""
     with PlantModel(ideal_fmu, {"lag": 0.0}) as model:
-        plus, minus = E.full_stroke(model, +1), E.full_stroke(model, -1)
-        first = E.reversal_stroke(model, None, 0.125, 0.0)
-        k = (first.x_stop - first.record.x[first.i_reverse]) / first.record.v[first.i_reverse] ** 2
-        rev = [first] + [E.reversal_stroke(model, x, 0.125, k) for x in (0.03, 0.06)]
-    return plus, minus, rev
+        return _strokes(model)
 
 
 def test_ksw_of_a_constant_deceleration(ideal_strokes):
@@ -78,11 +83,74 @@ def test_actuation_delay_is_the_dead_time(ideal_strokes):
         assert D.actuation_delay(s) == pytest.approx(IDEAL["deadTime"], abs=5e-4)
 
 
-def test_area_over_mass_and_friction(ideal_strokes):
-    plus, minus, rev = ideal_strokes
-    mech = D.fit_mechanics([plus, minus, *rev], minus.x_stop, plus.x_stop)
+CFP = 1.0e-4  # m^2: 40 N of pressure-dependent friction at the ideal plant's 4 bar
+
+
+@pytest.fixture(scope="module")
+def friction_strokes(ideal_fmu):
+    """strokes(lag, frictionArea): the ideal plant's strokes, recorded once per setting."""
+    cache = {}
+
+    def get(lag: float, cfp: float):
+        if (lag, cfp) not in cache:
+            with PlantModel(ideal_fmu, {"lag": lag, "frictionArea": cfp}) as model:
+                cache[lag, cfp] = _strokes(model)
+        return cache[lag, cfp]
+
+    return get
+
+
+def _fit(strokes):
+    plus, minus, rev = strokes
+    return D.fit_mechanics([plus, minus, *rev], minus.x_stop, plus.x_stop)
+
+
+@pytest.mark.parametrize("cfp", [0.0, CFP])
+def test_constant_dp_determines_only_the_sum_of_the_friction_terms(friction_strokes, cfp):
+    """Without a pressure lag |p1 - p2| is p_s - p_e whenever the piston slides, so the
+    Coulomb and the pressure-dependent column are proportional: the fit must say so, fix
+    C_P from its prior, and report the sum, which the data determine."""
+    mech = _fit(friction_strokes(0.0, cfp))
+    dp = IDEAL["ps"] - IDEAL["pe"]
     assert mech.a_over_m == pytest.approx(IDEAL["A"] / IDEAL["m"], rel=2e-3)
-    assert mech.coulomb_over_m == pytest.approx(IDEAL["friction"] / IDEAL["m"], rel=1e-2)
+    assert mech.sliding_dp == pytest.approx(dp, rel=1e-3)
+    assert mech.friction_over_m == pytest.approx((IDEAL["friction"] + cfp * dp) / IDEAL["m"], rel=1e-2)
+    ident = mech.identifiability
+    assert ident.fixed == {D.CFP_OVER_M: 0.0} and mech.cfp_over_m == 0.0
+    assert len(ident.undetermined) == 1
+    mixed = ident.undetermined[0].weights
+    assert D.CFP_OVER_M in mixed and all(n == D.CFP_OVER_M or n.startswith("F_C/m") for n in mixed), mixed
+    assert ident.condition == np.inf or ident.condition > 1e9
+    assert ident.condition_kept < 1e4  # what is fitted after the prior is well posed
+    assert len(mech.warnings) == 1 and "C_P/m = 0" in mech.warnings[0], mech.warnings
+
+
+@pytest.mark.parametrize("cfp", [0.0, CFP])
+def test_varying_dp_determines_both_friction_terms(friction_strokes, cfp):
+    """With a first-order pressure lag |p1 - p2| varies while the piston slides: Coulomb
+    and pressure-dependent friction are fitted separately, with no prior."""
+    mech = _fit(friction_strokes(0.08, cfp))
+    assert mech.identifiability.ok and mech.warnings == [] and mech.identifiability.fixed == {}
+    assert mech.a_over_m == pytest.approx(IDEAL["A"] / IDEAL["m"], rel=5e-3)
+    assert mech.coulomb_over_m == pytest.approx(IDEAL["friction"] / IDEAL["m"], rel=3e-2)
+    assert mech.cfp_over_m == pytest.approx(cfp / IDEAL["m"], abs=0.05 * CFP / IDEAL["m"])
+
+
+def test_a_regressor_set_no_prior_can_fix_is_refused():
+    """Two columns proportional with no prior on either: an error naming both."""
+    from tuning import identifiability as Y
+
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=200)
+    X = np.column_stack([a, 2.0 * a, rng.normal(size=200)])
+    y = X @ np.array([1.0, 1.0, 0.5])
+    with pytest.raises(ValueError, match="p1.*p0|p0.*p1"):
+        Y.analyse(X, y, ["p0", "p1", "p2"], priors=[("p2", 0.0)])
+    fit = Y.analyse(X, y, ["p0", "p1", "p2"], priors=[("p2", 0.0), ("p1", 0.0)])
+    assert fit.fixed == {"p1": 0.0} and fit.kept == [0, 2]
+    # well posed: nothing reported, nothing fixed
+    fit = Y.analyse(X[:, [0, 2]], y, ["p0", "p2"], priors=[("p2", 0.0)])
+    assert fit.ok and fit.fixed == {} and fit.warnings == []
 
 
 @pytest.mark.parametrize("lag", [0.08, 0.3])

@@ -20,6 +20,7 @@ import numpy as np
 from scipy.optimize import curve_fit, least_squares, lsq_linear
 
 from .experiments import HeldTest, Stroke
+from .identifiability import Identifiability, analyse, undetermined_directions
 from .plant import Record
 
 
@@ -124,6 +125,8 @@ def _parabola(v2, k):
 
 def _fit_k(v: np.ndarray, d: np.ndarray) -> tuple[float, float]:
     (k,), cov = curve_fit(_parabola, v * v, d, p0=[0.1])
+    require_determined((v * v)[:, None], d - k * v * v, ["K_sw"], np.array([k]),
+                       "the decelerating trajectories", "reverse at several speeds")
     return float(k), float(np.sqrt(cov[0, 0])) if np.isfinite(cov[0, 0]) else float("nan")
 
 
@@ -158,7 +161,13 @@ class Mechanics:
     """Momentum balance m dv/dt = A_p dp - F_f with F_f = sign(v) (F_C + C_P |dp|) + C_V v,
     divided by m: only these ratios are observable. F_C and C_V are fitted per stroke
     (a plant may change its friction after a reversal of motion, as the thesis's C_FV
-    does), A_p and C_P are shared; the friction figures reported are the medians."""
+    does), A_p and C_P are shared; the friction figures reported are the medians.
+
+    Where the records cannot tell two terms apart (on a plant whose |dp| is the same
+    whenever it slides, F_C and C_P |dp| are one force), the fit does not pick an
+    arbitrary split: it fixes the undetermined part from a stated prior (C_P = 0 first),
+    says so in ``warnings``, and ``friction_over_m``, the sliding friction at the records'
+    |dp|, is the figure the data determine either way."""
 
     a_over_m: float  # A_p / m, m^2/kg
     coulomb_over_m: float  # F_C / m, m/s^2
@@ -166,18 +175,36 @@ class Mechanics:
     cfp_over_m: float  # C_P / m (pressure-dependent friction, an area over the mass)
     rms_residual: float  # m/s per communication step (every step, outliers included)
     samples: int
+    sliding_dp: float = 0.0  # Pa: median |p1 - p2| over the sliding samples
+    friction_over_m: float = 0.0  # m/s^2: (F_C + C_P sliding_dp) / m, median over strokes
+    identifiability: Identifiability | None = None
+    warnings: list[str] = field(default_factory=list)
 
 
 STOP_ZONE = 0.01  # fraction of the stroke next to each end stop left out of the fit
+A_OVER_M, CFP_OVER_M = "A_p/m", "C_P/m"
+
+
+def _coulomb(j: int) -> str:
+    return f"F_C/m[stroke {j + 1}]"
+
+
+def _viscous(j: int) -> str:
+    return f"C_V/m[stroke {j + 1}]"
 
 
 def fit_mechanics(strokes: list[Stroke], x_min: float, x_max: float, v_min_frac: float = 0.05) -> Mechanics:
     """Linear least squares with non-negative coefficients on the velocity change of
     every communication step while the piston slides in one direction, away from the end
     stops (whose forces are not in the balance). Needs strokes with both signs of dp
-    (the reversal strokes), else A_p and C_P cannot be told apart."""
+    (the reversal strokes), else A_p and C_P cannot be told apart.
+
+    Before solving, :func:`identifiability.analyse` looks for combinations the records do
+    not determine; the priors that remove them are C_P = 0 (friction independent of the
+    pressures), then C_V = 0 per stroke. A combination no prior removes is an error that
+    names it."""
     zone = STOP_ZONE * (x_max - x_min)
-    shared, per, ys = [], [], []
+    shared, per, ys, dps = [], [], [], []
     for s in strokes:
         rec: Record = s.record
         seg = slice(s.i_start, s.i_stop + 1)
@@ -192,27 +219,37 @@ def fit_mechanics(strokes: list[Stroke], x_min: float, x_max: float, v_min_frac:
             continue
         h = np.diff(t)
         sgn = np.sign(v[:-1])
-        shared.append(np.column_stack([
-            0.5 * (dp[:-1] + dp[1:]) * h,
-            -sgn * 0.5 * (np.abs(dp[:-1]) + np.abs(dp[1:])) * h,
-        ])[ok])
+        abs_dp = 0.5 * (np.abs(dp[:-1]) + np.abs(dp[1:]))
+        shared.append(np.column_stack([0.5 * (dp[:-1] + dp[1:]) * h, -sgn * abs_dp * h])[ok])
         per.append(np.column_stack([-sgn * h, -0.5 * (v[:-1] + v[1:]) * h])[ok])
         ys.append(np.diff(v)[ok])
+        dps.append(abs_dp[ok])
     n = sum(len(y) for y in ys)
     if n < 20:
         raise IdentificationError("too few sliding samples to fit A_p/m")
     if not any(np.any(blk[:, 0] < 0) for blk in shared) or not any(np.any(blk[:, 0] > 0) for blk in shared):
         raise IdentificationError("A_p/m needs sliding with both signs of p1 - p2 (reversal strokes)")
-    cols = 2 + 2 * len(per)
-    X = np.zeros((n, cols))
+    names = [A_OVER_M, CFP_OVER_M]
+    for j in range(len(per)):
+        names += [_coulomb(j), _viscous(j)]
+    X = np.zeros((n, len(names)))
     row = 0
     for j, (a, b) in enumerate(zip(shared, per)):
         X[row:row + len(a), :2] = a
         X[row:row + len(a), 2 + 2 * j:4 + 2 * j] = b
         row += len(a)
     y = np.concatenate(ys)
-    scale = np.maximum(np.abs(X).max(axis=0), 1e-300)
-    Xs = X / scale
+    priors = [(CFP_OVER_M, 0.0)] + [(_viscous(j), 0.0) for j in range(len(per))]
+    try:
+        ident = analyse(X, y, names, priors)
+    except ValueError as e:
+        raise IdentificationError(
+            "the strokes do not determine the momentum balance even with C_P = 0 and C_V = 0: "
+            f"undetermined {e}; record strokes that differ in speed and in |p1 - p2| while sliding") from None
+    kept = ident.kept
+    Xk = X[:, kept]
+    scale = np.maximum(np.abs(Xk).max(axis=0), 1e-300)
+    Xs = Xk / scale
     first = lsq_linear(Xs, y, bounds=(0.0, np.inf))
     # Robust refit: a step that straddles an abrupt change of force (a valve acting within
     # it, a stick-slip transition) breaks the trapezoidal momentum balance; soft-l1
@@ -221,12 +258,18 @@ def fit_mechanics(strokes: list[Stroke], x_min: float, x_max: float, v_min_frac:
     if spread > 0:
         sol = least_squares(lambda th: Xs @ th - y, first.x, jac=lambda th: Xs, bounds=(0.0, np.inf),
                             loss="soft_l1", f_scale=3.0 * spread)
-        theta = sol.x / scale
+        theta_k = sol.x / scale
     else:
-        theta = first.x / scale
+        theta_k = first.x / scale
+    theta = np.array([ident.fixed.get(nm, 0.0) for nm in names])
+    theta[kept] = theta_k
     res = y - X @ theta
+    stroke_dp = [float(np.median(d)) for d in dps]
+    friction = [theta[2 + 2 * j] + theta[1] * stroke_dp[j] for j in range(len(per))]
     return Mechanics(float(theta[0]), float(np.median(theta[2::2])), float(np.median(theta[3::2])),
-                     float(theta[1]), float(np.sqrt(np.mean(res * res))), int(n))
+                     float(theta[1]), float(np.sqrt(np.mean(res * res))), int(n),
+                     float(np.median(np.concatenate(dps))), float(np.median(friction)),
+                     ident, list(ident.warnings))
 
 
 # ----------------------------------------------------------------------------- tau_s
@@ -275,7 +318,27 @@ def _fit_lag(t: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
     tau0 = max(t63 - onset, 2 * float(t[1] - t[0]))
     (m, tau, theta), _ = curve_fit(_lag, t, y, p0=[y_end, tau0, max(onset - 1e-3, 0.0)],
                                    bounds=([0.0, 1e-6, 0.0], [np.inf, np.inf, float(t[-1])]))
+    require_determined(_lag_jacobian(t, m, tau, theta), y - _lag(t, m, tau, theta),
+                       ["Delta p_M", "tau", "theta"], np.array([m, tau, theta]),
+                       "the held-piston step responses", "record until the pressure has settled")
     return float(tau), float(m), float(theta)
+
+
+def _lag_jacobian(t: np.ndarray, dp_m: float, tau: float, theta: float) -> np.ndarray:
+    s = np.maximum(t - theta, 0.0)
+    e = np.exp(-s / tau)
+    on = (t > theta).astype(float)
+    return np.column_stack([1.0 - e, -dp_m * e * s / (tau * tau), -dp_m * e * on / tau])
+
+
+def require_determined(jac: np.ndarray, residual: np.ndarray, names: list[str], theta: np.ndarray,
+                       record: str, remedy: str) -> None:
+    """A fit without a prior for its parameters: refuse an answer the data do not
+    determine (see :mod:`identifiability`) rather than return one point of many."""
+    dirs, _ = undetermined_directions(jac, residual, names, theta)
+    if dirs:
+        raise IdentificationError(f"{record} do not determine "
+                                  + "; ".join(d.describe() for d in dirs) + f": {remedy}")
 
 
 def fit_pressure_lag(tests: list[HeldTest]) -> PressureLag:

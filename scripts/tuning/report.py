@@ -52,6 +52,10 @@ def as_toml_dict(r: TuneResult) -> dict[str, Any]:
         "mass_or_area_from": None if ident.area is None else ("--area" if ident.area_given else "--mass"),
         "friction_coulomb_over_m_m_per_s2": _num(mech.coulomb_over_m, 4),
         "friction_viscous_over_m_per_s": _num(mech.viscous_over_m, 4),
+        "friction_pressure_over_m_m2_per_kg": _num(mech.cfp_over_m, 4),
+        "friction_at_sliding_dp_over_m_m_per_s2": _num(mech.friction_over_m, 4),
+        "sliding_dp_Pa": _num(mech.sliding_dp, 4),
+        "identification_warnings": list(mech.warnings) or None,
         "tau_s_s": _num(lag.tau_s, 4),
         "dp_max_Pa": _num(lag.dp_max, 4),
         "pressure_dead_time_s": _num(lag.dead_time, 4),
@@ -107,6 +111,9 @@ def summary(r: TuneResult) -> str:
              f" (stopping distances: {c.k_direct:.4f})",
              f"  A_p/m {mech.a_over_m:.4g} m^2/kg"
              + (f" (m {ident.mass:.2f} kg, A_p {ident.area:.4g} m^2)" if ident.mass else ""),
+             f"  friction/m {mech.friction_over_m:.4g} m/s^2 at the sliding |p1 - p2| "
+             f"{mech.sliding_dp / 1e5:.2f} bar (F_C/m {mech.coulomb_over_m:.4g}, C_P/m {mech.cfp_over_m:.3g})",
+             *(f"  warning: {w}" for w in mech.warnings),
              f"  tau_s {lag.tau_s:.3f} s, Delta p_M {lag.dp_max / 1e5:.2f} bar ({lag.proxy})",
              f"  design: tau_c/K_p {prop.ratio:.4g} N s/m^3 (K_p/tau_c {prop.kp_per_tau_c:.3g}); scheme 3 tau_c "
              f"{1e3 * prop.tau_c3:.1f} ms K_p {prop.k_p3:.3g}; scheme 2 tau_c {prop.tau_c2:.3f} s",
@@ -358,10 +365,13 @@ def index_md(r: TuneResult, toml_path: Path | None) -> str:
         f"| K_sw corrected (eq 4.4) | {c.k_corrected:.4f} s^2/m |",
         f"| K_sw from stopping distances (check) | {c.k_direct:.4f} s^2/m |",
         f"| A_p/m | {mech.a_over_m:.4g} m^2/kg; {mass} |",
+        f"| friction/m at the sliding \\|p1 - p2\\| of {mech.sliding_dp / 1e5:.2f} bar | {mech.friction_over_m:.4g} m/s^2"
+        f" (F_C/m {mech.coulomb_over_m:.4g} m/s^2, C_P/m {mech.cfp_over_m:.3g} m^2/kg) |",
         f"| tau_s (section 4.3.2) | {lag.tau_s:.3f} s ({lag.proxy}) |",
         f"| Delta p_M | {lag.dp_max / 1e5:.2f} bar |",
         f"| tau_c/K_p from the phase plane (eq 4.17) | {p.ratio:.4g} N s/m^3, i.e. K_p = tau_c x {p.kp_per_tau_c:.3g} |",
         "",
+        *([f"**Identification warning**: {w}." for w in mech.warnings] + [""] if mech.warnings else []),
         "## Verified steps",
         "",
         f"Step {1e3 * r.start:.0f} -> {1e3 * r.target:.0f} mm; targets: overshoot <= 1 mm, within +-1 mm to the end "

@@ -3,12 +3,16 @@
 Each chamber pressure follows its valve after a pure dead time ``deadTime``: at once if
 ``lag`` is 0, else as an exact first-order lag with time constant ``lag`` (independent of
 the piston position). The piston is a mass with Coulomb friction ``friction`` between
-inelastic end stops. So, after a valve reversal:
+inelastic end stops, plus, if ``frictionArea`` is set, a pressure-dependent friction
+``frictionArea * |p1 - p2|`` (the C_FP term of the thesis's eq 16). So, after a valve
+reversal:
 
 * the deceleration is the constant (A (p_s - p_e) + friction) / m when ``lag`` = 0,
   and the switching-curve constant is K_sw = m / (2 (A (p_s - p_e) + friction));
 * the actuation delay is ``deadTime``;
-* A/m and friction/m are the momentum balance's coefficients;
+* A/m and friction/m are the momentum balance's coefficients (with ``frictionArea``,
+  friction/m + frictionArea/m |p1 - p2|; when ``lag`` is 0, |p1 - p2| is the same while
+  the piston slides, so only that sum is determined, not its two terms);
 * tau_s is ``lag``, at every position.
 
 The force is piecewise constant between internal steps, so position and velocity are
@@ -31,6 +35,7 @@ PARAMETERS = {
     "lag": (0.0, "First-order time constant of each chamber pressure, s (0: instant)"),
     "deadTime": (0.012, "Dead time of every valve command change, s"),
     "friction": (200.0, "Coulomb friction force, N"),
+    "frictionArea": (0.0, "Pressure-dependent friction per |p1 - p2|, m2"),
     "dt": (1e-4, "Internal step, s"),
 }
 
@@ -52,11 +57,12 @@ class IdealActuator(CouplingPlant):
         n = max(1, int(round(step_size / P["dt"])))
         dt = step_size / n
         decay = math.exp(-dt / P["lag"]) if P["lag"] > 0 else 0.0
-        A, m, L, Fc = P["A"], P["m"], P["L"], P["friction"]
+        A, m, L, Fc0, Cp = P["A"], P["m"], P["L"], P["friction"], P["frictionArea"]
         t = current_time
         for _ in range(n):
             self.apply_due_commands(t)
             drive = A * (self.p1 - self.p2)
+            Fc = Fc0 + Cp * abs(self.p1 - self.p2)
             if self.v == 0.0 and abs(drive) <= Fc:
                 a = 0.0
             else:
