@@ -1,4 +1,6 @@
-"""Shared fixtures: puts scripts/ on sys.path and makes sure dist/*.fmu exist.
+"""Shared fixtures: makes sure dist/*.fmu exist. The tests import ``pneumatic_fmu`` as
+installed in the environment that runs them (.venv has the checkout's package installed
+editable, scripts/ensure-venv.sh).
 
 The FMUs are built with ``bash scripts/build-fmus.sh`` if they are missing (or older than
 the Rust sources); set COSIM_PLANT_FMU / COSIM_CONTROLLER_FMU to test other files.
@@ -7,16 +9,13 @@ the Rust sources); set COSIM_PLANT_FMU / COSIM_CONTROLLER_FMU to test other file
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "scripts"))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-from cosim import paths  # noqa: E402
+from pneumatic_fmu.core import paths  # noqa: E402  (after MPLBACKEND)
 
 
 def pytest_configure(config):
@@ -35,7 +34,7 @@ def fmus() -> tuple[Path, Path]:
 
 @pytest.fixture(scope="session")
 def all_scenarios():
-    from cosim import scenarios
+    from pneumatic_fmu.core import scenarios
 
     return scenarios.load_all()
 
@@ -43,7 +42,7 @@ def all_scenarios():
 @pytest.fixture(scope="session")
 def run_case(fmus, all_scenarios):
     """run_case(id, **kw) -> (Result, Metrics), cached for the session."""
-    from cosim import runner
+    from pneumatic_fmu.masters import runner
 
     def run(cid: str, **kw):
         return runner.run(all_scenarios[cid], cache=True, **kw)

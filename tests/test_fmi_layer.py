@@ -27,8 +27,8 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
-from cosim.fmu_model import FmuInfo
-from cosim.master_fmpy import make_callbacks
+from pneumatic_fmu.core.fmu_model import FmuInfo
+from pneumatic_fmu.masters.fmpy import make_callbacks
 
 WHICH = ["plant", "controller"]
 

@@ -16,10 +16,11 @@ from pathlib import Path
 
 import pytest
 
-from cosim import paths, scenarios, step_scan
-from cosim.fmu_model import FmuInfo
-from cosim.master_fmpy import FmpySlave
-from cosim.paths import REPO
+from pneumatic_fmu.core import paths, scenarios
+from pneumatic_fmu.core.fmu_model import FmuInfo
+from pneumatic_fmu.core.paths import REPO
+from pneumatic_fmu.masters.fmpy import FmpySlave
+from pneumatic_fmu.studies import step_scan
 from fmpy.fmi2 import fmi2True
 
 WHICH = ("plant", "controller")

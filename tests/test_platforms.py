@@ -25,8 +25,8 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from cosim import paths
-from cosim.fmi2_harness import (
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.platforms.harness import (
     MINGW_GCC, PLATFORM_DIR, WORK, arguments, bits, build, extract_binary, from_bits, run, simulate,
     value_references,
 )

@@ -24,7 +24,7 @@ MAX_SWITCHES_PER_MOVE = 200
 
 @pytest.fixture(scope="module")
 def precision(fmus):
-    from cosim import precision
+    from pneumatic_fmu.studies import precision
 
     return precision
 
@@ -96,7 +96,8 @@ def test_scheme4_without_retuning(precision, steps, variant):
 def test_in_position_for_every_settled_thesis_case(fmus, all_scenarios):
     """inPosition within 0.2 s of settling in +-1 mm, including scheme 3 on EXP12 (whose
     mode-2 cycle keeps |v| near 10 mm/s: the old monitor only turned true at 8.75 s)."""
-    from cosim import precision, runner
+    from pneumatic_fmu.studies import precision
+    from pneumatic_fmu.masters import runner
 
     checked = []
     for cid, s in all_scenarios.items():
@@ -114,7 +115,7 @@ def test_in_position_for_every_settled_thesis_case(fmus, all_scenarios):
 def test_scheme4_is_the_same_system_in_libcosim_and_at_half_the_step(precision, steps):
     """libcosim runs the same discrete system (its record starts one step later); at a
     0.5 ms communication step scheme 4 still meets the settle and stillness targets."""
-    from cosim import runner
+    from pneumatic_fmu.masters import runner
 
     step = steps["P1"]
     ref, _ = runner.run(precision.with_scheme(step, 4), cache=True)
@@ -143,7 +144,7 @@ RECORDED = ("EXP8", "EXP9", "EXP11", "EXP12", "EXP14", "EXP24", "SIM13")
 def test_thesis_schemes_keep_their_valve_commands_bitwise(fmus, all_scenarios):
     """Schemes 1-3 command the valves at exactly the same communication steps as before
     scheme 4 and the new monitor existed (recorded from the FMUs of that commit)."""
-    from cosim import runner
+    from pneumatic_fmu.masters import runner
 
     recorded = json.loads(DATA.read_text())
     assert set(recorded["cases"]) == set(RECORDED)
@@ -154,8 +155,8 @@ def test_thesis_schemes_keep_their_valve_commands_bitwise(fmus, all_scenarios):
 
 if __name__ == "__main__" and sys.argv[1:2] == ["--record"]:
     # python tests/test_precision.py --record PLANT.fmu CONTROLLER.fmu
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-    from cosim import runner, scenarios
+    from pneumatic_fmu.masters import runner
+    from pneumatic_fmu.core import scenarios
 
     plant, ctrl = sys.argv[2], sys.argv[3]
     out = {"note": "valve command changes [step, valve1.toExhaust, valve2.toExhaust] of the thesis "

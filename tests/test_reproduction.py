@@ -12,8 +12,9 @@ import time
 import numpy as np
 import pytest
 
-from cosim import checks, metrics, scenarios
-from cosim.paths import REPO
+from pneumatic_fmu.core import metrics, scenarios
+from pneumatic_fmu.core.paths import REPO
+from pneumatic_fmu.studies.reproduction import checks
 
 ALL = scenarios.load_all()
 CLOSED = [c for c, s in ALL.items() if s.kind == "closed_loop"]
@@ -110,7 +111,7 @@ def test_scripts_run_rejects_unknown_param(fmus, tmp_path):
 
 def test_scripts_run_param_applies_to_the_right_fmu(fmus, tmp_path):
     """--param reaches the controller (tau_c) and the plant (load.m) and changes the result."""
-    from cosim import runner
+    from pneumatic_fmu.masters import runner
 
     base = runner.run("EXP12")[1]
     changed = runner.run("EXP12", overrides={"tau_c": "0.016", "load.m": "47"})

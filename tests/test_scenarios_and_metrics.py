@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim import checks, metrics
-from cosim.fmu_model import FmuInfo
-from cosim.results import Result
+from pneumatic_fmu.core import metrics
+from pneumatic_fmu.core.fmu_model import FmuInfo
+from pneumatic_fmu.core.results import Result
+from pneumatic_fmu.studies.reproduction import checks
 
 
 def test_all_thesis_cases_present(all_scenarios):

@@ -1,4 +1,4 @@
-"""scripts/sweep and its engine (cosim.sweep) on real Dask clusters against the real FMUs.
+"""scripts/sweep and its engine (pneumatic_fmu.studies.sweep.engine) on real Dask clusters against the real FMUs.
 
 Small grids only: the 384-run benchmark and the maps are documented runs
 (docs/performance.md, docs/stability-map.md, docs/robustness-map.md), not tests.
@@ -14,13 +14,15 @@ import time
 import numpy as np
 import pytest
 
-from cosim import runner, sweep
-from cosim.coupling import ClosedLoop, load_pair
-from cosim.master import simulate
-from cosim.master_fmpy import FmpyMaster
-from cosim.paths import REPO
-from cosim.scenarios import get
-from cosim.sweep_cli import make_points, parse_grid, parse_sample, read_rows
+from pneumatic_fmu.core.coupling import ClosedLoop, load_pair
+from pneumatic_fmu.core.paths import REPO
+from pneumatic_fmu.core.scenarios import get
+from pneumatic_fmu.masters import runner
+from pneumatic_fmu.masters.base import simulate
+from pneumatic_fmu.masters.fmpy import FmpyMaster
+from pneumatic_fmu.studies.sweep import engine
+from pneumatic_fmu.studies.sweep.points import make_points, parse_grid, parse_sample
+from pneumatic_fmu.studies.sweep.table import read_rows
 
 EXP12_GAINS = {"tau_c": 0.032, "Kp": 92e-9}
 GRID = [{"tau_c": t, "Kp": k} for t in (0.016, 0.032) for k in (46e-9, 92e-9)]
@@ -83,33 +85,33 @@ def test_grid_and_sample_specs():
 
 
 def test_values_take_their_variables_types(fmus):
-    pts = sweep.typed_points([{"scheme": 2.0, "holdOnArrival": "true", "load.m": "40"}], get("EXP12"))
+    pts = engine.typed_points([{"scheme": 2.0, "holdOnArrival": "true", "load.m": "40"}], get("EXP12"))
     assert pts == [{"scheme": 2, "holdOnArrival": True, "load.m": 40.0}]
     assert type(pts[0]["scheme"]) is int
     with pytest.raises(KeyError, match="no.such"):
-        sweep.typed_points([{"no.such": 1.0}], get("EXP12"))
+        engine.typed_points([{"no.such": 1.0}], get("EXP12"))
 
 
 # ---------------------------------------------------------------------- runs
 def test_exp12_point_of_a_sweep_equals_the_single_run(local_client):
-    rows = sweep.run_points("EXP12", GRID, client=local_client, batch_size=2)
+    rows = engine.run_points("EXP12", GRID, client=local_client, batch_size=2)
     assert [r["run"] for r in rows] == list(range(len(GRID)))
     _, m = runner.run("EXP12")
     (row,) = [r for r in rows if (r["tau_c"], r["Kp"]) == (0.032, 92e-9)]
     assert row["error"] == ""
-    for c in sweep.METRIC_COLUMNS:
+    for c in engine.METRIC_COLUMNS:
         assert row[c] == getattr(m, c), c
     assert len({r["final_error_mm"] for r in rows}) == len(rows)  # the gains reached the controller
 
 
 def test_failing_run_is_a_row_and_the_sweep_goes_on(local_client):
     points = [dict(EXP12_GAINS), {**EXP12_GAINS, "load.m": -1.0}, dict(EXP12_GAINS), {**EXP12_GAINS, "Kp": -5e-9}]
-    rows = sweep.run_points("EXP12", points, client=local_client, batch_size=4)  # one worker, one batch
+    rows = engine.run_points("EXP12", points, client=local_client, batch_size=4)  # one worker, one batch
     assert len(rows) == 4
     assert "load.m" in rows[1]["error"] and "outside the allowed range" in rows[1]["error"]
     assert "Kp" in rows[3]["error"]
     for r in (rows[1], rows[3]):
-        assert all(r[c] is None for c in sweep.METRIC_COLUMNS)
+        assert all(r[c] is None for c in engine.METRIC_COLUMNS)
     # the run after a failure starts on fresh instances and is the same as the first
     assert rows[0]["error"] == rows[2]["error"] == ""
     assert _without_wall([rows[0]])[0] | {"run": 0} == _without_wall([rows[2]])[0] | {"run": 0}
@@ -127,7 +129,7 @@ def test_scripts_sweep_writes_one_row_per_point(fmus, tmp_path):
     rows = read_rows(out.with_suffix(".csv"))
     assert len(rows) == 3 * 2
     header = out.with_suffix(".csv").read_text().splitlines()[0].split(",")
-    assert header == sweep.columns(["tau_c", "Kp", "load.m"])
+    assert header == engine.columns(["tau_c", "Kp", "load.m"])
     assert {(r["tau_c"], r["Kp"]) for r in rows} == {(t, k) for t in (0.016, 0.024, 0.032) for k in (46e-9, 92e-9)}
     import pyarrow.parquet as pq
 
@@ -135,7 +137,7 @@ def test_scripts_sweep_writes_one_row_per_point(fmus, tmp_path):
     assert _without_wall(table) == _without_wall(rows)
     _, m = runner.run("EXP12")
     (row,) = [r for r in rows if (r["tau_c"], r["Kp"]) == (0.032, 92e-9)]
-    assert all(row[c] == getattr(m, c) for c in sweep.METRIC_COLUMNS)
+    assert all(row[c] == getattr(m, c) for c in engine.METRIC_COLUMNS)
     assert out.with_suffix(".png").stat().st_size > 10_000
     proc = subprocess.run(["bash", str(REPO / "scripts" / "sweep"), "EXP12", "--grid", "no.such=1:2:2",
                            "--out", str(out)], cwd=REPO, capture_output=True, text=True, timeout=600)
@@ -146,17 +148,18 @@ def test_scripts_sweep_writes_one_row_per_point(fmus, tmp_path):
 @pytest.fixture
 def scheduler_and_two_workers(fmus, tmp_path):
     """`dask scheduler` and two single-thread `dask worker` processes on 127.0.0.1, stopped afterwards;
-    the workers get cosim by upload only (no PYTHONPATH)."""
+    the workers import pneumatic_fmu as this environment has it installed (no PYTHONPATH,
+    not the checkout as working directory)."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    with sweep.cluster_on_localhost(2, tmp_path, env) as (address, workers):
+    with engine.cluster_on_localhost(2, tmp_path, env) as (address, workers):
         yield address, workers
 
 
 def test_scheduler_path_gives_the_local_rows_and_survives_a_worker_death(scheduler_and_two_workers, local_client):
     address, workers = scheduler_and_two_workers
     points = [{"tau_c": t, "Kp": k} for t in (0.008, 0.016, 0.032, 0.13) for k in (23e-9, 92e-9)]
-    local = sweep.run_points("EXP12", points, client=local_client, batch_size=2)
-    remote = sweep.run_points("EXP12", points, scheduler=address, batch_size=2)
+    local = engine.run_points("EXP12", points, client=local_client, batch_size=2)
+    remote = engine.run_points("EXP12", points, scheduler=address, batch_size=2)
     assert _without_wall(remote) == _without_wall(local)
     assert len({r["classification"] for r in local}) >= 2
 
@@ -167,6 +170,6 @@ def test_scheduler_path_gives_the_local_rows_and_survives_a_worker_death(schedul
             os.killpg(workers[1].pid, signal.SIGKILL)
             killed.append(time.time())
 
-    again = sweep.run_points("EXP12", points, scheduler=address, batch_size=1, on_rows=kill_one_worker)
+    again = engine.run_points("EXP12", points, scheduler=address, batch_size=1, on_rows=kill_one_worker)
     assert killed and workers[1].wait(timeout=10) == -signal.SIGKILL
     assert _without_wall(again) == _without_wall(local)

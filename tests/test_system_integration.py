@@ -16,11 +16,12 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from cosim import container, paths, ssp
-from cosim.coupling import prepare_closed_loop
-from cosim.fmu_model import FmuInfo
-from cosim.master_fmpy import FmuCallError
-from cosim.paths import REPO
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.core.coupling import prepare_closed_loop
+from pneumatic_fmu.core.fmu_model import FmuInfo
+from pneumatic_fmu.core.paths import REPO
+from pneumatic_fmu.masters.fmpy import FmuCallError
+from pneumatic_fmu.systems import container, ssp
 
 CASES = ("EXP12", "EXP21")
 TOLERANCE = 1e-3  # the issue's bound: each run ends within 1 mm of the target
@@ -69,7 +70,7 @@ def _deviation(ref, t, x) -> float:
 # ------------------------------------------------------------------------------------- ecos
 def test_ecos_master_reports_a_refused_parameter(fmus):
     """ecos ignores FMI status codes; the ecos master still names the bad value and its range."""
-    from cosim import runner
+    from pneumatic_fmu.masters import runner
 
     with pytest.raises(FmuCallError, match=r"load\.m = -1 is outside the allowed range"):
         runner.run("EXP12", master="ecos", overrides={"load.m": "-1"})

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from cosim import metrics
-from cosim.master import run_closed_loop
-from cosim.scenarios import Scenario
+from pneumatic_fmu.core import metrics
+from pneumatic_fmu.core.scenarios import Scenario
+from pneumatic_fmu.masters.runner import run_closed_loop
 
 HERE = Path(__file__).parent
 

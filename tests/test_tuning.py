@@ -17,13 +17,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tuning import design as G
-from tuning import experiments as E
-from tuning import identify as D
-from tuning import interface as I
-from tuning import verify as V
-from tuning.plant import PlantModel
-from tuning.tune import Options, tune
+from pneumatic_fmu.tuning import design, experiments, identify, interface, verify
+from pneumatic_fmu.tuning.plant import PlantModel
+from pneumatic_fmu.tuning.tune import Options, tune
 
 HERE = Path(__file__).parent
 PLANTS = HERE / "tuning_plants"
@@ -52,10 +48,10 @@ IDEAL = {"m": 60.0, "A": 1.5e-3, "ps": 5.0e5, "pe": 1.0e5, "friction": 200.0, "d
 
 def _strokes(model):
     """Both full strokes and three reversal strokes from different start positions."""
-    plus, minus = E.full_stroke(model, +1), E.full_stroke(model, -1)
-    first = E.reversal_stroke(model, None, 0.125, 0.0)
+    plus, minus = experiments.full_stroke(model, +1), experiments.full_stroke(model, -1)
+    first = experiments.reversal_stroke(model, None, 0.125, 0.0)
     k = (first.x_stop - first.record.x[first.i_reverse]) / first.record.v[first.i_reverse] ** 2
-    rev = [first] + [E.reversal_stroke(model, x, 0.125, k) for x in (0.03, 0.06)]
+    rev = [first] + [experiments.reversal_stroke(model, x, 0.125, k) for x in (0.03, 0.06)]
     return plus, minus, rev
 
 
@@ -70,7 +66,7 @@ def test_ksw_of_a_constant_deceleration(ideal_strokes):
     _, _, rev = ideal_strokes
     starts = [s.x_start for s in rev]
     assert max(starts) - min(starts) > 0.04, starts  # several start positions, several speeds
-    curve = D.fit_switching_curve(rev, sample_period=5e-3, comm_step=1e-3)
+    curve = identify.fit_switching_curve(rev, sample_period=5e-3, comm_step=1e-3)
     decel = (IDEAL["A"] * (IDEAL["ps"] - IDEAL["pe"]) + IDEAL["friction"]) / IDEAL["m"]
     assert curve.k_raw == pytest.approx(1.0 / (2.0 * decel), rel=5e-3)
     # the correction moves every point back by v (delay + sample + step): K rises
@@ -80,7 +76,7 @@ def test_ksw_of_a_constant_deceleration(ideal_strokes):
 def test_actuation_delay_is_the_dead_time(ideal_strokes):
     _, _, rev = ideal_strokes
     for s in rev:
-        assert D.actuation_delay(s) == pytest.approx(IDEAL["deadTime"], abs=5e-4)
+        assert identify.actuation_delay(s) == pytest.approx(IDEAL["deadTime"], abs=5e-4)
 
 
 CFP = 1.0e-4  # m^2: 40 N of pressure-dependent friction at the ideal plant's 4 bar
@@ -102,7 +98,7 @@ def friction_strokes(ideal_fmu):
 
 def _fit(strokes):
     plus, minus, rev = strokes
-    return D.fit_mechanics([plus, minus, *rev], minus.x_stop, plus.x_stop)
+    return identify.fit_mechanics([plus, minus, *rev], minus.x_stop, plus.x_stop)
 
 
 @pytest.mark.parametrize("cfp", [0.0, CFP])
@@ -116,10 +112,10 @@ def test_constant_dp_determines_only_the_sum_of_the_friction_terms(friction_stro
     assert mech.sliding_dp == pytest.approx(dp, rel=1e-3)
     assert mech.friction_over_m == pytest.approx((IDEAL["friction"] + cfp * dp) / IDEAL["m"], rel=1e-2)
     ident = mech.identifiability
-    assert ident.fixed == {D.CFP_OVER_M: 0.0} and mech.cfp_over_m == 0.0
+    assert ident.fixed == {identify.CFP_OVER_M: 0.0} and mech.cfp_over_m == 0.0
     assert len(ident.undetermined) == 1
     mixed = ident.undetermined[0].weights
-    assert D.CFP_OVER_M in mixed and all(n == D.CFP_OVER_M or n.startswith("F_C/m") for n in mixed), mixed
+    assert identify.CFP_OVER_M in mixed and all(n == identify.CFP_OVER_M or n.startswith("F_C/m") for n in mixed), mixed
     assert ident.condition == np.inf or ident.condition > 1e9
     assert ident.condition_kept < 1e4  # what is fitted after the prior is well posed
     assert len(mech.warnings) == 1 and "C_P/m = 0" in mech.warnings[0], mech.warnings
@@ -138,26 +134,26 @@ def test_varying_dp_determines_both_friction_terms(friction_strokes, cfp):
 
 def test_a_regressor_set_no_prior_can_fix_is_refused():
     """Two columns proportional with no prior on either: an error naming both."""
-    from tuning import identifiability as Y
+    from pneumatic_fmu.tuning import identifiability
 
     rng = np.random.default_rng(1)
     a = rng.normal(size=200)
     X = np.column_stack([a, 2.0 * a, rng.normal(size=200)])
     y = X @ np.array([1.0, 1.0, 0.5])
     with pytest.raises(ValueError, match="p1.*p0|p0.*p1"):
-        Y.analyse(X, y, ["p0", "p1", "p2"], priors=[("p2", 0.0)])
-    fit = Y.analyse(X, y, ["p0", "p1", "p2"], priors=[("p2", 0.0), ("p1", 0.0)])
+        identifiability.analyse(X, y, ["p0", "p1", "p2"], priors=[("p2", 0.0)])
+    fit = identifiability.analyse(X, y, ["p0", "p1", "p2"], priors=[("p2", 0.0), ("p1", 0.0)])
     assert fit.fixed == {"p1": 0.0} and fit.kept == [0, 2]
     # well posed: nothing reported, nothing fixed
-    fit = Y.analyse(X[:, [0, 2]], y, ["p0", "p2"], priors=[("p2", 0.0)])
+    fit = identifiability.analyse(X[:, [0, 2]], y, ["p0", "p2"], priors=[("p2", 0.0)])
     assert fit.ok and fit.fixed == {} and fit.warnings == []
 
 
 @pytest.mark.parametrize("lag", [0.08, 0.3])
 def test_tau_s_of_a_first_order_lag(ideal_fmu, lag):
     with PlantModel(ideal_fmu, {"lag": lag}) as model:
-        held = [E.held_test(model, -1), E.held_test(model, +1)]
-    fit = D.fit_pressure_lag(held)
+        held = [experiments.held_test(model, -1), experiments.held_test(model, +1)]
+    fit = identify.fit_pressure_lag(held)
     assert fit.tau_s == pytest.approx(lag, rel=1e-2)
     assert fit.dp_max == pytest.approx(IDEAL["ps"] - IDEAL["pe"], rel=2e-2)
     assert fit.dead_time == pytest.approx(IDEAL["deadTime"], abs=1e-3)
@@ -169,12 +165,12 @@ A_M, TAU_S, DP_M = 7.84e-5, 0.35, 5.3e5
 
 
 def test_root_locus_of_the_three_schemes():
-    assert not G.locus(1, A_M, TAU_S, DP_M).stable  # figure 4.9
-    assert not G.locus(2, A_M, TAU_S, DP_M, tau_c=0.5 * TAU_S).stable  # figure 4.11
-    assert G.locus(2, A_M, TAU_S, DP_M, tau_c=1.5 * TAU_S).stable  # figure 4.12
+    assert not design.locus(1, A_M, TAU_S, DP_M).stable  # figure 4.9
+    assert not design.locus(2, A_M, TAU_S, DP_M, tau_c=0.5 * TAU_S).stable  # figure 4.11
+    assert design.locus(2, A_M, TAU_S, DP_M, tau_c=1.5 * TAU_S).stable  # figure 4.12
     ratio = 6e5
     tau_c = 2.0 / (A_M * ratio)  # eq 4.11
-    loc3 = G.locus(3, A_M, TAU_S, DP_M, tau_c, tau_c / ratio)
+    loc3 = design.locus(3, A_M, TAU_S, DP_M, tau_c, tau_c / ratio)
     assert loc3.zero_damping() == pytest.approx(1 / math.sqrt(2), rel=1e-6)
     # dominant roots approach the zeros as K_E grows
     z = loc3.open_zeros[np.argmax(loc3.open_zeros.imag)]
@@ -184,7 +180,7 @@ def test_root_locus_of_the_three_schemes():
 
 def test_switch_point_lies_on_both_trajectories():
     k_l = 5e5
-    sp = G.switch_point(0.25, 4e4, A_M, TAU_S, k_l)
+    sp = design.switch_point(0.25, 4e4, A_M, TAU_S, k_l)
     assert sp is not None and sp.dp < 0 < sp.v
 
     def rhs(c):
@@ -204,11 +200,11 @@ def test_switch_point_lies_on_both_trajectories():
 
 def test_proposal_follows_eq_4_11_and_is_stable_in_the_band():
     states = [(0.27, 4e4), (0.22, 3e4)]
-    p = G.propose(A_M, TAU_S, DP_M, states)
+    p = design.propose(A_M, TAU_S, DP_M, states)
     assert p.tau_c2 > TAU_S and p.locus2.stable
     assert p.tau_c3_eq411 == pytest.approx(2.0 / (A_M * p.ratio))
     assert p.k_p3 == pytest.approx(p.tau_c3 / p.ratio)
-    assert p.locus3.critical_error >= G.ERROR_BAND
+    assert p.locus3.critical_error >= design.ERROR_BAND
     assert p.tau_c3 >= p.tau_c3_eq411
 
 
@@ -243,8 +239,9 @@ def tuned(fmus, iso_fmu):
 def _independent_check(result, fmus):
     """Re-run the tuned gains through the co-simulation runner and measure the step with
     cosim.metrics, not with the tool's own assessment."""
-    from cosim import metrics, runner
-    from cosim.scenarios import Scenario
+    from pneumatic_fmu.core import metrics
+    from pneumatic_fmu.masters import runner
+    from pneumatic_fmu.core.scenarios import Scenario
 
     scn = Scenario(id="TUNED", kind="closed_loop", table="-", start=result.start, target=result.target,
                    duration=3.0, plant=dict(result.params), controller=dict(result.gains))
@@ -266,7 +263,7 @@ def test_verified_step_meets_the_targets(tuned, fmus, name):
 
 
 def metrics_line(m):
-    from cosim import metrics
+    from pneumatic_fmu.core import metrics
 
     return metrics.fmt(m)
 
@@ -284,9 +281,9 @@ def test_arrival_time_is_the_open_loop_full_thrust_time(tuned, name):
 def test_gains_come_from_the_identified_plant(tuned, name):
     r = tuned(name)
     p, c = r.proposal, r.identified.curve
-    assert r.verified["proposed"].gains == {I.SCHEME: 3, I.K_SW: c.k_corrected, I.TAU_C: p.tau_c3, I.K_P: p.k_p3}
+    assert r.verified["proposed"].gains == {interface.SCHEME: 3, interface.K_SW: c.k_corrected, interface.TAU_C: p.tau_c3, interface.K_P: p.k_p3}
     if r.refinement is not None:  # bounded: within the factors of verify.BOUNDS
-        for n, (lo, hi) in V.BOUNDS.items():
+        for n, (lo, hi) in verify.BOUNDS.items():
             ratio = r.gains[n] / r.verified["proposed"].gains[n]
             assert lo * (1 - 1e-9) <= ratio <= hi * (1 + 1e-9), (name, n, ratio)
 
@@ -314,7 +311,7 @@ def test_thesis_gains_fail_where_the_tuned_ones_hold(tuned, name):
 
 # ============================================================== command line, TOML, report
 def test_command_line_writes_toml_and_report(fmus, tmp_path, capsys):
-    from tuning.__main__ import main
+    from pneumatic_fmu.tuning.cli import main
 
     out = tmp_path / "gains.toml"
     rep = tmp_path / "report"
@@ -323,7 +320,7 @@ def test_command_line_writes_toml_and_report(fmus, tmp_path, capsys):
     assert code == 0, capsys.readouterr()
     data = tomllib.loads(out.read_text())
     top = {k for k, v in data.items() if not isinstance(v, dict)}
-    assert top == set(I.GAINS)
+    assert top == set(interface.GAINS)
     assert data["plant"]["parameters"] == {"load.m": 17.0}  # typed from the model description
     assert data["plant"]["mass_kg"] == pytest.approx(17.0, rel=5e-3)  # from --area and A_p/m
     for key in ("Ksw_raw", "Ksw_corrected", "actuation_delay_s", "tau_s_s", "A_over_m_m2_per_kg"):
@@ -335,10 +332,11 @@ def test_command_line_writes_toml_and_report(fmus, tmp_path, capsys):
         assert (rep / png).stat().st_size > 10_000
         assert f"({png})" in index and f"**{png}**" in index
     # the TOML's top level drives the controller as written
-    from cosim import metrics, runner
-    from cosim.scenarios import Scenario
+    from pneumatic_fmu.core import metrics
+    from pneumatic_fmu.masters import runner
+    from pneumatic_fmu.core.scenarios import Scenario
 
-    gains = {k: data[k] for k in I.GAINS}
+    gains = {k: data[k] for k in interface.GAINS}
     ver = data["verification"]
     scn = Scenario(id="TOML", kind="closed_loop", table="-", start=ver["start_m"], target=ver["target_m"],
                    duration=3.0, plant={"load.m": 17}, controller=gains)
@@ -349,7 +347,7 @@ def test_command_line_writes_toml_and_report(fmus, tmp_path, capsys):
 
 
 def test_a_plant_without_the_coupling_interface_is_refused(fmus, tmp_path, capsys):
-    from tuning.__main__ import main
+    from pneumatic_fmu.tuning.cli import main
 
     code = main([str(fmus[1]), "--out", str(tmp_path / "x.toml"), "--no-progress"])
     err = capsys.readouterr().err
@@ -359,7 +357,7 @@ def test_a_plant_without_the_coupling_interface_is_refused(fmus, tmp_path, capsy
 
 
 def test_an_unknown_parameter_is_refused(fmus, tmp_path, capsys):
-    from tuning.__main__ import main
+    from pneumatic_fmu.tuning.cli import main
 
     code = main([str(fmus[0]), "--param", "load.mass=80", "--out", str(tmp_path / "x.toml"), "--no-progress"])
     err = capsys.readouterr().err

@@ -1,14 +1,13 @@
 """The pip-installable distribution (pyproject.toml): build the wheel from the checkout,
 install it with the pinned requirements into a fresh venv outside the checkout, and
-co-simulate EXP12 through the installed console script and through the API, from a
-directory that is not the checkout. Both must give what ``scripts/run EXP12`` gives from
-the checkout: the same metrics line and checks, the same metrics, the same trajectory
-(the CSV byte for byte).
+co-simulate EXP12 through the installed commands and through the API, from a directory
+that is not the checkout. All must give what ``scripts/run EXP12`` gives from the checkout:
+the same metrics line and checks, the same metrics, the same trajectory (the CSV byte for
+byte). The same for ``pip install -e .`` of the checkout into another fresh venv.
 """
 
 from __future__ import annotations
 
-import ast
 import json
 import os
 import subprocess
@@ -19,7 +18,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-PACKAGES = {"cosim", "tuning"}  # the checkout's top-level packages mapped into the wheel
+PACKAGE = REPO / "python" / "pneumatic_fmu"
 
 pytestmark = pytest.mark.slow
 
@@ -58,13 +57,33 @@ def wheel(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def venv(wheel, tmp_path_factory) -> Path:
     """A fresh venv outside the checkout with the wheel and the pinned requirements."""
-    root = tmp_path_factory.mktemp("venv")
+    return _fresh_venv(tmp_path_factory.mktemp("venv"), f"{wheel}[sweep]")
+
+
+@pytest.fixture(scope="module")
+def editable_venv(tmp_path_factory) -> Path:
+    """A fresh venv outside the checkout with the checkout installed editable."""
+    return _fresh_venv(tmp_path_factory.mktemp("editable"), "-e", REPO)
+
+
+def _fresh_venv(root: Path, *install) -> Path:
     assert REPO not in root.parents
     env = _clean_env()
     _sh(["python3", "-m", "venv", root], cwd=root, env=env)
     _sh([root / "bin" / "python", "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-         "-c", REPO / "requirements.txt", f"{wheel}[sweep]"], cwd=root, env=env)
+         "-c", REPO / "requirements.txt", *install], cwd=root, env=env)
     return root
+
+
+def _reference(tmp_path: Path) -> tuple[list[str], Path]:
+    """``scripts/run EXP12`` in the checkout (with the FMUs the suite runs; scripts/test: the
+    release pair, whose linux64 libraries the wheel holds too; docs/platforms.md: bitwise
+    the native's): its metrics and check lines, and the directory of its CSV."""
+    ref_dir = tmp_path / "checkout"
+    ref = _sh([REPO / "scripts" / "run", "EXP12", "--no-plot", "--out", ref_dir], cwd=REPO)
+    ref_lines = _metrics_and_checks(ref)
+    assert len(ref_lines) >= 2 and not any("[FAIL]" in ln for ln in ref_lines)
+    return ref_lines, ref_dir
 
 
 def test_wheel_holds_both_fmus_for_every_platform(wheel):
@@ -77,49 +96,42 @@ def test_wheel_holds_both_fmus_for_every_platform(wheel):
             with whl.open(f"pneumatic_fmu/fmus/{model}.fmu") as f, zipfile.ZipFile(f) as fmu:
                 fmus[model] = set(fmu.namelist())
     assert "Tag: py3-none-any" in tag
-    assert "pneumatic-run = pneumatic_fmu.cosim.__main__:main" in entry_points
-    assert "pneumatic-tune = pneumatic_fmu.tuning.__main__:main" in entry_points
-    assert "pneumatic-sweep = pneumatic_fmu.cosim.sweep_cli:main" in entry_points
+    assert "pneumatic-fmu = pneumatic_fmu.cli:main" in entry_points
+    for alias in ("run", "tune", "sweep"):
+        assert f"pneumatic-{alias} = pneumatic_fmu.cli:{alias}" in entry_points
     for model, files in fmus.items():
         assert "modelDescription.xml" in files, model
         assert any(n.startswith("binaries/linux64/") and n.endswith(".so") for n in files), model
         assert any(n.startswith("binaries/win64/") and n.endswith(".dll") for n in files), model
     scenarios = {p.relative_to(REPO).as_posix() for p in (REPO / "scenarios").rglob("*.toml")}
     assert {f"pneumatic_fmu/{s}" for s in scenarios} <= names
-    assert "pneumatic_fmu/cosim/runner.py" in names and "pneumatic_fmu/tuning/tune.py" in names
-    assert "pneumatic_fmu/cosim/fmi2_harness.py" not in names  # checkout-only test support
+    assert "pneumatic_fmu/masters/runner.py" in names and "pneumatic_fmu/tuning/tune.py" in names
 
 
-def test_installed_modules_import_only_the_installed_package(venv):
-    """Every absolute import of cosim/tuning in the installed copies is qualified with
-    pneumatic_fmu (a bare ``from cosim import`` would fail, or load another cosim)."""
-    site = next((venv / "lib").glob("python3*/site-packages")) / "pneumatic_fmu"
-    for path in site.rglob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-                assert node.module.split(".")[0] not in PACKAGES, f"{path}:{node.lineno}"
-            if isinstance(node, ast.Import):
-                assert not {a.name.split(".")[0] for a in node.names} & PACKAGES, f"{path}:{node.lineno}"
+def test_wheel_ships_the_package_as_it_is_in_the_tree(wheel):
+    """The wheel's Python modules are python/pneumatic_fmu's, file for file and byte for byte:
+    nothing is copied from elsewhere or rewritten when the wheel is built."""
+    with zipfile.ZipFile(wheel) as whl:
+        shipped = {n: whl.read(n) for n in whl.namelist() if n.startswith("pneumatic_fmu/") and n.endswith(".py")}
+    tree = {f"pneumatic_fmu/{p.relative_to(PACKAGE).as_posix()}": p.read_bytes() for p in PACKAGE.rglob("*.py")}
+    assert set(shipped) == set(tree)
+    assert [n for n in tree if shipped[n] != tree[n]] == []
 
 
 def test_exp12_installed_matches_the_checkout(venv, run_case, tmp_path):
-    from cosim import metrics as M
+    from pneumatic_fmu.core import metrics
 
-    ref_dir, work = tmp_path / "checkout", tmp_path / "elsewhere"
-    work.mkdir()
-    # the checkout: scripts/run with the FMUs the suite runs (scripts/test: the release pair,
-    # whose linux64 libraries the wheel holds too; docs/platforms.md: bitwise the native's)
-    ref = _sh([REPO / "scripts" / "run", "EXP12", "--no-plot", "--out", ref_dir], cwd=REPO)
-    ref_lines = _metrics_and_checks(ref)
-    assert len(ref_lines) >= 2 and not any("[FAIL]" in ln for ln in ref_lines)
-
-    # the installed console script, from a directory that is not the checkout
+    ref_lines, ref_dir = _reference(tmp_path)
     env = _clean_env()
-    cli = _sh([venv / "bin" / "pneumatic-run", "EXP12"], cwd=work, env=env)
-    print(f"\n$ pneumatic-run EXP12\n{cli}")
-    assert _metrics_and_checks(cli) == ref_lines
-    assert (work / "out" / "EXP12.csv").read_bytes() == (ref_dir / "EXP12.csv").read_bytes()
-    assert (work / "out" / "EXP12.png").stat().st_size > 10_000
+    # the installed command and its earlier name, from directories that are not the checkout
+    for command in (["pneumatic-fmu", "run"], ["pneumatic-run"]):
+        work = tmp_path / command[0]
+        work.mkdir()
+        cli = _sh([venv / "bin" / command[0], *command[1:], "EXP12"], cwd=work, env=env)
+        print(f"\n$ {' '.join(command)} EXP12\n{cli}")
+        assert _metrics_and_checks(cli) == ref_lines
+        assert (work / "out" / "EXP12.csv").read_bytes() == (ref_dir / "EXP12.csv").read_bytes()
+        assert (work / "out" / "EXP12.png").stat().st_size > 10_000
 
     # the API, with the installed FMUs given explicitly by fmu_path
     api = _sh([venv / "bin" / "python", "-c", """
@@ -134,8 +146,26 @@ print(json.dumps({"files": [pneumatic_fmu.__file__, str(plant), str(controller)]
     assert all(Path(f).is_relative_to(venv) for f in out["files"]), out["files"]
     _, checkout = run_case("EXP12")  # the checkout's package in this process
     assert out["metrics"] == checkout.as_dict()
-    assert M.fmt(M.Metrics(**out["metrics"])) == ref_lines[0]
+    assert metrics.fmt(metrics.Metrics(**out["metrics"])) == ref_lines[0]
     print(f"pneumatic_fmu.run('EXP12') == checkout: {ref_lines[0]}")
+
+
+def test_editable_install_runs_exp12_as_the_checkout(editable_venv, tmp_path):
+    """``pip install -e .`` into a fresh venv: ``pneumatic-fmu run EXP12`` from a directory
+    that is not the checkout runs the checkout's sources on its FMUs and prints the lines of
+    ``scripts/run EXP12`` (and writes its CSV)."""
+    ref_lines, ref_dir = _reference(tmp_path)
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    fmus = {k: os.environ[k] for k in ("COSIM_PLANT_FMU", "COSIM_CONTROLLER_FMU") if k in os.environ}
+    env = {**_clean_env(), **fmus}  # the FMUs scripts/run used
+    cli = _sh([editable_venv / "bin" / "pneumatic-fmu", "run", "EXP12", "--no-plot"], cwd=work, env=env)
+    print(f"\n$ pneumatic-fmu run EXP12   (editable)\n{cli}")
+    assert _metrics_and_checks(cli) == ref_lines
+    assert (work / "out" / "EXP12.csv").read_bytes() == (ref_dir / "EXP12.csv").read_bytes()
+    where = _sh([editable_venv / "bin" / "python", "-c", "import pneumatic_fmu; print(pneumatic_fmu.__file__)"],
+                cwd=work, env=env)
+    assert Path(where.strip()) == PACKAGE / "__init__.py"
 
 
 def test_installed_tune_command(venv, tmp_path):

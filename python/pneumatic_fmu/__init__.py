@@ -1,22 +1,28 @@
 """The PneumaticActuator and DualModeController FMUs (FMI 2.0 Co-Simulation; binaries for
 x86-64 Linux with glibc 2.17 or later and x86-64 Windows), their co-simulation masters and
-the thesis scenarios, as installed by ``pip install pneumatic-fmu``.
+the thesis scenarios, as installed by ``pip install pneumatic-fmu`` (or ``pip install -e .``
+in the checkout, which scripts/ensure-venv.sh does for .venv).
 
     >>> from pneumatic_fmu import fmu_path, run
     >>> fmu_path("PneumaticActuator")            # the installed .fmu, for any FMI importer
     >>> result, metrics = run("EXP12")           # the thesis's EXP12 co-simulated with fmpy
 
-Subpackages (the checkout's ``scripts/cosim`` and ``scripts/tuning``, mapped in when the
-wheel is built): :mod:`pneumatic_fmu.cosim` (masters, scenarios, metrics, plots; the
-``pneumatic-run`` command) and :mod:`pneumatic_fmu.tuning` (chapter 4's design method for
-another plant; ``pneumatic-tune``).
+Subpackages, in layers (a module imports only from its own subpackage or a lower layer):
+
+0. :mod:`pneumatic_fmu.core` - scenarios, model descriptions, coupling, results, metrics, paths;
+1. :mod:`pneumatic_fmu.masters` - the master interface and its fmpy, libcosim and ecos masters;
+2. :mod:`pneumatic_fmu.systems` (SSP package, container FMU), :mod:`pneumatic_fmu.studies`
+   (reproduction, precision, sensitivity, step scan, sweeps, maps, calibration, the
+   generated documents), :mod:`pneumatic_fmu.tuning` (chapter 4's design method for another
+   plant) and :mod:`pneumatic_fmu.platforms` (the checkout's platform-test harness);
+3. :mod:`pneumatic_fmu.cli` - the ``pneumatic-fmu`` command, one subcommand per feature.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from .cosim import paths
+from .core import paths
 
 __all__ = ["fmu_path", "run", "__version__"]
 
@@ -45,11 +51,11 @@ def fmu_path(name: str) -> Path:
 
 def run(case, master: str = "fmpy", **options):
     """Co-simulate a scenario (an id such as ``"EXP12"`` or a
-    :class:`pneumatic_fmu.cosim.scenarios.Scenario`) with ``master`` ("fmpy", or "libcosim"
+    :class:`pneumatic_fmu.core.scenarios.Scenario`) with ``master`` ("fmpy", or "libcosim"
     / "ecos" with the extras of those names installed); returns ``(Result, Metrics)``.
-    ``options`` are those of :func:`pneumatic_fmu.cosim.runner.run`: ``step``,
+    ``options`` are those of :func:`pneumatic_fmu.masters.runner.run`: ``step``,
     ``overrides`` (parameter name -> value), ``plant_path``, ``controller_path``, ...
     """
-    from .cosim import runner
+    from .masters import runner
 
     return runner.run(case, master=master, **options)

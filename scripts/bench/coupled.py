@@ -6,7 +6,7 @@ real-time factor under libcosim (libcosimpy) and fmpy, medians over repeats.
 Rows (each the median of --repeats runs on the built dist/*.fmu):
 
 libcosim, stepping only
-    libcosim's fixed-step algorithm, the FMUs connected as scripts/cosim does (Jacobi,
+    libcosim's fixed-step algorithm, the FMUs connected as pneumatic_fmu's masters do (Jacobi,
     sensor feedback), no observer: ``execution.step(1)`` (which initialises) untimed,
     then the remaining 2999 steps timed in one ``execution.step(2999)`` call.
 libcosim, stepping only, pinned to one core
@@ -18,7 +18,7 @@ libcosim, stepping only, no worker threads
     the calling thread. The child checks that creating an execution started no thread.
     libcosim's C++ API takes this thread count directly; libcosimc/libcosimpy do not.
 libcosim, cosim master
-    ``cosim.master.run_closed_loop`` on the libcosim master (scripts/cosim): the same system, but
+    ``pneumatic_fmu.masters.runner.run_closed_loop`` on the libcosim master: the same system, but
     stepping one step per Python call and reading every output through an observer.
 fmpy, lean loop
     fmpy's FMU2Slave driven by the smallest Jacobi loop (set plant valves, plant doStep,
@@ -27,7 +27,7 @@ fmpy, lean loop, FMU calls stubbed
     the same loop with each FMU call replaced by a Python function that does nothing:
     what the master costs by itself (Python + call overhead without the ctypes calls).
 fmpy, cosim master
-    ``cosim.master.run_closed_loop`` on the fmpy master: records all outputs of both FMUs each step.
+    ``pneumatic_fmu.masters.runner.run_closed_loop`` on the fmpy master: records all outputs of both FMUs each step.
 
 The FMU work per step comes from the Rust benches (cargo bench, target/criterion);
 when they have been run the script prints the share of the fmpy loop spent inside the
@@ -46,12 +46,11 @@ from contextlib import contextmanager
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "scripts"))
 
-from cosim import paths  # noqa: E402
-from cosim.coupling import ClosedLoop  # noqa: E402
-from cosim.fmu_model import FmuInfo  # noqa: E402
-from cosim.scenarios import get as get_scenario  # noqa: E402
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.core.coupling import ClosedLoop
+from pneumatic_fmu.core.fmu_model import FmuInfo
+from pneumatic_fmu.core.scenarios import get as get_scenario
 
 H = 1e-3
 H_NS = 1_000_000
@@ -71,7 +70,7 @@ def _timed(fn, repeats):
 # ---------------------------------------------------------------- libcosim
 def libcosim_lean(scn, plant_info, ctrl_info, observe=False):
     from libcosimpy.CosimObserver import CosimObserver
-    from cosim.master_libcosim import connected_execution
+    from pneumatic_fmu.masters.libcosim import connected_execution
 
     execution, ip, _ = connected_execution(ClosedLoop.build(scn, plant_info, ctrl_info, step=H))
     observer = None
@@ -120,7 +119,7 @@ def libcosim_child(env: dict | None, repeats: int) -> dict:
 
 
 def libcosim_master(scn):
-    from cosim.master import run_closed_loop
+    from pneumatic_fmu.masters.runner import run_closed_loop
 
     c0 = time.process_time()
     res = run_closed_loop(scn, "libcosim", step=H)
@@ -150,7 +149,7 @@ class _Stub:
 @contextmanager
 def _fmpy_pair(scn, plant_info, ctrl_info):
     """Both FMUs loaded by fmpy, parameterised for `scn` and initialised; closed on exit."""
-    from cosim.master_fmpy import FmpySlave
+    from pneumatic_fmu.masters.fmpy import FmpySlave
 
     setup = ClosedLoop.build(scn, plant_info, ctrl_info, step=H).setup
     plant, ctrl = FmpySlave(plant_info, "plant"), FmpySlave(ctrl_info, "controller")
@@ -228,7 +227,7 @@ def ctypes_lean(scn, plant_info, ctrl_info):
 
 
 def fmpy_master(scn):
-    from cosim.master import run_closed_loop
+    from pneumatic_fmu.masters.runner import run_closed_loop
 
     c0 = time.process_time()
     res = run_closed_loop(scn, "fmpy", step=H)
@@ -256,7 +255,12 @@ def main() -> None:
     ap.add_argument("--skip-masters", action="store_true", help="only the lean loops")
     ap.add_argument("--pin", action="store_true", help="run on CPU 0 only (libcosim's worker threads too)")
     ap.add_argument("--libcosim-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--affinity-shim", action="store_true",
+                    help="only build the affinity-nprocs preload library and print its path")
     args = ap.parse_args()
+    if args.affinity_shim:
+        print(affinity_shim())
+        return
     if args.pin:
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     paths.ensure_fmus()

@@ -17,14 +17,12 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "scripts"))
 
-from cosim import fmi2_harness as harness  # noqa: E402
-from cosim import paths  # noqa: E402
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.platforms import harness
 
 EXP12_TARGET = 0.13
 STEP_SIZE = 0.001

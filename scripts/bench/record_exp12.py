@@ -3,7 +3,7 @@ benchmarks (plant-fmu/benches/) and the accuracy study.
 
     .venv/bin/python scripts/bench/record_exp12.py [--master fmpy|libcosim]
 
-Runs EXP12 (scenarios/table_5_1.toml: 30 -> 130 mm, scheme 3, 3 s) through the cosim
+Runs EXP12 (scenarios/table_5_1.toml: 30 -> 130 mm, scheme 3, 3 s) through the pneumatic_fmu
 package at a 1 ms communication step with the plant FMU's default solver.tolerance and
 writes
 * plant-fmu/benches/data/exp12_valves.txt: one line per communication step k
@@ -17,13 +17,12 @@ writes
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "scripts"))
 
-from cosim import paths, runner  # noqa: E402
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.masters import runner
 
 OUT = REPO / "plant-fmu" / "benches" / "data" / "exp12_valves.txt"
 CTRL_OUT = REPO / "controller-fmu" / "benches" / "data" / "exp12_inputs.txt"

@@ -16,7 +16,7 @@ a run's parts
     metrics' columns only): the communication-step loop apart from the rest (wiring, reset
     and initialisation, result, metrics).
 Dask's share
-    ``cosim.sweep.run_points`` on a one-worker LocalCluster against the same runs through
+    ``pneumatic_fmu.studies.sweep.engine.run_points`` on a one-worker LocalCluster against the same runs through
     the same worker code (``WorkerRunner``) in this process, each for the 384 points and for
     one point, interleaved (the order flips every repeat). Start-up costs cancel in the
     differences: Dask's marginal cost of 383 runs is dask 384 - dask 1, the serial one
@@ -45,16 +45,17 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "scripts"))
 
-from cosim import paths, sweep  # noqa: E402
-from cosim.coupling import ClosedLoop, load_pair  # noqa: E402
-from cosim.master import Recording  # noqa: E402
-from cosim.master_fmpy import FmpyMaster  # noqa: E402
-from cosim.metrics import COLUMNS_READ  # noqa: E402
-from cosim.runner import metrics_for  # noqa: E402
-from cosim.scenarios import get  # noqa: E402
-from cosim.sweep_cli import make_points, parse_grid, read_rows  # noqa: E402
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.core.coupling import ClosedLoop, load_pair
+from pneumatic_fmu.core.metrics import COLUMNS_READ
+from pneumatic_fmu.core.scenarios import get
+from pneumatic_fmu.masters.base import Recording
+from pneumatic_fmu.masters.fmpy import FmpyMaster
+from pneumatic_fmu.masters.runner import metrics_for
+from pneumatic_fmu.studies.sweep import engine
+from pneumatic_fmu.studies.sweep.points import make_points, parse_grid
+from pneumatic_fmu.studies.sweep.table import read_rows
 
 GRID = ["tau_c=0.004:0.2:24:log", "Kp=5e-9:4e-7:16:log"]
 OUT = REPO / "out" / "bench"
@@ -131,9 +132,9 @@ def run_parts(points: list[dict]) -> dict[str, list[tuple[float, float]]]:
 def serial(points: list[dict]) -> list[dict]:
     """The points through the sweep's worker code, in this process, without Dask."""
     scn = get("EXP12")
-    plant, ctrl = (sweep.FmuFile.read(p) for p in (paths.plant_fmu(), paths.controller_fmu()))
+    plant, ctrl = (engine.FmuFile.read(p) for p in (paths.plant_fmu(), paths.controller_fmu()))
     with tempfile.TemporaryDirectory() as tmp:
-        runner = sweep.WorkerRunner(plant, ctrl, sweep.RunSettings(scn), tmp)
+        runner = engine.WorkerRunner(plant, ctrl, engine.RunSettings(scn), tmp)
         try:
             return [runner.run(i, p) for i, p in enumerate(points)]
         finally:
@@ -173,7 +174,7 @@ def main() -> None:
                   f"{os.getloadavg()[0]:.2f} after)", flush=True)
 
     wait_for_quiet(args.quiet_below)
-    with tempfile.TemporaryDirectory() as tmp, sweep.cluster_on_localhost(2, tmp) as (address, _):
+    with tempfile.TemporaryDirectory() as tmp, engine.cluster_on_localhost(2, tmp) as (address, _):
         out = OUT / "grid_scheduler.csv"
         wall_scheduler = command(out, scheduler=address)[0]
         same_on_scheduler = rows_of(out) == reference
@@ -182,7 +183,7 @@ def main() -> None:
 
     # (dask 384, dask 1, serial 384, serial 1) per repeat, each as (wall, CPU)
     measured: list[dict[str, tuple[float, float]]] = []
-    runs = {"dask": lambda pts: sweep.run_points("EXP12", pts, workers=1, dashboard_address=None),
+    runs = {"dask": lambda pts: engine.run_points("EXP12", pts, workers=1, dashboard_address=None),
             "serial": serial}
     for r in range(args.repeats):
         m: dict[str, tuple[float, float]] = {}

@@ -1,30 +1,13 @@
-"""Co-simulation master, scenarios, metrics and reports for the thesis reproduction.
+"""The co-simulation core: what every master, study and tool builds on (layer 0: imports no
+other part of the package).
 
-The two FMUs (PneumaticActuator, DualModeController) are built from the Rust crates of
-this repository into ``dist/``; this package only drives them:
-
-* :mod:`cosim.scenarios`      - the thesis experiments/simulations as TOML data
-* :mod:`cosim.fmu_model`      - model-description lookup (names -> value references, types)
-                                and the one per-type dispatch of FMU calls
-* :mod:`cosim.coupling`       - what is connected to what, the coupling order, the step
-* :mod:`cosim.master`         - the master protocol (init / step / read), the driver loop and
-                                the result builder
-* :mod:`cosim.master_fmpy`    - that protocol on fmpy's FMU2Slave (Jacobi or Gauss-Seidel,
-                                instances reset with fmi2Reset for the next run)
-* :mod:`cosim.master_libcosim`- the same on libcosimpy's fixed-step algorithm
-* :mod:`cosim.master_ecos`    - the same on ecospy's fixed-step algorithm
-* :mod:`cosim.ssp`            - the loop as an SSP 1.0 package; its runs in the SSP loaders of
-                                fmpy, libcosim and ecos
-* :mod:`cosim.container`      - the loop as one FMU (fmpy's container FMU)
-* :mod:`cosim.openloop`       - the plant alone with an open-loop valve schedule
-* :mod:`cosim.metrics`        - settle time, overshoot, final error, limit-cycle classification
-* :mod:`cosim.plot`, :mod:`cosim.report` - PNGs and docs/reproduction.md
-* :mod:`cosim.sweep`          - many runs of a scenario on dask.distributed (a list of parameter
-                                sets in, one row per run out); :mod:`cosim.sweep_cli` is
-                                ``scripts/sweep``, :mod:`cosim.sweep_plot` its plots
-* :mod:`cosim.stability_map`, :mod:`cosim.robustness_map` - docs/stability-map.md and
-                                docs/robustness-map.md (``scripts/maps``)
+* :mod:`~pneumatic_fmu.core.paths`     - where the FMUs, scenarios and outputs are; the FMU build step
+* :mod:`~pneumatic_fmu.core.scenarios` - the thesis experiments and simulations (``scenarios/*.toml``)
+* :mod:`~pneumatic_fmu.core.fmu_model` - model-description lookup (names -> value references, types)
+  and the one per-type dispatch of FMU calls
+* :mod:`~pneumatic_fmu.core.coupling`  - what is connected to what, the coupling order, the step,
+  the ``--param`` routing to the plant or the controller
+* :mod:`~pneumatic_fmu.core.results`   - the recorded time series of a run
+* :mod:`~pneumatic_fmu.core.metrics`   - settle time, overshoot, final error, limit-cycle classification
+* :mod:`~pneumatic_fmu.core.plot`      - the plot of one run
 """
-
-__all__ = ["__version__"]
-__version__ = "0.1.0"

@@ -122,6 +122,17 @@ def resolve_parameter(name: str, plant: FmuInfo, controller: FmuInfo | None) -> 
     raise KeyError(f"neither FMU has a parameter or input named {name!r}")
 
 
+def parse_params(items: list[str]) -> dict[str, str]:
+    """``--param NAME=VALUE`` options -> ``{NAME: VALUE}`` (typed per FMU by :func:`split_overrides`)."""
+    out: dict[str, str] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"--param expects NAME=VALUE, got {item!r}")
+        out[name.strip()] = value.strip()
+    return out
+
+
 def split_overrides(overrides: dict[str, Any], plant: FmuInfo, controller: FmuInfo | None):
     """Split ``--param`` values between the plant and the controller (typed per FMU)."""
     p: dict[str, Any] = {}

@@ -1,16 +1,40 @@
-"""Repository paths and the FMU build step."""
+"""Where the FMUs, the scenarios and the outputs are, and the FMU build step.
+
+The package runs in one of two places, told apart by the files around it (not by how it
+was imported):
+
+* in a checkout (``python/pneumatic_fmu`` of the repository, installed editable into
+  ``.venv`` by ``scripts/ensure-venv.sh``): the FMUs are built into ``dist/`` from the
+  Rust crates beside it (:func:`ensure_fmus`), the scenarios are ``scenarios/``, the
+  generated documents go to ``docs/``;
+* installed from the wheel: the FMUs and the scenarios are package data of
+  ``pneumatic_fmu``, nothing is built, documents go to ``./docs``.
+
+Outputs (CSV, plots, gains) go to ``./out`` below the working directory in both.
+"""
 
 from __future__ import annotations
 
 import os
 import subprocess
+import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
-DIST = REPO / "dist"
-OUT = REPO / "out"
-DOCS = REPO / "docs"
-SCENARIOS = REPO / "scenarios"
+PACKAGE = Path(__file__).resolve().parents[1]
+_ROOT = PACKAGE.parents[1]  # the repository's root if PACKAGE is its python/pneumatic_fmu
+# the repository the package runs from, or None when it is installed from the wheel
+CHECKOUT: Path | None = _ROOT if (_ROOT / "scripts" / "build-fmus.sh").is_file() else None
+if CHECKOUT is not None:
+    REPO = CHECKOUT
+    DIST = REPO / "dist"
+    SCENARIOS = REPO / "scenarios"
+    DOCS = REPO / "docs"
+else:
+    REPO = PACKAGE
+    DIST = PACKAGE / "fmus"
+    SCENARIOS = PACKAGE / "scenarios"
+    DOCS = Path("docs")
+OUT = Path("out")
 BUILD_SCRIPT = REPO / "scripts" / "build-fmus.sh"
 
 PLANT_FMU_NAME = "PneumaticActuator.fmu"
@@ -20,21 +44,8 @@ SYSTEM_NAME = "PneumaticPositioning"
 SSP_NAME = f"{SYSTEM_NAME}.ssp"
 CONTAINER_NAME = f"{SYSTEM_NAME}.fmu"
 
-# Installed from the wheel (pyproject.toml), this package is pneumatic_fmu.cosim: the FMUs and
-# the scenarios are package data of pneumatic_fmu, outputs go below the working directory,
-# and there is nothing to build (REPO is the installed package: no Rust sources, no
-# scripts/build-fmus.sh in it).
-INSTALLED = __package__ != "cosim"
-if INSTALLED:
-    REPO = Path(__file__).resolve().parents[1]
-    DIST = REPO / "fmus"
-    SCENARIOS = REPO / "scenarios"
-    BUILD_SCRIPT = REPO / "scripts" / "build-fmus.sh"
-    OUT = Path("out")
-    DOCS = Path("docs")
-
 # Rust sources whose modification makes the packed FMUs stale.
-RUST_SOURCE_DIRS = ("fmu", "modelDescription", "plant-fmu", "controller-fmu")
+RUST_SOURCE_DIRS = ("fmu", "modelDescription", "pneumatics", "plant-fmu", "controller-fmu")
 
 
 def plant_fmu() -> Path:
@@ -91,4 +102,13 @@ def ensure_fmus(force: bool = False) -> None:
                 f"FMUs missing ({', '.join(missing)}) and {BUILD_SCRIPT} does not exist yet"
             )
         return
+    print(f"building the FMUs with {BUILD_SCRIPT.relative_to(REPO)}", file=sys.stderr)
     subprocess.run(["bash", str(BUILD_SCRIPT)], cwd=REPO, check=True)
+
+
+def write_doc(name: str, lines: list[str]) -> Path:
+    """The generated document ``docs/<name>`` from its lines."""
+    out = DOCS / name
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines))
+    return out

@@ -27,7 +27,7 @@ Each TOML file holds one thesis table. Top-level keys:
                     ``{t, set}``, ``at_position`` list of ``{x, direction, set}`` (fired
                     once, the first time the position sampled every ``sample_period`` s
                     crosses ``x`` in ``direction``).
-    ``[expect]``    what the case must show. Keys checked by :func:`cosim.checks.check`
+    ``[expect]``    what the case must show. Keys checked by :func:`pneumatic_fmu.studies.reproduction.checks.check`
                     (and by the tests) are documented there; ``thesis_*`` keys are
                     informational (what the thesis reports) and shown in the report.
     ``notes``       choices made where the thesis is silent or inconsistent.

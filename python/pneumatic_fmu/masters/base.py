@@ -1,60 +1,70 @@
-"""The master protocol, the one driver loop and the one result builder of the closed loop.
+"""The master interface, the one driver loop and the one result builder of the closed loop.
 
 A master is anything that can run the plant + controller system of a
-:class:`~cosim.coupling.ClosedLoop` one communication step at a time:
+:class:`~pneumatic_fmu.core.coupling.ClosedLoop` one communication step at a time:
 
 ``init(loop)``
     Make both FMUs ready to step from t = 0: load them (or reset the instances a previous
     ``init`` loaded, when the FMU files are the same), write the parameters, initialise
-    them and exchange the initial outputs as :mod:`cosim.coupling` prescribes.
+    them and exchange the initial outputs as :mod:`pneumatic_fmu.core.coupling` prescribes.
 ``step(k)``
     Advance both FMUs over communication step k, [t_k, t_k+1), and exchange the outputs.
 ``read()``
     ``(plant values, controller values)`` now, ordered like ``loop.setup.plant_record``
     and ``loop.setup.controller_record``.
-``close()``
-    Free everything ``init`` loaded. Masters are context managers; leaving the ``with``
-    block on an exception frees the instances without ``fmi2Terminate``, which is not
-    allowed in every state an error can leave them in.
+``close(terminate=True)``
+    Free everything ``init`` loaded (``fmi2Terminate`` first where the importer has it and
+    ``terminate`` is true). Masters are context managers (:class:`Master`); leaving the
+    ``with`` block on an exception frees the instances without ``fmi2Terminate``, which is
+    not allowed in every state an error can leave them in.
 
 plus the attributes ``name`` (``meta["master"]``), ``coupling`` and ``observes_start``
 (whether ``read()`` right after ``init`` gives the row at t = 0; libcosim initialises inside
 its first step, so its records start at t = h).
 
 :func:`simulate` is the driver: one run of a loop on a master, recorded by
-:class:`Recording`. Adding a master is a class with these four methods plus a line in
-:data:`MASTERS`; running many parameter sets on loaded FMUs is calling :func:`simulate`
-again with a new loop on the same master (the fmpy master resets its instances).
+:class:`Recording`. Adding a master is a subclass of :class:`Master` with these four
+methods plus a line in :data:`pneumatic_fmu.masters.runner.MASTERS`; running many parameter
+sets on loaded FMUs is calling :func:`simulate` again with a new loop on the same master
+(the fmpy master resets its instances).
 """
 
 from __future__ import annotations
 
 import time
-from typing import Any, Callable, Protocol
+from typing import Callable
 
 import numpy as np
 
-from .coupling import ClosedLoop, comm_time, prepare_closed_loop
-from .results import CONTROLLER_PREFIX, DTYPES, Recorder, Result
-from .scenarios import Scenario
+from pneumatic_fmu.core.coupling import ClosedLoop, comm_time
+from pneumatic_fmu.core.results import CONTROLLER_PREFIX, DTYPES, Recorder, Result
 
 
-class Master(Protocol):
+class Master:
+    """The interface of a master (the module doc) and what every master shares: the
+    context-manager part."""
+
     name: str
     coupling: str
     observes_start: bool
 
-    def init(self, loop: ClosedLoop) -> None: ...
+    def init(self, loop: ClosedLoop) -> None:
+        raise NotImplementedError
 
-    def step(self, k: int) -> None: ...
+    def step(self, k: int) -> None:
+        raise NotImplementedError
 
-    def read(self) -> tuple[list, list]: ...
+    def read(self) -> tuple[list, list]:
+        raise NotImplementedError
 
-    def close(self) -> None: ...
+    def close(self, terminate: bool = True) -> None:
+        raise NotImplementedError
 
-    def __enter__(self) -> "Master": ...
+    def __enter__(self) -> "Master":
+        return self
 
-    def __exit__(self, *exc: Any) -> None: ...
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(terminate=exc_type is None)
 
 
 class Recording:
@@ -136,54 +146,3 @@ def simulate(master: Master, loop: ClosedLoop, progress: Callable[[float], None]
         if progress is not None and k % 500 == 0:
             progress(comm_time(k, loop.h_ns))
     return rec.result(master, time.perf_counter() - wall0)
-
-
-def _fmpy(coupling: str) -> Master:
-    from .master_fmpy import FmpyMaster
-
-    return FmpyMaster(coupling)
-
-
-def _require(library: str, master: str) -> None:
-    """A master's co-simulation library, or an error saying how to install it (installed from
-    the wheel, libcosimpy and ecospy are the extras "libcosim" and "ecos", pyproject.toml)."""
-    import importlib.util
-
-    if importlib.util.find_spec(library) is None:
-        raise ModuleNotFoundError(
-            f"the {master} master needs the Python package {library}: pip install "
-            f"'pneumatic-fmu[{master}]' (installed from the wheel) or -r requirements.txt")
-
-
-def _libcosim(coupling: str) -> Master:
-    _require("libcosimpy", "libcosim")
-    from .master_libcosim import LibcosimMaster
-
-    return LibcosimMaster(coupling)
-
-
-def _ecos(coupling: str) -> Master:
-    _require("ecospy", "ecos")
-    from .master_ecos import EcosMaster
-
-    return EcosMaster(coupling)
-
-
-# master name -> factory(coupling); each imports its co-simulation library only when used
-MASTERS: dict[str, Callable[[str], Master]] = {"fmpy": _fmpy, "libcosim": _libcosim, "ecos": _ecos}
-
-
-def make_master(name: str, coupling: str = "jacobi") -> Master:
-    if name not in MASTERS:
-        raise ValueError(f"master must be one of {tuple(MASTERS)}, got {name!r}")
-    return MASTERS[name](coupling)
-
-
-def run_closed_loop(scn: Scenario, master: str = "fmpy", plant_path=None, controller_path=None,
-                    step: float | None = None, coupling: str = "jacobi", feedback: str = "sensor",
-                    overrides: dict[str, Any] | None = None,
-                    progress: Callable[[float], None] | None = None) -> Result:
-    """One closed-loop scenario (plant + controller) on a fresh master."""
-    with make_master(master, coupling) as m:
-        loop = prepare_closed_loop(scn, plant_path, controller_path, step, feedback, overrides)
-        return simulate(m, loop, progress)

@@ -1,6 +1,6 @@
-"""The same closed loop on ecos (ecospy), fixed-step algorithm (protocol of :mod:`cosim.master`).
+"""The same closed loop on ecos (ecospy), fixed-step algorithm (the interface of :mod:`pneumatic_fmu.masters.base`).
 
-ecos's fixed-step algorithm runs the Jacobi order of :mod:`cosim.coupling`:
+ecos's fixed-step algorithm runs the Jacobi order of :mod:`pneumatic_fmu.core.coupling`:
 
 * ``init``: every instance enters initialisation mode (``fmi2SetupExperiment`` +
   ``fmi2EnterInitializationMode``), then the named parameter set is written (in
@@ -17,7 +17,7 @@ trajectories still agree with fmpy's and libcosim's to about 1e-13 m.
 ecos ignores every FMI status code (a refused ``fmi2SetReal`` leaves the FMU default in
 place, silently) and logs the FMUs' messages at debug level only. So ``init`` first
 applies the loop's parameters on fresh fmpy instances (load, set, initialise, free): a
-refused value raises :class:`~cosim.master_fmpy.FmuCallError` with the FMU's message,
+refused value raises :class:`~pneumatic_fmu.masters.fmpy.FmuCallError` with the FMU's message,
 before ecos runs with a value it would have dropped. Errors inside a ``doStep`` cannot be
 seen through ecos.
 
@@ -27,8 +27,9 @@ simulation (no reset of a previous one).
 
 from __future__ import annotations
 
-from .coupling import ClosedLoop, require_jacobi
-from .fmu_model import FmuInfo, TypedCalls
+from pneumatic_fmu.core.coupling import ClosedLoop, require_jacobi
+from pneumatic_fmu.core.fmu_model import FmuInfo, TypedCalls
+from .base import Master
 
 # ecospy spells these access types short in its method names (get_bool, make_int_connection)
 GET_SPELLING = {"Boolean": "bool"}
@@ -71,7 +72,7 @@ def structure_for(loop: ClosedLoop):
     return structure
 
 
-class EcosMaster:
+class EcosMaster(Master):
     """Plant + controller on ecos's fixed-step algorithm (Jacobi only)."""
 
     name = "ecos"
@@ -86,7 +87,7 @@ class EcosMaster:
     def init(self, loop: ClosedLoop) -> None:
         from ecospy import EcosSimulation
 
-        from .master_fmpy import FmpyMaster
+        from .fmpy import FmpyMaster
 
         self.close()
         with FmpyMaster() as probe:  # ecos drops refused values silently: let the FMUs say why
@@ -118,8 +119,3 @@ class EcosMaster:
         self._sim = self._structure = None
         self._initialized = False
 
-    def __enter__(self) -> "EcosMaster":
-        return self
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        self.close(terminate=exc_type is None)

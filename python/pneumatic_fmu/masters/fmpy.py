@@ -1,8 +1,8 @@
-"""The closed-loop master on fmpy's low-level FMU2Slave (protocol of :mod:`cosim.master`).
+"""The closed-loop master on fmpy's low-level FMU2Slave (the interface of :mod:`pneumatic_fmu.masters.base`).
 
 The coupling order mirrors libcosim's fixed-step algorithm exactly (see
-:mod:`cosim.coupling` for the order and the one-step delay it adds), so this master and
-:mod:`cosim.master_libcosim` run the same discrete system. It also runs the Gauss-Seidel
+:mod:`pneumatic_fmu.core.coupling` for the order and the one-step delay it adds), so this master and
+:mod:`pneumatic_fmu.masters.libcosim` run the same discrete system. It also runs the Gauss-Seidel
 order (controller first), which libcosim cannot.
 
 The instances live as long as the master: a second ``init`` with the same FMU files resets
@@ -27,8 +27,9 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
-from .coupling import COUPLINGS, ClosedLoop, comm_time
-from .fmu_model import FmuInfo, TypedCalls, reader, write_values, writer
+from pneumatic_fmu.core.coupling import COUPLINGS, ClosedLoop, comm_time
+from pneumatic_fmu.core.fmu_model import FmuInfo, TypedCalls, reader, write_values, writer
+from .base import Master
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 ERROR = 3
@@ -138,7 +139,7 @@ class FmpySlave:
             _SINKS.pop(int(self.callbacks.componentEnvironment or 0), None)
 
 
-class FmpyMaster:
+class FmpyMaster(Master):
     """Plant + controller on fmpy, Jacobi (libcosim's order) or Gauss-Seidel coupling."""
 
     name = "fmpy"
@@ -198,11 +199,6 @@ class FmpyMaster:
                     s.info.cleanup()
         self.plant = self.controller = None
 
-    def __enter__(self) -> "FmpyMaster":
-        return self
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        self.close(terminate=exc_type is None)
 
     # ------------------------------------------------------------------ internals
     def _instances(self, loop: ClosedLoop) -> None:

@@ -1,8 +1,8 @@
-"""The same closed loop on libcosim (libcosimpy), fixed-step algorithm (protocol of
-:mod:`cosim.master`).
+"""The same closed loop on libcosim (libcosimpy), fixed-step algorithm (the
+interface of :mod:`pneumatic_fmu.masters.base`).
 
 libcosim's fixed-step algorithm is the reference for the coupling order documented in
-:mod:`cosim.coupling`: parameters and inputs are given as initial values (applied in the
+:mod:`pneumatic_fmu.core.coupling`: parameters and inputs are given as initial values (applied in the
 instantiated state), N initialisation iterations propagate them, and every step runs both
 slaves with the inputs transferred at the end of the previous step, then transfers the new
 outputs. Results are read after every step with a last-value observer. libcosim
@@ -13,8 +13,9 @@ records start at t = h (``observes_start = False``). libcosim cannot reset a sla
 
 from __future__ import annotations
 
-from .coupling import ClosedLoop, require_jacobi
-from .fmu_model import FmuInfo, TypedCalls, reader
+from pneumatic_fmu.core.coupling import ClosedLoop, require_jacobi
+from pneumatic_fmu.core.fmu_model import FmuInfo, TypedCalls, reader
+from .base import Master
 
 
 def _last_error() -> str:
@@ -57,7 +58,7 @@ def connected_execution(loop: ClosedLoop):
     return execution, index["plant"], index["controller"]
 
 
-class LibcosimMaster:
+class LibcosimMaster(Master):
     """Plant + controller on libcosim's fixed-step algorithm (Jacobi only)."""
 
     name = "libcosim"
@@ -87,11 +88,6 @@ class LibcosimMaster:
     def read(self) -> tuple[list, list]:
         return self._read_p(), self._read_c()
 
-    def close(self) -> None:
+    def close(self, terminate: bool = True) -> None:  # an execution is dropped, never terminated
         self._observer = self._execution = None
 
-    def __enter__(self) -> "LibcosimMaster":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()

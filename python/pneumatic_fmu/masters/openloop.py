@@ -20,12 +20,12 @@ import time as _time
 from pathlib import Path
 from typing import Any
 
-from . import paths
-from .coupling import DEFAULT_STEP, check_names, comm_time, split_overrides, step_ns
-from .fmu_model import FmuInfo
-from .master_fmpy import FmpySlave
-from .results import Recorder, Result
-from .scenarios import Scenario
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.core.coupling import DEFAULT_STEP, check_names, comm_time, split_overrides, step_ns
+from pneumatic_fmu.core.fmu_model import FmuInfo
+from pneumatic_fmu.core.results import Recorder, Result
+from pneumatic_fmu.core.scenarios import Scenario
+from .fmpy import FmpySlave
 
 
 def run_open_loop(

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from . import paths
+from pneumatic_fmu.core import paths
 
 PLATFORM_DIR = paths.REPO / "tests" / "platform"
 WORK = paths.REPO / "target" / "platform-tests"

@@ -1,5 +1,16 @@
-"""``scripts/maps stability|robustness|all``: regenerate docs/stability-map.md and
-docs/robustness-map.md (sweeps of EXP12 on local Dask workers; data and plots in docs/maps/)."""
+"""``pneumatic-fmu docs NAME...``: the one command that regenerates the generated documents of
+``docs/`` (each from its study; ``all`` for every one, in the order below).
+
+    pneumatic-fmu docs reproduction       docs/reproduction.md and docs/reproduction/*.png: every case
+    pneumatic-fmu docs sensitivity        docs/sensitivity.md: EXP12 with each undetermined default halved, doubled
+    pneumatic-fmu docs precision          docs/precision.md: scheme 3 against scheme 4
+    pneumatic-fmu docs stability-map      docs/stability-map.md: sweeps of schemes 2 and 3 (--reuse: the CSVs of docs/maps/)
+    pneumatic-fmu docs robustness-map     docs/robustness-map.md: Monte Carlo of EXP12 (--reuse: the CSV of docs/maps/)
+    pneumatic-fmu docs calibration        docs/calibration.md from the records of ``pneumatic-fmu calibrate``
+
+The calibration's records come from its study (``pneumatic-fmu calibrate``, about 40 minutes),
+which writes the document from them at its end as this command does.
+"""
 
 from __future__ import annotations
 
@@ -7,31 +18,84 @@ import argparse
 import os
 import sys
 from pathlib import Path
+from typing import Callable
 
-from . import paths
-
-
-def write_doc(name: str, lines: list[str]) -> Path:
-    """docs/``name`` from its lines."""
-    out = paths.DOCS / name
-    out.write_text("\n".join(lines))
-    return out
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.core.coupling import parse_params
+from pneumatic_fmu.masters.runner import MASTERS
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="scripts/maps", description=__doc__)
-    ap.add_argument("which", choices=("stability", "robustness", "all"))
-    ap.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
-    ap.add_argument("--reuse", action="store_true", help="read the sweeps back from docs/maps/*.csv")
+def _reproduction(args) -> Path:
+    from .reproduction.report import write_report
+
+    return write_report(master=args.master, step=args.step, overrides=parse_params(args.param) or None)
+
+
+def _sensitivity(args) -> Path:
+    from .sensitivity import write
+
+    return write(master=args.master)
+
+
+def _precision(args) -> Path:
+    from .precision import write
+
+    return write(master=args.master)
+
+
+def _stability_map(args) -> Path:
+    from .maps.stability import write
+
+    return write(args.workers, args.reuse)
+
+
+def _robustness_map(args) -> Path:
+    from .maps.robustness import write
+
+    return write(args.workers, args.reuse)
+
+
+def _calibration(args) -> Path:
+    from .calibration.report import write
+
+    return write(paths.DOCS / "calibration", paths.DOCS / "calibration.md")
+
+
+# document name -> its generator (each imports its study only when it runs)
+DOCUMENTS: dict[str, Callable[[argparse.Namespace], Path]] = {
+    "reproduction": _reproduction,
+    "sensitivity": _sensitivity,
+    "precision": _precision,
+    "stability-map": _stability_map,
+    "robustness-map": _robustness_map,
+    "calibration": _calibration,
+}
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("names", nargs="+", choices=(*DOCUMENTS, "all"), metavar="NAME",
+                    help=f"{', '.join(DOCUMENTS)} or all")
+    ap.add_argument("--master", choices=tuple(MASTERS), default="fmpy",
+                    help="master of reproduction, sensitivity and precision (the maps run on fmpy)")
+    ap.add_argument("--step", type=float, default=None, help="reproduction: communication step, s")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help="reproduction: a parameter override for every case (repeatable)")
+    ap.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)),
+                    help="the maps: local Dask worker processes (default: the CPUs this process may use)")
+    ap.add_argument("--reuse", action="store_true", help="the maps: read the sweeps back from docs/maps/*.csv")
     args = ap.parse_args(argv)
-    if args.which in ("stability", "all"):
-        from .stability_map import write
-
-        print(f"wrote {write(args.workers, args.reuse)}")
-    if args.which in ("robustness", "all"):
-        from .robustness_map import write
-
-        print(f"wrote {write(args.workers, args.reuse)}")
+    try:
+        parse_params(args.param)
+    except ValueError as e:
+        ap.error(str(e))
+    if args.workers < 1:
+        ap.error("--workers must be at least 1")
+    names = list(DOCUMENTS) if "all" in args.names else list(dict.fromkeys(args.names))
+    paths.ensure_fmus()
+    for name in names:
+        print(f"wrote {DOCUMENTS[name](args)}")
     return 0
 
 

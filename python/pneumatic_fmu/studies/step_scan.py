@@ -6,16 +6,18 @@ controller FMU warns through its logger when a master steps it with a longer ste
 largest safe one it documents (``LARGEST_SAFE_STEP`` in controller-fmu/src/fmi.rs), and its
 documentation/index.html carries the table this module prints.
 
-    scripts/run --step-scan            # the documented grid, a Markdown table on stdout
+    pneumatic-fmu step-scan            # the documented grid, a Markdown table on stdout
 """
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import runner
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.masters import runner
 
 CASES = ("EXP12", "EXP16", "EXP17", "EXP18", "EXP19", "EXP20", "EXP21")
 BAND = 1e-3  # m: the thesis's +-1 mm
@@ -70,7 +72,11 @@ def table(results: dict[float, list[CaseAtStep]]) -> str:
     return "\n".join(lines)
 
 
-def main(master: str = "fmpy") -> int:
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--master", choices=tuple(runner.MASTERS), default="fmpy")
+    master = ap.parse_args(argv).master
+    paths.ensure_fmus()
     results = scan(master=master)
     print(table(results))
     safe = largest_safe(results)

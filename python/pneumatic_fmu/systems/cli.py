@@ -1,13 +1,13 @@
-#!/usr/bin/env python3
-"""Write the plant and controller FMUs of dist/ as one system, wired as the co-simulation
-masters wire them, with a closed-loop scenario's values:
+"""``pneumatic-fmu build-system`` (``scripts/build-system.py``): write the plant and controller
+FMUs of dist/ as one system, wired as the co-simulation masters wire them, with a
+closed-loop scenario's values:
 
 * dist/PneumaticPositioning.ssp: an SSP 1.0 package (validated against the SSP 1.0 schemas
-  fmpy ships before it is written; layout and SSP loaders: scripts/cosim/ssp.py);
+  fmpy ships before it is written; layout and SSP loaders: :mod:`pneumatic_fmu.systems.ssp`);
 * dist/PneumaticPositioning.fmu: one FMI 2.0 co-simulation FMU, fmpy's container FMU around
-  the pair (interface and coupling: scripts/cosim/container.py).
+  the pair (interface and coupling: :mod:`pneumatic_fmu.systems.container`).
 
-    .venv/bin/python scripts/build-system.py [--case EXP12] [--ssp PATH] [--container PATH]
+    pneumatic-fmu build-system [--case EXP12] [--ssp PATH] [--container PATH]
 
 Both are byte-reproducible. scripts/build-fmus.sh runs this after packing the FMUs.
 """
@@ -18,17 +18,18 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from pneumatic_fmu.core import paths, scenarios
+from pneumatic_fmu.core.coupling import prepare_closed_loop
+from . import container, ssp
 
-from cosim import container, paths, scenarios, ssp  # noqa: E402
-from cosim.coupling import prepare_closed_loop  # noqa: E402
 
-
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
+    # beside the FMUs in a checkout; installed from the wheel, not into the package
+    where = paths.DIST if paths.CHECKOUT is not None else paths.OUT
     ap.add_argument("--case", default="EXP12", help="closed-loop scenario whose values the packages carry")
-    ap.add_argument("--ssp", type=Path, default=paths.DIST / paths.SSP_NAME, help="SSP file to write")
-    ap.add_argument("--container", type=Path, default=paths.DIST / paths.CONTAINER_NAME,
+    ap.add_argument("--ssp", type=Path, default=where / paths.SSP_NAME, help="SSP file to write")
+    ap.add_argument("--container", type=Path, default=where / paths.CONTAINER_NAME,
                     help="container FMU to write")
     args = ap.parse_args(argv)
     scn = scenarios.get(args.case)

@@ -18,7 +18,7 @@ multiple of it). Start values go to the components in the instantiated state;
 ``fmi2ExitInitializationMode`` transfers the connections once, then exits both. Every
 internal step calls ``doStep(t, h)`` on both components (here one after the other, no
 threads), then transfers every connection (get from the source, set on the destination):
-the Jacobi order of :mod:`cosim.coupling` with the same one-step delay, and
+the Jacobi order of :mod:`pneumatic_fmu.core.coupling` with the same one-step delay, and
 t = start + n h counted in steps as libcosim does. The initialisation exchange is one round
 instead of libcosim's two plus one after exit; for this pair the trajectory is the same
 (docs/cosimulation.md gives the difference measured).
@@ -41,9 +41,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .coupling import ClosedLoop
-from .fmu_model import FmuInfo, literal, shared_metadata, unit_definitions, write_zip_entry
-from .paths import SYSTEM_NAME
+from pneumatic_fmu.core.coupling import ClosedLoop
+from pneumatic_fmu.core.fmu_model import FmuInfo, literal, shared_metadata, unit_definitions, write_zip_entry
+from pneumatic_fmu.core.paths import SYSTEM_NAME
 # fmpy 0.3.32 writes a connection's FMI 2.0 type name ("Real") into container.json, where the
 # container binary only parses the FMI 3.0 names; variables it converts itself.
 _FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Int32"}

@@ -3,14 +3,14 @@
 ``build(loop, path)`` writes ``PneumaticPositioning.ssp``, a zip holding:
 
 * ``SystemStructure.ssd``: one system with the two FMUs as components (``plant``,
-  ``controller``), their connectors, the connections of :mod:`cosim.coupling`, the units,
+  ``controller``), their connectors, the connections of :mod:`pneumatic_fmu.core.coupling`, the units,
   and a ``DefaultExperiment`` (start, stop, and the communication step in an OSP
   annotation);
 * ``resources/<FMU file>``: the two FMUs, byte for byte;
 * ``resources/<case>_<role>.ssv``: one parameter set per component with the scenario's
   values (those the masters write as start values).
 
-Everything is derived from the model descriptions and the :class:`~cosim.coupling.ClosedLoop`
+Everything is derived from the model descriptions and the :class:`~pneumatic_fmu.core.coupling.ClosedLoop`
 (variable names, types, units, wiring, values); nothing here names a model variable.
 
 What the three loaders read (and so how the file is laid out)
@@ -38,7 +38,7 @@ What the three loaders read (and so how the file is laid out)
   it as an argument (:func:`experiment` reads it from the file). fmpy and ecos ignore the
   stop time, libcosim the stop time too (the caller steps).
 * Initial coupling: libcosim and ecos run the initialisation exchange of
-  :mod:`cosim.coupling`; fmpy's ``simulate_ssp`` starts every connector at 0 and exchanges
+  :mod:`pneumatic_fmu.core.coupling`; fmpy's ``simulate_ssp`` starts every connector at 0 and exchanges
   only after each step, so over the first step the controller sees position 0 and zero
   pressures (a one-step transient in its velocity estimate, see docs/cosimulation.md).
 
@@ -57,9 +57,9 @@ from typing import Any
 import numpy as np
 from lxml import etree
 
-from .coupling import ClosedLoop
-from .fmu_model import FmuInfo, TypedCalls, Var, literal, shared_metadata, unit_definitions, write_zip_entry
-from .paths import SYSTEM_NAME
+from pneumatic_fmu.core.coupling import ClosedLoop
+from pneumatic_fmu.core.fmu_model import FmuInfo, TypedCalls, Var, literal, shared_metadata, unit_definitions, write_zip_entry
+from pneumatic_fmu.core.paths import SYSTEM_NAME
 
 SSD_FILE = "SystemStructure.ssd"
 FMU_MIME = "application/x-fmu-sharedlibrary"
@@ -355,7 +355,7 @@ def _run_libcosim(path: Path, ex: Experiment) -> SspRun:
 def _run_ecos(path: Path, ex: Experiment) -> SspRun:
     from ecospy import EcosLib, EcosSimulation
 
-    from .master_ecos import GET_SPELLING
+    from pneumatic_fmu.masters.ecos import GET_SPELLING
 
     with EcosSimulation(step_size=ex.step, ssp_path=str(path)) as sim:
         if not sim.init(ex.start, ex.parameter_set):

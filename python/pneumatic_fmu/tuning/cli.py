@@ -1,4 +1,5 @@
-"""Command line: ``scripts/tune PLANT.fmu [--param NAME=VALUE]... [--out FILE.toml] [--report DIR]``."""
+"""``pneumatic-fmu tune PLANT.fmu [--param NAME=VALUE]... [--out FILE.toml] [--report DIR]``
+(``scripts/tune``, ``pneumatic-tune``)."""
 
 from __future__ import annotations
 
@@ -6,21 +7,13 @@ import argparse
 import sys
 from pathlib import Path
 
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.core.coupling import parse_params
 from . import report
-from .identify import IdentificationError
 from .design import DesignError
+from .identify import IdentificationError
 from .plant import PlantError
 from .tune import Options, TuneError, tune
-
-
-def _params(items: list[str]) -> dict[str, str]:
-    out = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise SystemExit(f"--param expects NAME=VALUE, got {item!r}")
-        out[name.strip()] = value.strip()
-    return out
 
 
 def _progress_factory(enabled: bool):
@@ -33,11 +26,9 @@ def _progress_factory(enabled: bool):
     return bar
 
 
-def main(argv: list[str] | None = None) -> int:
-    from cosim import paths
-
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="pneumatic-tune" if paths.INSTALLED else "scripts/tune",
+        prog=prog,
         description="Identify a plant FMU through its coupling interface (valve1/2.toExhaust in; piston.x, "
         "piston.v, chamber1/2.p out) as chapter 4 of the thesis does, propose DualModeController gains, "
         "verify them in closed-loop co-simulation and refine them if needed.")
@@ -69,8 +60,14 @@ def main(argv: list[str] | None = None) -> int:
     for name, val in (("--area", args.area), ("--mass", args.mass)):
         if val is not None and not val > 0:
             ap.error(f"{name} must be > 0")
+    try:
+        params = parse_params(args.param)
+    except ValueError as e:
+        ap.error(str(e))
+    if args.controller is None:
+        paths.ensure_fmus()
     controller = args.controller or paths.controller_fmu()
-    opts = Options(params=_params(args.param), target=args.target, duration=args.duration,
+    opts = Options(params=params, target=args.target, duration=args.duration,
                    strokes=args.strokes, area=args.area, mass=args.mass,
                    max_evaluations=args.max_evaluations)
     try:
@@ -78,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     except (PlantError, IdentificationError, DesignError, TuneError, KeyError, ValueError,
             FileNotFoundError) as e:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
-        print(f"scripts/tune: {msg}", file=sys.stderr)
+        print(f"{ap.prog}: {msg}", file=sys.stderr)
         return 2
     out = args.out or (paths.OUT / f"{args.plant.stem}-gains.toml")
     report.write_toml(result, out)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import interface as I
+from . import interface
 from .plant import PlantError, PlantModel, PlantRun, Record
 
 # A piston is "at rest" when |v| stays below REST_V for REST_TIME.
@@ -245,7 +245,7 @@ def held_test(model: PlantModel, end: int) -> HeldTest:
         run.command(end)  # stop-side chamber to exhaust: pressed into the stop
         _until_pressures_settle(run, (near,))
         i2 = run.k
-        run.set_valves(I.VENT_BOTH)
+        run.set_valves(interface.VENT_BOTH)
         _until_pressures_settle(run, (far,))
         rec = run.record()
     return HeldTest(rec, end, i1, i2, len(rec.t) - 1)

@@ -1,14 +1,14 @@
 """The plant FMU alone, driven through its coupling interface on fmpy's FMU2Slave.
 
-Only the names of :mod:`tuning.interface` are used; ``--param`` values are set by the
+Only the names of :mod:`~pneumatic_fmu.tuning.interface` are used; ``--param`` values are set by the
 names the user gives, typed from the FMU's own model description. Each
 :class:`PlantRun` is a fresh instance (initialised in the closed mode, both chambers to
 supply), so every open-loop test starts from the plant's own initial state and no test
 inherits, for example, a drooping supply from the one before.
 
-The instance is the project's :class:`cosim.master_fmpy.FmpySlave` (fmpy's FMU2Slave
+The instance is the project's :class:`pneumatic_fmu.masters.fmpy.FmpySlave` (fmpy's FMU2Slave
 with typed access and the shared log dispatcher) and the model description its
-:class:`cosim.fmu_model.FmuInfo`; with :mod:`tuning.closed_loop` these are the package's
+:class:`pneumatic_fmu.core.fmu_model.FmuInfo`; with :mod:`~pneumatic_fmu.tuning.closed_loop` these are the package's
 only uses of the co-simulation package.
 """
 
@@ -21,10 +21,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from cosim.fmu_model import FmuInfo
-from cosim.master_fmpy import FmpySlave
+from pneumatic_fmu.core.fmu_model import FmuInfo
+from pneumatic_fmu.masters.fmpy import FmpySlave
 
-from . import interface as I
+from . import interface
 
 
 class PlantError(RuntimeError):
@@ -51,7 +51,7 @@ class PlantModel:
     # ------------------------------------------------------------------ checks
     def _check_interface(self) -> None:
         missing = []
-        for names, causality, typ in ((I.PLANT_INPUTS, "input", "Boolean"), (I.PLANT_OUTPUTS, "output", "Real")):
+        for names, causality, typ in ((interface.PLANT_INPUTS, "input", "Boolean"), (interface.PLANT_OUTPUTS, "output", "Real")):
             for name in names:
                 v = self.info.variables.get(name)
                 if v is None or v.causality != causality or v.type != typ:
@@ -113,9 +113,9 @@ class PlantRun:
         self._rows: list[tuple] = []
         try:
             self.slave = self._call(FmpySlave, model.info, "plant")
-            self._read_outputs = self.slave.reader(list(I.PLANT_OUTPUTS))
-            self._write_valves = self.slave.writer(list(I.PLANT_INPUTS))
-            self.valves = I.VALVES_FOR_COMMAND[0]
+            self._read_outputs = self.slave.reader(list(interface.PLANT_OUTPUTS))
+            self._write_valves = self.slave.writer(list(interface.PLANT_INPUTS))
+            self.valves = interface.VALVES_FOR_COMMAND[0]
             self._call(self.slave.setup, params)
             self._call(self._write_valves, list(self.valves))
             self._call(self.slave.exit_initialization)
@@ -134,7 +134,7 @@ class PlantRun:
 
     def _read(self) -> tuple[float, float, float, float]:
         vals = self._call(self._read_outputs)
-        for name, val in zip(I.PLANT_OUTPUTS, vals):
+        for name, val in zip(interface.PLANT_OUTPUTS, vals):
             if not math.isfinite(val):
                 raise PlantError(f"{self.model.path.name}: output {name} = {val} at t = {self.t:.4f} s")
         return tuple(vals)
@@ -166,7 +166,7 @@ class PlantRun:
             self._call(self._write_valves, list(self.valves))
 
     def command(self, c: int) -> None:
-        self.set_valves(I.VALVES_FOR_COMMAND[c])
+        self.set_valves(interface.VALVES_FOR_COMMAND[c])
 
     def step(self) -> None:
         self._rows.append((self.t, *self.out, *self.valves))

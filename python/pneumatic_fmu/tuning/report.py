@@ -10,9 +10,8 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from . import design as G
-from . import identify as D
-from . import interface as I
+from . import identify, interface
+from .design import ERROR_BAND, ERROR_LARGE, ERROR_SMALL, Locus, _decel_state, _switch_curve_v
 from .tune import TuneResult
 
 
@@ -29,8 +28,8 @@ def _drop_none(d: dict) -> dict:
 # ----------------------------------------------------------------------------- TOML
 def as_toml_dict(r: TuneResult) -> dict[str, Any]:
     ident, c, lag, mech, prop = r.identified, r.identified.curve, r.identified.lag, r.identified.mechanics, r.proposal
-    gains = {I.SCHEME: r.gains[I.SCHEME], I.K_SW: _num(r.gains[I.K_SW], 4),
-             I.TAU_C: _num(r.gains[I.TAU_C], 4), I.K_P: _num(r.gains[I.K_P], 4)}
+    gains = {interface.SCHEME: r.gains[interface.SCHEME], interface.K_SW: _num(r.gains[interface.K_SW], 4),
+             interface.TAU_C: _num(r.gains[interface.TAU_C], 4), interface.K_P: _num(r.gains[interface.K_P], 4)}
     plant = {
         "fmu": r.plant.name,
         "parameters": {k: v for k, v in r.params.items()},
@@ -122,8 +121,8 @@ def summary(r: TuneResult) -> str:
         a = v.assessment
         st = "-" if a.settle_time is None else f"{a.settle_time:.3f} s"
         g = v.gains
-        lines.append(f"  {label:9s} scheme {g[I.SCHEME]} Ksw {g[I.K_SW]:.4f} tau_c {1e3 * g[I.TAU_C]:.1f} ms "
-                     f"Kp {g[I.K_P]:.3g}: overshoot {1e3 * a.overshoot:.2f} mm, settle {st}, final error "
+        lines.append(f"  {label:9s} scheme {g[interface.SCHEME]} Ksw {g[interface.K_SW]:.4f} tau_c {1e3 * g[interface.TAU_C]:.1f} ms "
+                     f"Kp {g[interface.K_P]:.3g}: overshoot {1e3 * a.overshoot:.2f} mm, settle {st}, final error "
                      f"{1e3 * a.final_error:+.2f} mm, {a.classification}, "
                      f"{'meets' if a.meets else 'MISSES'} the targets")
     if r.refinement is not None:
@@ -176,7 +175,7 @@ def fig_phase_plane(r: TuneResult, path: Path) -> None:
     a2.plot(vv, 1e3 * c.k_raw * vv ** 2, "b-", label=f"fit K_sw = {c.k_raw:.4f} s^2/m")
     a2.plot(vv, 1e3 * c.k_corrected * vv ** 2, "r-",
             label=f"corrected for {1e3 * c.total_delay:.0f} ms: {c.k_corrected:.4f}")
-    a2.plot(vv, 1e3 * r.gains[I.K_SW] * vv ** 2, "g--", label=f"verified: {r.gains[I.K_SW]:.4f}")
+    a2.plot(vv, 1e3 * r.gains[interface.K_SW] * vv ** 2, "g--", label=f"verified: {r.gains[interface.K_SW]:.4f}")
     vc = np.array(c.v_reverse)
     dc = [s.direction * (s.x_stop - s.record.x[s.i_reverse]) for s in r.identified.reversals]
     a2.plot(vc, 1e3 * np.array(dc), "ks", ms=5, mfc="none", label="stop distance from the command")
@@ -192,7 +191,7 @@ def fig_pressure_lag(r: TuneResult, path: Path) -> None:
     for ax, volume in zip(axes, ("dead volume", "full stroke")):
         for s in (s for s in lag.steps if s.volume == volume):
             line, = ax.plot(s.t, s.y / 1e5, lw=1.5, label=f"chamber {s.chamber}")
-            ax.plot(s.t, D._lag(s.t, s.dp_max, s.tau, s.dead_time) / 1e5, "--", color=line.get_color(),
+            ax.plot(s.t, identify._lag(s.t, s.dp_max, s.tau, s.dead_time) / 1e5, "--", color=line.get_color(),
                     label=f"fit tau = {1e3 * s.tau:.1f} ms, dead time {1e3 * s.dead_time:.0f} ms")
         _label(ax, "time from the valve step, s", "Delta p, bar", f"Held piston, chamber at its {volume}")
         if volume == "dead volume":
@@ -203,7 +202,7 @@ def fig_pressure_lag(r: TuneResult, path: Path) -> None:
     _save(fig, path)
 
 
-def _plot_locus(ax, loc: G.Locus, title: str, lim: float | None = None) -> None:
+def _plot_locus(ax, loc: Locus, title: str, lim: float | None = None) -> None:
     loci = loc.loci
     for b in range(loci.shape[1]):
         ax.plot(loci[:, b].real, loci[:, b].imag, "-", lw=1.2, color="C0")
@@ -212,7 +211,7 @@ def _plot_locus(ax, loc: G.Locus, title: str, lim: float | None = None) -> None:
         ax.plot(loc.open_zeros.real, loc.open_zeros.imag, "ko", ms=8, mfc="none", label="zeros (K_E -> inf)")
     band = ", ".join(f"{p.real:.3g}{p.imag:+.3g}j" for p in loc.band_poles if p.imag >= 0)
     ax.plot(loc.band_poles.real, loc.band_poles.imag, "r*", ms=12,
-            label=f"poles at |e| = {1e3 * G.ERROR_BAND:.0f} mm: {band}")
+            label=f"poles at |e| = {1e3 * ERROR_BAND:.0f} mm: {band}")
     ax.axvline(0, color="k", lw=0.6)
     ax.axhline(0, color="k", lw=0.6)
     if lim is None:
@@ -254,11 +253,11 @@ def fig_switch_line(r: TuneResult, path: Path) -> None:
     k_l = lag.dp_max
     vtop = 0.0
     dp = np.linspace(-0.999 * k_l, 0, 200)
-    ax.plot(G._switch_curve_v(dp, mech.a_over_m, lag.tau_s, k_l), dp / 1e5, "k-",
+    ax.plot(_switch_curve_v(dp, mech.a_over_m, lag.tau_s, k_l), dp / 1e5, "k-",
             label="c = +1 into the origin")
     for sp in p.switch_points:
         ts = np.linspace(0, 3 * lag.tau_s, 400)
-        st = np.array([G._decel_state(t, sp.v0, sp.dp0, mech.a_over_m, lag.tau_s, k_l) for t in ts])
+        st = np.array([_decel_state(t, sp.v0, sp.dp0, mech.a_over_m, lag.tau_s, k_l) for t in ts])
         past = (st[:, 1] < 0) & (st[:, 0] <= sp.v)
         stop = int(np.argmax(past)) if past.any() else len(ts)
         path_v = np.append(st[:stop, 0], sp.v)
@@ -343,7 +342,7 @@ def index_md(r: TuneResult, toml_path: Path | None) -> str:
     for label, v in r.verified.items():
         a, g = v.assessment, v.gains
         st = "-" if a.settle_time is None else f"{a.settle_time:.3f}"
-        rows.append(f"| {label} | {g[I.SCHEME]} | {g[I.K_SW]:.4f} | {1e3 * g[I.TAU_C]:.1f} | {g[I.K_P]:.3g} | "
+        rows.append(f"| {label} | {g[interface.SCHEME]} | {g[interface.K_SW]:.4f} | {1e3 * g[interface.TAU_C]:.1f} | {g[interface.K_P]:.3g} | "
                     f"{1e3 * a.overshoot:.2f} | {st} | {1e3 * a.final_error:+.2f} | {a.classification} | "
                     f"{'yes' if a.meets else 'no'} |")
     mass = (f"m = {ident.mass:.2f} kg, A_p = {ident.area:.4g} m^2 (from `{'--area' if ident.area_given else '--mass'}`)"
@@ -408,8 +407,8 @@ def index_md(r: TuneResult, toml_path: Path | None) -> str:
         "![root locus](root_locus.png)",
         "",
         "**root_locus.png**: python-control root loci of the linearised loop (eqs 4.5-4.7) for the equivalent"
-        f" relay gain K_E from about zero (an error of {G.ERROR_LARGE:.0f} m) to Delta p_M /"
-        f" {1e6 * G.ERROR_SMALL:.0f} um, with the closed-loop poles at a 1 mm error starred: scheme 2 (tau_c ="
+        f" relay gain K_E from about zero (an error of {ERROR_LARGE:.0f} m) to Delta p_M /"
+        f" {1e6 * ERROR_SMALL:.0f} um, with the closed-loop poles at a 1 mm error starred: scheme 2 (tau_c ="
         f" {p.tau_c2 / r.identified.lag.tau_s:.2f} tau_s, {'stable' if p.locus2.stable else 'not stable'} for"
         " every K_E) and scheme 3 as proposed.",
         f"Right: scheme 3 at the plant's tau_c/K_p for decreasing tau_c (figure 4.19); the proposed tau_c keeps the"

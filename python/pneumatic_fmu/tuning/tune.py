@@ -5,10 +5,10 @@
    switch point; the decelerating trajectories give K_sw raw, the pressures the
    actuation delay, and the thesis's correction gives K_sw for the controller.
 2. tau_s (section 4.3.2): exhaust steps with the piston held against the end stops.
-3. Root locus of schemes 2 and 3 and the gain rules (:mod:`tuning.design`).
-4. Closed-loop verification with the real DualModeController (:mod:`tuning.closed_loop`)
+3. Root locus of schemes 2 and 3 and the gain rules (:mod:`~pneumatic_fmu.tuning.design`).
+4. Closed-loop verification with the real DualModeController (:mod:`~pneumatic_fmu.tuning.closed_loop`)
    and, if the proposed step is not near critically damped, a bounded refinement
-   (:mod:`tuning.verify`).
+   (:mod:`~pneumatic_fmu.tuning.verify`).
 """
 
 from __future__ import annotations
@@ -21,12 +21,9 @@ from typing import Any, Callable
 import numpy as np
 from fmpy import read_model_description
 
-from . import design as G
-from . import experiments as E
-from . import identify as D
-from . import interface as I
-from . import verify as V
+from . import design, experiments, interface, verify
 from .closed_loop import StepResponse, step_response
+from .identify import STOP_ZONE, Mechanics, PressureLag, SwitchingCurve, arrival_time, fit_mechanics, fit_pressure_lag, fit_switching_curve
 from .plant import PlantModel
 
 # Table 4.1 on the measured stroke: starts at 0, 30, 60, 90, 120 mm and the switch at
@@ -68,12 +65,12 @@ def controller_info(path: str | Path) -> ControllerInfo:
         raise FileNotFoundError(f"{path}: no such controller FMU")
     md = read_model_description(str(path))
     start = {v.name: v.start for v in md.modelVariables}
-    missing = [n for n in (*I.GAINS, I.MODE1_RATE) if n not in start]
+    missing = [n for n in (*interface.GAINS, interface.MODE1_RATE) if n not in start]
     if missing:
         raise TuneError(f"{path.name} lacks the controller parameters {missing}")
-    gains = {I.SCHEME: int(start[I.SCHEME]), I.K_SW: float(start[I.K_SW]),
-             I.TAU_C: float(start[I.TAU_C]), I.K_P: float(start[I.K_P])}
-    return ControllerInfo(path, 1.0 / float(start[I.MODE1_RATE]), gains)
+    gains = {interface.SCHEME: int(start[interface.SCHEME]), interface.K_SW: float(start[interface.K_SW]),
+             interface.TAU_C: float(start[interface.TAU_C]), interface.K_P: float(start[interface.K_P])}
+    return ControllerInfo(path, 1.0 / float(start[interface.MODE1_RATE]), gains)
 
 
 @dataclass
@@ -81,12 +78,12 @@ class Identified:
     x0: float  # m: where the plant starts
     x_min: float  # m: end stops
     x_max: float
-    full: dict[int, E.Stroke]  # direction -> full stroke from x0
-    reversals: list[E.Stroke]
-    curve: D.SwitchingCurve
-    mechanics: D.Mechanics
-    held: list[E.HeldTest]
-    lag: D.PressureLag
+    full: dict[int, experiments.Stroke]  # direction -> full stroke from x0
+    reversals: list[experiments.Stroke]
+    curve: SwitchingCurve
+    mechanics: Mechanics
+    held: list[experiments.HeldTest]
+    lag: PressureLag
     area: float | None  # m^2: A_p, given by the user or derived from a given mass
     mass: float | None  # kg
     area_given: bool
@@ -101,7 +98,7 @@ class Verified:
     label: str
     gains: dict[str, Any]
     response: StepResponse
-    assessment: V.Assessment
+    assessment: verify.Assessment
 
 
 @dataclass
@@ -110,12 +107,12 @@ class TuneResult:
     params: dict[str, Any]
     controller: ControllerInfo
     identified: Identified
-    proposal: G.Proposal
+    proposal: design.Proposal
     start: float
     target: float
-    targets: V.Targets
+    targets: verify.Targets
     verified: dict[str, Verified]  # "proposed", "scheme 2", "thesis", "final"
-    refinement: V.Refinement | None
+    refinement: verify.Refinement | None
     gains: dict[str, Any]
 
     @property
@@ -144,24 +141,24 @@ def identify(model: PlantModel, controller: ControllerInfo, opts: Options,
     with progress("open-loop tests", 2 + n_rev + 2) as bar:
         full = {}
         for d in (+1, -1):
-            full[d] = E.full_stroke(model, d)
+            full[d] = experiments.full_stroke(model, d)
             bar.update()
         x0 = full[+1].x_start
         x_max, x_min = full[+1].x_stop, full[-1].x_stop
-        if x_max < x0 - E.MOVED or x_min > x0 + E.MOVED:
+        if x_max < x0 - experiments.MOVED or x_min > x0 + experiments.MOVED:
             raise TuneError("full thrust with chamber 2 to exhaust moved the piston toward -x: the plant's "
-                            f"sign convention is not the coupling interface's ({I.VALVE2} = true drives +x)")
-        if x_max - x_min < 10 * E.MOVED:
+                            f"sign convention is not the coupling interface's ({interface.VALVE2} = true drives +x)")
+        if x_max - x_min < 10 * experiments.MOVED:
             raise TuneError(f"the piston moved only {1e3 * (x_max - x_min):.1f} mm between the stops")
         length = x_max - x_min
         x_switch = x_min + SWITCH_FRACTION * length
-        reversals: list[E.Stroke] = []
+        reversals: list[experiments.Stroke] = []
         k_brake = 0.0
         for f in np.linspace(START_FRACTIONS[0], START_FRACTIONS[-1], n_rev):
             x_start = None if f == 0.0 else x_min + f * length
             for _ in range(SWITCH_RETRIES + 1):
-                s = E.reversal_stroke(model, x_start, x_switch, k_brake)
-                if s.x_stop < x_max - D.STOP_ZONE * length:
+                s = experiments.reversal_stroke(model, x_start, x_switch, k_brake)
+                if s.x_stop < x_max - STOP_ZONE * length:
                     break
                 if reversals:  # a later start may not hit the stop the first one missed
                     raise TuneError(f"the reversal stroke from {1e3 * s.x_start:.1f} mm ran into the end stop")
@@ -176,11 +173,11 @@ def identify(model: PlantModel, controller: ControllerInfo, opts: Options,
             bar.update()
         held = []
         for end in (-1, +1):
-            held.append(E.held_test(model, end))
+            held.append(experiments.held_test(model, end))
             bar.update()
-    curve = D.fit_switching_curve(reversals, controller.sample_period, opts.comm_step)
-    mech = D.fit_mechanics([full[+1], full[-1], *reversals], x_min, x_max)
-    lag = D.fit_pressure_lag(held)
+    curve = fit_switching_curve(reversals, controller.sample_period, opts.comm_step)
+    mech = fit_mechanics([full[+1], full[-1], *reversals], x_min, x_max)
+    lag = fit_pressure_lag(held)
     area = mass = None
     if opts.area is not None:
         area, mass = opts.area, opts.area / mech.a_over_m
@@ -210,16 +207,16 @@ def tune(plant_path: str | Path, controller_path: str | Path, opts: Options,
     start = ident.x0
     target = _step_target(ident, opts)
     direction = 1 if target >= start else -1
-    arrival = D.arrival_time(ident.full[direction], target)
+    arrival = arrival_time(ident.full[direction], target)
     if arrival is None:
         raise TuneError(f"full thrust from {start:.4f} m never reached the target {target:.4f} m")
-    targets = V.Targets(arrival)
+    targets = verify.Targets(arrival)
 
-    proposal = G.propose(ident.mechanics.a_over_m, ident.lag.tau_s, ident.lag.dp_max,
+    proposal = design.propose(ident.mechanics.a_over_m, ident.lag.tau_s, ident.lag.dp_max,
                          list(zip(ident.curve.v_reverse, ident.curve.dp_reverse)))
     k_sw = ident.curve.k_corrected
-    proposed = {I.SCHEME: 3, I.K_SW: k_sw, I.TAU_C: proposal.tau_c3, I.K_P: proposal.k_p3}
-    scheme2 = {I.SCHEME: 2, I.K_SW: k_sw, I.TAU_C: proposal.tau_c2, I.K_P: 0.0}
+    proposed = {interface.SCHEME: 3, interface.K_SW: k_sw, interface.TAU_C: proposal.tau_c3, interface.K_P: proposal.k_p3}
+    scheme2 = {interface.SCHEME: 2, interface.K_SW: k_sw, interface.TAU_C: proposal.tau_c2, interface.K_P: 0.0}
 
     def run(gains: dict[str, Any]) -> StepResponse:
         return step_response(model.path, ctrl.path, model.params, gains, start, target, opts.duration,
@@ -229,26 +226,26 @@ def tune(plant_path: str | Path, controller_path: str | Path, opts: Options,
     with progress("closed-loop verification", 3) as bar:
         for label, gains in (("proposed", proposed), ("scheme 2", scheme2), ("thesis", ctrl.thesis_gains)):
             r = run(gains)
-            verified[label] = Verified(label, gains, r, V.assess(r, targets))
+            verified[label] = Verified(label, gains, r, verify.assess(r, targets))
             bar.update()
 
     refinement = None
     candidates = [verified["proposed"], verified["scheme 2"]]
     if not verified["proposed"].assessment.near_critical and opts.max_evaluations > 0:
         with progress("refinement (scipy Nelder-Mead)", opts.max_evaluations) as bar:
-            def on_trial(tr: V.Trial) -> None:
+            def on_trial(tr: verify.Trial) -> None:
                 a = tr.assessment
                 st = "-" if a.settle_time is None else f"{a.settle_time:.3f}"
                 bar.set_postfix_str(f"overshoot {a.overshoot * 1e3:.2f} mm, settle {st} s")
                 bar.update()
 
-            refinement = V.refine(run, proposed, targets, opts.duration, opts.max_evaluations, on_trial,
+            refinement = verify.refine(run, proposed, targets, opts.duration, opts.max_evaluations, on_trial,
                                   verified["proposed"].response)
         best = refinement.best
         candidates.append(Verified("refined", best.gains, best.response, best.assessment))
     final = min(candidates, key=lambda c: c.assessment.cost(opts.duration))
     verified["final"] = Verified("final", final.gains, final.response, final.assessment)
-    gains = {I.SCHEME: int(final.gains[I.SCHEME]), I.K_SW: float(final.gains[I.K_SW]),
-             I.TAU_C: float(final.gains[I.TAU_C]), I.K_P: float(final.gains[I.K_P])}
+    gains = {interface.SCHEME: int(final.gains[interface.SCHEME]), interface.K_SW: float(final.gains[interface.K_SW]),
+             interface.TAU_C: float(final.gains[interface.TAU_C]), interface.K_P: float(final.gains[interface.K_P])}
     return TuneResult(model.path, dict(model.params), ctrl, ident, proposal, start, target, targets,
                       verified, refinement, gains)

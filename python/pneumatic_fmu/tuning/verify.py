@@ -21,7 +21,7 @@ from typing import Any, Callable
 import numpy as np
 from scipy.optimize import minimize
 
-from . import interface as I
+from . import interface
 from .closed_loop import StepResponse, settle_time
 
 OVERSHOOT_MAX = 1e-3  # m
@@ -29,7 +29,7 @@ BAND = 1e-3  # m
 SETTLE_FACTOR = 1.3
 SETTLE_MARGIN = 0.1  # s
 # Refinement bounds, as factors on the proposed values, and the initial simplex step.
-BOUNDS = {I.TAU_C: (1 / 3, 3.0), I.K_P: (1 / 3, 3.0), I.K_SW: (0.5, 3.0)}
+BOUNDS = {interface.TAU_C: (1 / 3, 3.0), interface.K_P: (1 / 3, 3.0), interface.K_SW: (0.5, 3.0)}
 SIMPLEX_STEP = 0.3  # in log units (a factor of 1.35)
 # "Near critically damped": no refinement is needed when the proposed step overshoots by
 # at most NEAR_OVERSHOOT and is in the band for good within NEAR_SETTLE_FACTOR x the
@@ -151,7 +151,7 @@ def refine(evaluate: Callable[[dict[str, Any]], StepResponse], start: dict[str, 
     kept). Ends after ``max_evaluations`` co-simulations, or at the first candidate that
     is near critically damped (:attr:`Assessment.near_critical`). ``start_response``,
     the already verified step of ``start``, saves its co-simulation."""
-    names = [n for n in (I.TAU_C, I.K_P, I.K_SW) if float(start.get(n, 0.0)) > 0.0]
+    names = [n for n in (interface.TAU_C, interface.K_P, interface.K_SW) if float(start.get(n, 0.0)) > 0.0]
     base = np.array([float(start[n]) for n in names])
     lo = np.array([math.log(BOUNDS[n][0]) for n in names])
     hi = np.array([math.log(BOUNDS[n][1]) for n in names])

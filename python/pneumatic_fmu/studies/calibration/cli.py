@@ -1,17 +1,17 @@
-"""Command line of ``scripts/calibrate``: the calibration study of docs/calibration.md.
+"""``pneumatic-fmu calibrate`` (``scripts/calibrate``): the calibration study of docs/calibration.md.
 
-    scripts/calibrate [--samples N] [--seed S] [--workers W] [--budget-min M]
-                      [--refine K] [--refine-keep K2] [--refine-evals E] [--data DIR] [--doc FILE]
-    scripts/calibrate --resume | --verify-only | --report-only [--data DIR] [--doc FILE]
+    pneumatic-fmu calibrate [--samples N] [--seed S] [--workers W] [--budget-min M]
+                            [--refine K] [--refine-keep K2] [--refine-evals E] [--data DIR] [--doc FILE]
+    pneumatic-fmu calibrate --resume | --verify-only [--data DIR] [--doc FILE]
 
 Runs the defaults and ``N`` Sobol points (a power of 2; in chunks of 64, stopping at the
 first chunk boundary after ``M`` minutes) on every search case on a LocalCluster of ``W``
 workers, refines the ``K`` best points with Nelder-Mead (``E`` evaluations each, one Dask
 task per start), then ``K2`` more that must keep every statement today's defaults meet
-(each one lost costs :data:`cosim.calibration.KEEP_PENALTY`), verifies the defaults and the best set on all scenarios, and writes the
+(each one lost costs :data:`pneumatic_fmu.studies.calibration.study.KEEP_PENALTY`), verifies the defaults and the best set on all scenarios, and writes the
 records (``DIR/samples.parquet``, ``DIR/verification.json``, ``DIR/run.json``) and the
-generated document with its plots. ``--report-only`` regenerates the document from the
-records; ``--verify-only`` reruns the verification of the recorded sets first; ``--resume``
+generated document with its plots (``pneumatic-fmu docs calibration`` regenerates it from the
+records alone); ``--verify-only`` reruns the verification of the recorded sets first; ``--resume``
 runs the keeping refinement on the records (replacing an earlier one), then verifies.
 Defaults: the recorded study (1024 points stopped by a 33 min budget, seed 16, 2 workers,
 3 + 2 starts x 60 evaluations, docs/calibration/ and docs/calibration.md).
@@ -27,8 +27,8 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from . import calibration as C
-from . import paths
+from pneumatic_fmu.core import paths, scenarios
+from . import study
 
 CHUNK = 64
 
@@ -36,29 +36,29 @@ CHUNK = 64
 def _records_frame(records):
     import pyarrow as pa
 
-    cols = sorted({k for r in records for k in r if not k.startswith("_")}, key=lambda k: (k not in ("phase", "start", *C.PARAM_IDS,
+    cols = sorted({k for r in records for k in r if not k.startswith("_")}, key=lambda k: (k not in ("phase", "start", *study.PARAM_IDS,
                                                                             "misses", "objective", "error"), k))
     return pa.table({c: [r.get(c) for r in records] for c in cols})
 
 
 def run_study(args) -> dict:
-    from .sweep import dask_client
+    from pneumatic_fmu.studies.sweep.engine import dask_client
 
     data = Path(args.data)
     data.mkdir(parents=True, exist_ok=True)
     records: list[dict] = []
     t0 = time.perf_counter()
     info: dict = {"samples_requested": args.samples, "seed": args.seed, "workers": args.workers,
-                  "cases": list(C.SEARCH_CASES), "chunk": CHUNK}
+                  "cases": list(study.SEARCH_CASES), "chunk": CHUNK}
     with dask_client(workers=args.workers, dashboard_address=None) as client:
-        base = C.run_sets([dict(C.DEFAULTS)], client)
+        base = study.run_sets([dict(study.DEFAULTS)], client)
         records += [{**r, "phase": "default", "start": -1} for r in base]
-        sets = C.sobol_sets(args.samples, args.seed)
+        sets = study.sobol_sets(args.samples, args.seed)
         t_search = time.perf_counter()
         done = 0
         for i in range(0, len(sets), CHUNK):
             chunk = sets[i:i + CHUNK]
-            recs = C.run_sets(chunk, client)
+            recs = study.run_sets(chunk, client)
             records += [{**r, "phase": "sobol", "start": -1} for r in recs]
             done += len(chunk)
             best = min((r["objective"] for r in records if r["phase"] == "sobol" and r["error"] == ""),
@@ -74,14 +74,14 @@ def run_study(args) -> dict:
         starts = sorted(ok, key=lambda r: r["objective"])[:args.refine]
         t_ref = time.perf_counter()
         if starts and args.refine_evals > 0:
-            for k, recs in enumerate(C.refine(client, [{p: s[p] for p in C.PARAM_IDS} for s in starts],
+            for k, recs in enumerate(study.refine(client, [{p: s[p] for p in study.PARAM_IDS} for s in starts],
                                               args.refine_evals)):
                 records += [{**r, "phase": "refine", "start": k} for r in recs]
         info["refine_s"] = time.perf_counter() - t_ref
         info["refine_starts"] = len(starts)
         refine_keeping(client, records, args, info)
     _records_frame_write(records, data)
-    info["search_runs"] = len(records) * len(C.SEARCH_CASES)
+    info["search_runs"] = len(records) * len(study.SEARCH_CASES)
     info.update(verify_records(records, data))
     info["wall_s"] = time.perf_counter() - t0
     (data / "run.json").write_text(json.dumps(info, indent=1) + "\n")
@@ -92,7 +92,7 @@ def refine_keeping(client, records: list[dict], args, info: dict) -> None:
     """Nelder-Mead from the ``--refine-keep`` sets that lose fewest of the statements today's
     defaults meet (then fewest misses), penalising each such statement lost; appends the
     evaluations to ``records`` as phase ``refine-keep``."""
-    from .calibration_report import outcomes
+    from .report import outcomes
 
     t = time.perf_counter()
     default = next(r for r in records if r["phase"] == "default")
@@ -105,7 +105,7 @@ def refine_keeping(client, records: list[dict], args, info: dict) -> None:
 
     starts = sorted(ok, key=rank)[:args.refine_keep]
     if starts and args.refine_evals > 0:
-        for k, recs in enumerate(C.refine(client, [{p: s[p] for p in C.PARAM_IDS} for s in starts],
+        for k, recs in enumerate(study.refine(client, [{p: s[p] for p in study.PARAM_IDS} for s in starts],
                                           args.refine_evals, keep)):
             records += [{**r, "phase": "refine-keep", "start": k} for r in recs]
     info["refine_keep_s"] = time.perf_counter() - t
@@ -114,8 +114,8 @@ def refine_keeping(client, records: list[dict], args, info: dict) -> None:
 
 def resume(args) -> dict:
     """The keeping refinement on recorded data (a study run before it existed), then verification."""
-    from .calibration_report import load_records
-    from .sweep import dask_client
+    from .report import load_records
+    from pneumatic_fmu.studies.sweep.engine import dask_client
 
     data = Path(args.data)
     records = [r for r in load_records(data) if r["phase"] != "refine-keep"]
@@ -124,7 +124,7 @@ def resume(args) -> dict:
     with dask_client(workers=args.workers, dashboard_address=None) as client:
         refine_keeping(client, records, args, info)
     _records_frame_write(records, data)
-    info["search_runs"] = len(records) * len(C.SEARCH_CASES)
+    info["search_runs"] = len(records) * len(study.SEARCH_CASES)
     info.update(verify_records(records, data))
     info["wall_s"] = info.get("wall_s", 0.0) + time.perf_counter() - t0
     (data / "run.json").write_text(json.dumps(info, indent=1) + "\n")
@@ -135,16 +135,16 @@ def verify_records(records: list[dict], data: Path) -> dict:
     """Run today's defaults, the best set (fewest misses, then lowest objective) and the best
     set that keeps every statement the defaults meet (if there is one and it is not the best) on all
     scenarios; write ``verification.json``; return the counts and the time taken."""
-    from .calibration_report import best_adoptable, best_record
+    from .report import best_adoptable, best_record
 
     t_ver = time.perf_counter()
-    sets = {"default": dict(C.DEFAULTS), "best": {p: best_record(records)[p] for p in C.PARAM_IDS}}
+    sets = {"default": dict(study.DEFAULTS), "best": {p: best_record(records)[p] for p in study.PARAM_IDS}}
     adoptable = best_adoptable(records)
-    if adoptable is not None and any(adoptable[p] != sets["best"][p] for p in C.PARAM_IDS):
-        sets["adoptable"] = {p: adoptable[p] for p in C.PARAM_IDS}
-    ver = {k: asdict(C.verify(v)) for k, v in sets.items()}
+    if adoptable is not None and any(adoptable[p] != sets["best"][p] for p in study.PARAM_IDS):
+        sets["adoptable"] = {p: adoptable[p] for p in study.PARAM_IDS}
+    ver = {k: asdict(study.verify(v)) for k, v in sets.items()}
     (data / "verification.json").write_text(json.dumps(ver, indent=1) + "\n")
-    return {"verify_s": time.perf_counter() - t_ver, "verify_runs": len(sets) * len(C.scenarios.load_all())}
+    return {"verify_s": time.perf_counter() - t_ver, "verify_runs": len(sets) * len(scenarios.load_all())}
 
 
 def _records_frame_write(records, data: Path):
@@ -153,8 +153,8 @@ def _records_frame_write(records, data: Path):
     pq.write_table(_records_frame(records), data / "samples.parquet", compression="zstd")
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="scripts/calibrate", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
     ap.add_argument("--samples", type=int, default=1024)
     ap.add_argument("--seed", type=int, default=16)
     ap.add_argument("--workers", type=int, default=2)
@@ -165,19 +165,19 @@ def main(argv=None) -> int:
                     help="further starts that must keep every statement today's defaults meet")
     ap.add_argument("--resume", action="store_true",
                     help="only the keeping refinement on the recorded data, then verification and document")
-    ap.add_argument("--data", default=str(paths.REPO / "docs" / "calibration"))
-    ap.add_argument("--doc", default=str(paths.REPO / "docs" / "calibration.md"))
-    ap.add_argument("--report-only", action="store_true", help="only rewrite the document from the records")
+    ap.add_argument("--data", default=str(paths.DOCS / "calibration"))
+    ap.add_argument("--doc", default=str(paths.DOCS / "calibration.md"))
     ap.add_argument("--verify-only", action="store_true",
                     help="only rerun the verification of the recorded sets, then the document")
     args = ap.parse_args(argv)
     if args.samples < 1 or args.workers < 1 or min(args.refine, args.refine_evals, args.refine_keep) < 0:
-        print("scripts/calibrate: --samples and --workers must be >= 1, --refine, --refine-keep and "
+        print(f"{ap.prog}: --samples and --workers must be >= 1, --refine, --refine-keep and "
               "--refine-evals >= 0",
               file=sys.stderr)
         return 2
+    paths.ensure_fmus()
     if args.verify_only:
-        from .calibration_report import load_records
+        from .report import load_records
 
         data = Path(args.data)
         info = json.loads((data / "run.json").read_text())
@@ -185,10 +185,10 @@ def main(argv=None) -> int:
         (data / "run.json").write_text(json.dumps(info, indent=1) + "\n")
     elif args.resume:
         print(json.dumps(resume(args)))
-    elif not args.report_only:
+    else:
         info = run_study(args)
         print(json.dumps(info))
-    from .calibration_report import write
+    from .report import write
 
     print(write(Path(args.data), Path(args.doc)))
     return 0

@@ -1,6 +1,6 @@
 """Calibration of the plant parameters the thesis never gives, against its statements.
 
-The study behind ``scripts/calibrate`` and ``docs/calibration.md``:
+The study behind ``pneumatic-fmu calibrate`` and ``docs/calibration.md``:
 
 1. :data:`PARAMETERS`: the undetermined values with their search ranges and sources
    (a calibration value may set several plant variables, or a scenario-level value such as
@@ -10,10 +10,10 @@ The study behind ``scripts/calibrate`` and ``docs/calibration.md``:
    (:data:`TARGETS`: the four limit-cycle amplitudes within +-30 %, EXP24 without a
    sustained cycle and more accurate than EXP23, the open-loop stroke in 0.85-1.2 s).
 3. A global search: a scrambled Sobol sequence (``scipy.stats.qmc``) over the box, each
-   point run on every search case with :func:`cosim.sweep.run_points` (dask.distributed).
+   point run on every search case with :func:`pneumatic_fmu.studies.sweep.engine.run_points` (dask.distributed).
 4. A local refinement (``scipy.optimize.minimize``, Nelder-Mead in the unit box) from the
    best points, each start a Dask task that runs the cases on the worker's
-   :class:`cosim.sweep.WorkerRunner`s.
+   :class:`pneumatic_fmu.studies.sweep.engine.WorkerRunner`s.
 5. :func:`verify`: a set on all 43 scenarios with the reproduction's own checks.
 
 A calibration value is applied to a scenario only where the scenario sets no value of its
@@ -30,8 +30,9 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from . import checks, paths, scenarios
-from .metrics import Metrics
+from pneumatic_fmu.core import paths, scenarios
+from pneumatic_fmu.core.metrics import Metrics
+from pneumatic_fmu.studies.reproduction import checks
 
 # ---------------------------------------------------------------------- the parameters
 # the plant variables of the dead volumes (the study's one value sets both)
@@ -230,7 +231,7 @@ def _class_distance(m: Metrics, want: str) -> float:
 
 def expectation_distance(key: str, val: Any, m: Metrics, other: Callable[[str], Metrics]) -> float:
     """A continuous 'how far from met' for the metric-only expectation keys (ranking only; the
-    pass/fail verdict is :func:`cosim.checks.check`'s)."""
+    pass/fail verdict is :func:`pneumatic_fmu.studies.reproduction.checks.check`'s)."""
     if key == "classification":
         return _class_distance(m, val)
     if key == "pp_min_mm":
@@ -290,7 +291,7 @@ def _scenarios() -> dict[str, scenarios.Scenario]:
 
 def evaluate(ms: dict[str, Metrics], cases: Iterable[str] = SEARCH_CASES) -> list[Outcome]:
     """Every statement on ``cases``: their asserted expectations (verdicts by
-    :func:`cosim.checks.check`) and the :data:`TARGETS` whose cases are there."""
+    :func:`pneumatic_fmu.studies.reproduction.checks.check`) and the :data:`TARGETS` whose cases are there."""
     out: list[Outcome] = []
     all_s = _scenarios()
     for cid in cases:
@@ -354,8 +355,8 @@ def score_rows(sets: list[dict[str, float]], rows_by_case: dict[str, list[dict]]
 
 def run_sets(sets: list[dict[str, float]], client, cases: Iterable[str] = SEARCH_CASES,
              on_case: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
-    """Every case for every set on the Dask ``client`` (one :func:`cosim.sweep.run_points` per case)."""
-    from .sweep import run_points
+    """Every case for every set on the Dask ``client`` (one :func:`pneumatic_fmu.studies.sweep.engine.run_points` per case)."""
+    from pneumatic_fmu.studies.sweep.engine import run_points
 
     rows_by_case = {}
     for cid in cases:
@@ -367,10 +368,10 @@ def run_sets(sets: list[dict[str, float]], client, cases: Iterable[str] = SEARCH
 
 # ---------------------------------------------------------------------- local refinement
 class CaseRunners:
-    """The search cases on one worker thread's FMUs (a :class:`cosim.sweep.WorkerRunner` each)."""
+    """The search cases on one worker thread's FMUs (a :class:`pneumatic_fmu.studies.sweep.engine.WorkerRunner` each)."""
 
     def __init__(self, plant, controller, cases: Iterable[str], workdir: str):
-        from .sweep import RunSettings, WorkerRunner
+        from pneumatic_fmu.studies.sweep.engine import RunSettings, WorkerRunner
 
         self.runners = {c: WorkerRunner(plant, controller, RunSettings(scenarios.get(c)), workdir) for c in cases}
 
@@ -392,7 +393,7 @@ def refine_task(plant, controller, start: dict[str, float], max_evals: int,
     With ``keep`` (statement ids), each of them missed adds :data:`KEEP_PENALTY` to the objective."""
     from scipy.optimize import minimize
 
-    from .sweep import _worker_dir
+    from pneumatic_fmu.studies.sweep.engine import _worker_dir
 
     runners = CaseRunners(plant, controller, cases, _worker_dir())
     records: list[dict[str, Any]] = []
@@ -426,7 +427,7 @@ def refine_task(plant, controller, start: dict[str, float], max_evals: int,
 def refine(client, starts: list[dict[str, float]], max_evals: int,
            keep: tuple[str, ...] = ()) -> list[list[dict[str, Any]]]:
     """One refinement task per start on the cluster; their records in start order."""
-    from .sweep import FmuFile
+    from pneumatic_fmu.studies.sweep.engine import FmuFile
 
     plant = FmuFile.read(paths.plant_fmu())
     controller = FmuFile.read(paths.controller_fmu())
@@ -461,7 +462,7 @@ class Verification:
 def verify(values: dict[str, float]) -> Verification:
     """``values`` on all scenarios (in this process, fmpy): every expectation as the reproduction
     report checks it, and the targets."""
-    from . import runner
+    from pneumatic_fmu.masters import runner
 
     all_s = scenarios.load_all()
     cache: dict[str, tuple] = {}

@@ -35,9 +35,9 @@ from typing import Callable
 
 import numpy as np
 
-from .metrics import Metrics
-from .results import Result
-from .scenarios import Scenario
+from pneumatic_fmu.core.metrics import Metrics
+from pneumatic_fmu.core.results import Result
+from pneumatic_fmu.core.scenarios import Scenario
 
 INFO_PREFIX = "thesis_"
 AUX_KEYS = {"same_position_tol_mm", "worse_factor", "stationary_spell_min_s",

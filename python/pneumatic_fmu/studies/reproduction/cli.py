@@ -1,4 +1,5 @@
-"""Command line: ``python -m cosim CASE... | --all | --report`` (see ``--help``)."""
+"""``pneumatic-fmu run CASE... | --all | --list`` (``scripts/run``, ``pneumatic-run``): co-simulate
+scenarios, write each run's CSV and plot, print its metrics and its checks against the thesis."""
 
 from __future__ import annotations
 
@@ -6,25 +7,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import checks as C
-from . import metrics as M
-from . import paths, runner, scenarios
-from .coupling import COUPLINGS, FEEDBACKS
+from pneumatic_fmu.core import metrics, paths, scenarios
+from pneumatic_fmu.core.coupling import COUPLINGS, FEEDBACKS, parse_params
+from pneumatic_fmu.masters import runner
+from . import checks
 
 
-def parse_params(items: list[str]) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for item in items:
-        if "=" not in item:
-            raise SystemExit(f"--param expects name=value, got {item!r}")
-        k, v = item.split("=", 1)
-        out[k.strip()] = v.strip()
-    return out
-
-
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="pneumatic-run" if paths.INSTALLED else "scripts/run",
+        prog=prog,
         description="Co-simulate the thesis experiments (scenarios/*.toml) with the "
         "PneumaticActuator and DualModeController FMUs; writes out/<CASE>.csv and .png.")
     ap.add_argument("cases", nargs="*", help="scenario ids, e.g. EXP12 SIM16")
@@ -44,14 +35,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=None, help="override the record length, s")
     ap.add_argument("--out", type=Path, default=paths.OUT, help="output directory (default out/)")
     ap.add_argument("--no-plot", action="store_true", help="skip the PNGs")
-    ap.add_argument("--report", action="store_true",
-                    help="run everything and regenerate docs/reproduction.md and docs/reproduction/*.png")
-    ap.add_argument("--sensitivity", action="store_true",
-                    help="halve and double each undetermined plant default on EXP12; writes docs/sensitivity.md")
-    ap.add_argument("--precision", action="store_true",
-                    help="scheme 3 against scheme 4 on the precision steps; writes docs/precision.md")
-    ap.add_argument("--step-scan", action="store_true",
-                    help="EXP12 and EXP16-21 at communication steps from 0.5 to 10 ms: the largest safe step")
     ap.add_argument("--no-build", action="store_true", help="do not (re)build the FMUs")
     args = ap.parse_args(argv)
 
@@ -62,38 +45,14 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if not args.no_build:
         paths.ensure_fmus()
-    overrides = parse_params(args.param)
-
-    if args.step_scan:
-        from .step_scan import main as step_scan
-
-        return step_scan(master=args.master)
-
-    if args.sensitivity:
-        from .sensitivity import write as write_sensitivity
-
-        print(f"wrote {write_sensitivity(master=args.master)}")
-        if not (args.cases or args.all or args.report or args.precision):
-            return 0
-
-    if args.precision:
-        from .precision import write as write_precision
-
-        print(f"wrote {write_precision(master=args.master)}")
-        if not (args.cases or args.all or args.report):
-            return 0
-
-    if args.report:
-        from .report import write_report
-
-        path = write_report(master=args.master, step=args.step, overrides=overrides or None)
-        print(f"wrote {path}")
-        if not (args.cases or args.all):
-            return 0
+    try:
+        overrides = parse_params(args.param)
+    except ValueError as e:
+        ap.error(str(e))
 
     ids = list(allc) if args.all else [c.upper() for c in args.cases]
     if not ids:
-        ap.error("give scenario ids, --all, --list or --report")
+        ap.error("give scenario ids, --all or --list")
     for cid in ids:
         if cid not in allc:
             ap.error(f"unknown scenario {cid}; known: {', '.join(allc)}")
@@ -126,16 +85,16 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {e.args[0]}", file=sys.stderr)
             return 2
         csv = res.write_csv(args.out / f"{cid}.csv")
-        line = M.fmt(m)
+        line = metrics.fmt(m)
         print(line)
         print(f"  master {res.meta['master']}, step {res.meta['step'] * 1e3:g} ms, "
               f"{res.meta['wall_time']:.2f} s wall; wrote {csv}")
         if not args.no_plot:
-            from .plot import plot_result
+            from pneumatic_fmu.core.plot import plot_result
 
             png = plot_result(res, args.out / f"{cid}.png", f"{cid}: {s.title}", m)
             print(f"  wrote {png}")
-        for c in C.check(s, res, m, other):
+        for c in checks.check(s, res, m, other):
             print(f"  {c}")
             failures += 0 if c.ok else 1
     if failures:

@@ -1,6 +1,6 @@
 """Many runs of one scenario on dask.distributed: a list of parameter sets in, one row per run out.
 
-:func:`run_points` is the engine behind ``scripts/sweep`` and the one to call from other
+:func:`run_points` is the engine behind ``pneumatic-fmu sweep`` and the one to call from other
 studies (a calibration's Latin-hypercube or Sobol points are just another list of
 parameter dicts)::
 
@@ -9,7 +9,7 @@ parameter dicts)::
 
 Each point maps ``--param`` names (plant or controller, ``plant:`` / ``controller:``
 prefixes allowed) to values. Each row holds ``run`` (the point's index), the point's
-values, every field of :class:`cosim.metrics.Metrics` but ``case``, ``wall_time_s`` (the
+values, every field of :class:`pneumatic_fmu.core.metrics.Metrics` but ``case``, ``wall_time_s`` (the
 run on its worker: wiring, reset, initialisation, stepping, metrics) and ``error`` (empty,
 or why the run failed: a refused parameter, an FMU error; the metrics are then empty).
 
@@ -23,9 +23,12 @@ How the work is spread
     (fresh instance per run).
 Where it runs
     ``client``: an existing ``distributed.Client``; ``scheduler``: the address of a running
-    scheduler (``dask scheduler`` / ``dask worker``; this package is uploaded to its workers,
-    which need the packages of requirements.txt); otherwise a ``LocalCluster`` of
-    ``workers`` single-threaded worker processes, closed afterwards.
+    scheduler (``dask scheduler`` / ``dask worker``); otherwise a ``LocalCluster`` of
+    ``workers`` single-threaded worker processes, closed afterwards. Workers import
+    ``pneumatic_fmu`` as installed in their environment: a LocalCluster's are this
+    environment's, a scheduler's workers need the same version installed (``pip install
+    'pneumatic-fmu[sweep]'``, or ``pip install -e .`` of the same commit), which
+    :func:`run_batch` checks (:func:`package_version`) before it runs anything.
 Determinism
     A row depends only on the scenario, the FMU files and the point: not on the worker,
     the batch, or what ran before it on that worker (reset == fresh instance, tested).
@@ -45,24 +48,22 @@ import sys
 import tempfile
 import threading
 import time
-import zipfile
 from contextlib import contextmanager
 from dataclasses import dataclass, fields, replace
-from importlib import resources
+from functools import cache
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
 
-from . import paths
-from .coupling import ClosedLoop, load_pair, resolve_parameter
-from .metrics import COLUMNS_READ, Metrics
-from .scenarios import Scenario, get
+from pneumatic_fmu.core import paths
+from pneumatic_fmu.core.coupling import ClosedLoop, load_pair, resolve_parameter
+from pneumatic_fmu.core.metrics import COLUMNS_READ, Metrics
+from pneumatic_fmu.core.scenarios import Scenario, get
 
-# what scripts/run prints first, then the other Metrics fields (all but ``case``)
+# what pneumatic-fmu run prints first, then the other Metrics fields (all but ``case``)
 _PRINTED = ["classification", "settle_time_s", "overshoot_mm", "overshoot_pct", "final_error_mm",
             "tail_pp_mm", "window_pp_mm", "t90_s", "stationary_spells"]
 METRIC_COLUMNS = _PRINTED + [f.name for f in fields(Metrics) if f.name not in _PRINTED and f.name != "case"]
 TAIL_COLUMNS = ["wall_time_s", "error"]
-PACKAGE_DIR = Path(__file__).resolve().parent
 
 
 def columns(param_names: Iterable[str]) -> list[str]:
@@ -107,14 +108,14 @@ class RunSettings:
     code_version: str = ""
 
 
+@cache
 def package_version() -> str:
-    """Hash of this package's sources (from a directory or an uploaded zip alike): client and
-    workers must run the same code."""
+    """Hash of the sources of the whole ``pneumatic_fmu`` package as this process imports
+    them: client and workers must run the same code."""
     h = hashlib.sha256()
-    sources = [e for e in resources.files(__package__).iterdir() if e.name.endswith(".py")]
-    for entry in sorted(sources, key=lambda e: e.name):
-        h.update(entry.name.encode())
-        h.update(entry.read_bytes())
+    for path in sorted(paths.PACKAGE.rglob("*.py")):
+        h.update(path.relative_to(paths.PACKAGE).as_posix().encode())
+        h.update(path.read_bytes())
     return h.hexdigest()[:16]
 
 
@@ -123,7 +124,7 @@ class WorkerRunner:
     """Runs points of one sweep in one worker thread, on FMUs loaded once."""
 
     def __init__(self, plant: FmuFile, controller: FmuFile, settings: RunSettings, workdir: str):
-        from .fmu_model import FmuInfo
+        from pneumatic_fmu.core.fmu_model import FmuInfo
 
         self.settings = settings
         self.workdir = workdir
@@ -132,7 +133,7 @@ class WorkerRunner:
         self.master = None
 
     def _master(self):
-        from .master_fmpy import FmpyMaster
+        from pneumatic_fmu.masters.fmpy import FmpyMaster
 
         if self.master is None:
             for info in (self.plant, self.controller):
@@ -141,15 +142,15 @@ class WorkerRunner:
         return self.master
 
     def run(self, index: int, point: dict[str, Any]) -> dict[str, Any]:
-        from .master import simulate
-        from .runner import metrics_for
+        from pneumatic_fmu.masters.base import simulate
+        from pneumatic_fmu.masters.runner import metrics_for
 
         s = self.settings
         row: dict[str, Any] = {"run": index, **point}
         wall0 = time.perf_counter()
         try:
             if s.scenario.kind == "open_loop":
-                from .openloop import run_open_loop
+                from pneumatic_fmu.masters.openloop import run_open_loop
 
                 res = run_open_loop(s.scenario, plant_path=self.plant.path, step=s.step, overrides=point,
                                     feedback=s.feedback)
@@ -189,8 +190,8 @@ def run_batch(plant: FmuFile, controller: FmuFile, settings: RunSettings,
               batch: list[tuple[int, dict[str, Any]]]) -> list[dict[str, Any]]:
     """A Dask task: run ``batch`` (index, point) on this thread's runner for these FMUs."""
     if settings.code_version and settings.code_version != package_version():
-        raise RuntimeError(f"this worker runs cosim {package_version()}, the client {settings.code_version}: "
-                           "restart the workers so they load the client's code")
+        raise RuntimeError(f"this worker runs pneumatic_fmu {package_version()}, the client {settings.code_version}: "
+                           "install the client's version on the workers and restart them")
     key = (plant.digest, controller.digest, settings)
     runner = getattr(_local, "runner", None)
     if runner is None or _local.key != key:
@@ -224,15 +225,6 @@ def typed_points(points: list[dict[str, Any]], scenario: Scenario, plant_path=No
     return [{n: var[n].coerce(v) for n, v in p.items()} for p in points]
 
 
-def _package_zip(directory: str) -> str:
-    """This package as a zip that ``Client.upload_file`` puts on the workers' path."""
-    path = os.path.join(directory, "cosim.zip")
-    with zipfile.ZipFile(path, "w") as z:
-        for f in sorted(PACKAGE_DIR.glob("*.py")):
-            z.write(f, f"cosim/{f.name}")
-    return path
-
-
 # A LocalCluster's diagnostics, slowed to what a sweep needs: the workers' statistical
 # profiler (every thread 100 times a second) and the event-loop, system and memory monitors
 # (every 20, 500 and 100 ms in every process) cost an idle one-worker cluster 3 % of a core,
@@ -257,8 +249,6 @@ def dask_client(client=None, workers: int | None = None, scheduler: str | None =
         return
     if scheduler is not None:
         with Client(scheduler) as c:
-            with tempfile.TemporaryDirectory() as tmp:
-                c.upload_file(_package_zip(tmp))
             yield c
         return
     with dask.config.set(QUIET_MONITORS), \

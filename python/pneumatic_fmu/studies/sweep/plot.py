@@ -1,8 +1,8 @@
-"""Plots of a sweep's rows (``scripts/sweep --plot``).
+"""Plots of a sweep's rows (``pneumatic-fmu sweep --plot``).
 
 Two grids: heat maps of the classification and of the settle time over the two swept
 quantities (a settle time counts where the run then stays inside +-1 mm for at least the
-last second of the record, :func:`cosim.metrics.held_settle_time`), with the thesis's cases at the same step and scheme marked (the EXP and SIM
+last second of the record, :func:`pneumatic_fmu.core.metrics.held_settle_time`), with the thesis's cases at the same step and scheme marked (the EXP and SIM
 points of Tables 5.1 and 4.3). One grid: the metrics against the swept quantity.
 Monte Carlo: histograms of the metrics and the classification counts. Open-loop scenarios
 (no target) show the stroke time and peak velocity instead of the settling metrics.
@@ -21,8 +21,8 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from . import scenarios  # noqa: E402
-from .metrics import CLASS_WINDOW, held_settle_time  # noqa: E402
+from pneumatic_fmu.core import scenarios  # noqa: E402
+from pneumatic_fmu.core.metrics import CLASS_WINDOW, held_settle_time  # noqa: E402
 
 CLASSES = ("settled", "moving", "limit_cycle", "unstable", "failed")
 CLASS_COLORS = ("#4daf4a", "#a6d96a", "#fdae61", "#d7191c", "#7f7f7f")
