@@ -1,6 +1,6 @@
 """Driving an FMU binary through the C importer tests/platform/fmi2_cs_harness.c, for the
 platform tests (tests/test_platforms.py) and the platform benchmark
-(scripts/bench/platforms.py).
+(scripts/bench/platforms.py): a tool of the checkout, whose C sources it compiles.
 
 The importer is built for Linux (gcc, dlopen) and, with MinGW, for Windows (LoadLibrary,
 run under Wine). Its inputs and outputs are IEEE 754 bit patterns, so runs on different
@@ -33,6 +33,9 @@ def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
 def build(source: Path, windows: bool) -> Path:
     """Compiles one C program of tests/platform/ into target/platform-tests/ (Windows
     programs into its win/ folder)."""
+    if not source.is_file():
+        raise FileNotFoundError(f"{source}: the platform harness builds the C programs of a checkout's "
+                                "tests/platform/")
     if windows:
         exe = WORK / "win" / f"{source.stem}.exe"
         exe.parent.mkdir(parents=True, exist_ok=True)
