@@ -112,7 +112,7 @@ def test_command_line_modules_are_imported_by_nothing_in_the_package():
 
 def test_the_graph_sees_the_imports():
     """The checks above read real edges: lazy (function-level) and relative imports included."""
-    assert "pneumatic_fmu.masters.fmpy" in GRAPH["pneumatic_fmu.masters.runner"]  # inside a function
+    assert "pneumatic_fmu.masters.fmpy" in GRAPH["pneumatic_fmu.masters.registry"]  # inside a function
     assert "pneumatic_fmu.masters.base" in GRAPH["pneumatic_fmu.masters.fmpy"]  # from .base import
     assert "pneumatic_fmu.studies.sweep.engine" in GRAPH["pneumatic_fmu.studies.maps.stability"]
     assert {m.name for m in pkgutil.walk_packages(pneumatic_fmu.__path__, "pneumatic_fmu.")} == set(MODULES) - {

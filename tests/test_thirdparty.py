@@ -8,7 +8,7 @@ import pytest
 
 from pneumatic_fmu.core import metrics
 from pneumatic_fmu.core.scenarios import Scenario
-from pneumatic_fmu.masters.runner import run_closed_loop
+from pneumatic_fmu.masters.registry import run_closed_loop
 
 HERE = Path(__file__).parent
 

@@ -18,7 +18,7 @@ libcosim, stepping only, no worker threads
     the calling thread. The child checks that creating an execution started no thread.
     libcosim's C++ API takes this thread count directly; libcosimc/libcosimpy do not.
 libcosim, cosim master
-    ``pneumatic_fmu.masters.runner.run_closed_loop`` on the libcosim master: the same system, but
+    ``pneumatic_fmu.masters.registry.run_closed_loop`` on the libcosim master: the same system, but
     stepping one step per Python call and reading every output through an observer.
 fmpy, lean loop
     fmpy's FMU2Slave driven by the smallest Jacobi loop (set plant valves, plant doStep,
@@ -27,7 +27,7 @@ fmpy, lean loop, FMU calls stubbed
     the same loop with each FMU call replaced by a Python function that does nothing:
     what the master costs by itself (Python + call overhead without the ctypes calls).
 fmpy, cosim master
-    ``pneumatic_fmu.masters.runner.run_closed_loop`` on the fmpy master: records all outputs of both FMUs each step.
+    ``pneumatic_fmu.masters.registry.run_closed_loop`` on the fmpy master: records all outputs of both FMUs each step.
 
 The FMU work per step comes from the Rust benches (cargo bench, target/criterion);
 when they have been run the script prints the share of the fmpy loop spent inside the
@@ -119,7 +119,7 @@ def libcosim_child(env: dict | None, repeats: int) -> dict:
 
 
 def libcosim_master(scn):
-    from pneumatic_fmu.masters.runner import run_closed_loop
+    from pneumatic_fmu.masters.registry import run_closed_loop
 
     c0 = time.process_time()
     res = run_closed_loop(scn, "libcosim", step=H)
@@ -227,7 +227,7 @@ def ctypes_lean(scn, plant_info, ctrl_info):
 
 
 def fmpy_master(scn):
-    from pneumatic_fmu.masters.runner import run_closed_loop
+    from pneumatic_fmu.masters.registry import run_closed_loop
 
     c0 = time.process_time()
     res = run_closed_loop(scn, "fmpy", step=H)

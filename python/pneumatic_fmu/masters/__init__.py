@@ -7,6 +7,7 @@
 * :mod:`~pneumatic_fmu.masters.libcosim` - the same on libcosim's fixed-step algorithm (libcosimpy)
 * :mod:`~pneumatic_fmu.masters.ecos`     - the same on ecos's fixed-step algorithm (ecospy)
 * :mod:`~pneumatic_fmu.masters.openloop` - the plant alone with an open-loop valve schedule
-* :mod:`~pneumatic_fmu.masters.runner`   - ``MASTERS`` (name -> master), one scenario on a named
-  master with its metrics
+* :mod:`~pneumatic_fmu.masters.registry` - ``MASTERS`` (name -> master), a closed loop on a named master
+* :mod:`~pneumatic_fmu.masters.runner`   - one scenario (closed or open loop) on a named master,
+  with its metrics
 """

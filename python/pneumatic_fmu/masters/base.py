@@ -24,7 +24,7 @@ its first step, so its records start at t = h).
 
 :func:`simulate` is the driver: one run of a loop on a master, recorded by
 :class:`Recording`. Adding a master is a subclass of :class:`Master` with these four
-methods plus a line in :data:`pneumatic_fmu.masters.runner.MASTERS`; running many parameter
+methods plus a line in :data:`pneumatic_fmu.masters.registry.MASTERS`; running many parameter
 sets on loaded FMUs is calling :func:`simulate` again with a new loop on the same master
 (the fmpy master resets its instances).
 """

@@ -1,67 +1,14 @@
-"""A scenario on a master named by the table :data:`MASTERS`, with its metrics; a small
-in-process cache for tests and reports."""
+"""Run a scenario with the chosen master; a small in-process cache for tests and reports."""
 
 from __future__ import annotations
 
 import json
-from typing import Any, Callable
+from typing import Any
 
 from pneumatic_fmu.core import metrics
-from pneumatic_fmu.core.coupling import prepare_closed_loop
 from pneumatic_fmu.core.results import Result
 from pneumatic_fmu.core.scenarios import Scenario, get
-from .base import Master, simulate
-
-
-def _fmpy(coupling: str) -> Master:
-    from .fmpy import FmpyMaster
-
-    return FmpyMaster(coupling)
-
-
-def _require(library: str, master: str) -> None:
-    """A master's co-simulation library, or an error saying how to install it (installed from
-    the wheel, libcosimpy and ecospy are the extras "libcosim" and "ecos", pyproject.toml)."""
-    import importlib.util
-
-    if importlib.util.find_spec(library) is None:
-        raise ModuleNotFoundError(
-            f"the {master} master needs the Python package {library}: pip install "
-            f"'pneumatic-fmu[{master}]' (installed from the wheel) or -r requirements.txt")
-
-
-def _libcosim(coupling: str) -> Master:
-    _require("libcosimpy", "libcosim")
-    from .libcosim import LibcosimMaster
-
-    return LibcosimMaster(coupling)
-
-
-def _ecos(coupling: str) -> Master:
-    _require("ecospy", "ecos")
-    from .ecos import EcosMaster
-
-    return EcosMaster(coupling)
-
-
-# master name -> factory(coupling); each imports its co-simulation library only when used
-MASTERS: dict[str, Callable[[str], Master]] = {"fmpy": _fmpy, "libcosim": _libcosim, "ecos": _ecos}
-
-
-def make_master(name: str, coupling: str = "jacobi") -> Master:
-    if name not in MASTERS:
-        raise ValueError(f"master must be one of {tuple(MASTERS)}, got {name!r}")
-    return MASTERS[name](coupling)
-
-
-def run_closed_loop(scn: Scenario, master: str = "fmpy", plant_path=None, controller_path=None,
-                    step: float | None = None, coupling: str = "jacobi", feedback: str = "sensor",
-                    overrides: dict[str, Any] | None = None,
-                    progress: Callable[[float], None] | None = None) -> Result:
-    """One closed-loop scenario (plant + controller) on a fresh master."""
-    with make_master(master, coupling) as m:
-        loop = prepare_closed_loop(scn, plant_path, controller_path, step, feedback, overrides)
-        return simulate(m, loop, progress)
+from .registry import MASTERS, run_closed_loop
 
 
 _cache: dict[str, tuple[Result, metrics.Metrics]] = {}

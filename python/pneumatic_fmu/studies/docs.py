@@ -22,7 +22,7 @@ from typing import Callable
 
 from pneumatic_fmu.core import paths
 from pneumatic_fmu.core.coupling import parse_params
-from pneumatic_fmu.masters.runner import MASTERS
+from pneumatic_fmu.masters.registry import MASTERS
 
 
 def _reproduction(args) -> Path:
