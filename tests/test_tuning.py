@@ -238,7 +238,7 @@ def tuned(fmus, iso_fmu):
 
 def _independent_check(result, fmus):
     """Re-run the tuned gains through the co-simulation runner and measure the step with
-    cosim.metrics, not with the tool's own assessment."""
+    pneumatic_fmu.core.metrics, not with the tool's own assessment."""
     from pneumatic_fmu.core import metrics
     from pneumatic_fmu.masters import runner
     from pneumatic_fmu.core.scenarios import Scenario
