@@ -215,7 +215,7 @@ class TypedCalls:
         return call
 
 
-def _batches(info: FmuInfo, names: Sequence[str]) -> list[tuple[str, list[int], list[int]]]:
+def typed_batches(info: FmuInfo, names: Sequence[str]) -> list[tuple[str, list[int], list[int]]]:
     """(access type, positions in ``names``, value references), one entry per type."""
     groups: dict[str, tuple[list[int], list[int]]] = {}
     for i, name in enumerate(names):
@@ -231,7 +231,7 @@ def reader(info: FmuInfo, names: Sequence[str], calls: TypedCalls) -> Callable[[
 
     Booleans come back as Python ``bool`` whatever integer the API returns.
     """
-    plan = [(calls[t], positions, vrs, t == "Boolean") for t, positions, vrs in _batches(info, names)]
+    plan = [(calls[t], positions, vrs, t == "Boolean") for t, positions, vrs in typed_batches(info, names)]
     n = len(names)
 
     def read() -> list:
@@ -249,7 +249,7 @@ def reader(info: FmuInfo, names: Sequence[str], calls: TypedCalls) -> Callable[[
 
 def writer(info: FmuInfo, names: Sequence[str], calls: TypedCalls) -> Callable[[Sequence], None]:
     """``write(values)`` with values ordered like ``names``, one ``calls[type](vrs, values)`` per type."""
-    plan = [(calls[t], positions, vrs) for t, positions, vrs in _batches(info, names)]
+    plan = [(calls[t], positions, vrs) for t, positions, vrs in typed_batches(info, names)]
 
     def write(values: Sequence) -> None:
         for call, positions, vrs in plan:

@@ -4,6 +4,8 @@
   the one driver loop :func:`~pneumatic_fmu.masters.base.simulate` and the result builder
 * :mod:`~pneumatic_fmu.masters.fmpy`     - that interface on fmpy's FMU2Slave (Jacobi or
   Gauss-Seidel, instances reset with fmi2Reset for the next run)
+* :mod:`~pneumatic_fmu.masters.native`   - the fmpy master's instances and order, each whole run
+  stepped by the compiled native-master library (the sweeps' default)
 * :mod:`~pneumatic_fmu.masters.libcosim` - the same on libcosim's fixed-step algorithm (libcosimpy)
 * :mod:`~pneumatic_fmu.masters.ecos`     - the same on ecos's fixed-step algorithm (ecospy)
 * :mod:`~pneumatic_fmu.masters.openloop` - the plant alone with an open-loop valve schedule

@@ -22,11 +22,13 @@ plus the attributes ``name`` (``meta["master"]``), ``coupling`` and ``observes_s
 (whether ``read()`` right after ``init`` gives the row at t = 0; libcosim initialises inside
 its first step, so its records start at t = h).
 
-:func:`simulate` is the driver: one run of a loop on a master, recorded by
-:class:`Recording`. Adding a master is a subclass of :class:`Master` with these four
-methods plus a line in :data:`pneumatic_fmu.masters.registry.MASTERS`; running many parameter
-sets on loaded FMUs is calling :func:`simulate` again with a new loop on the same master
-(the fmpy master resets its instances).
+:func:`simulate` is the driver: one run of a loop on a master (:meth:`Master.run`: these
+calls once per communication step, recorded by :class:`Recording`). A master that can do a
+whole run without returning to Python (the native master) overrides :meth:`Master.run` and
+fills a :class:`Recording`'s columns itself. Adding a master is a subclass of :class:`Master`
+with these four methods plus a line in :data:`pneumatic_fmu.masters.registry.MASTERS`;
+running many parameter sets on loaded FMUs is calling :func:`simulate` again with a new loop
+on the same master (the fmpy and native masters reset their instances).
 """
 
 from __future__ import annotations
@@ -60,6 +62,20 @@ class Master:
     def close(self, terminate: bool = True) -> None:
         raise NotImplementedError
 
+    def run(self, loop: ClosedLoop, progress: Callable[[float], None] | None = None) -> "Result":
+        """One whole run of ``loop`` (initialised here), recorded; ``progress(t)`` every 500 steps."""
+        wall0 = time.perf_counter()
+        self.init(loop)
+        rec = Recording(loop)
+        if self.observes_start:
+            rec.add(0, *self.read())
+        for k in range(loop.n_steps):
+            self.step(k)
+            rec.add(k + 1, *self.read())
+            if progress is not None and k % 500 == 0:
+                progress(comm_time(k, loop.h_ns))
+        return rec.result(self, time.perf_counter() - wall0)
+
     def __enter__(self) -> "Master":
         return self
 
@@ -92,6 +108,8 @@ class Recording:
         self._everything = setup.columns is None
         if not self._everything:
             layout = [c for c in layout if c[0] in setup.columns]
+        # (column name, dtype, read from the plant?, index in that FMU's values), in column order
+        self.layout = layout
         self._from_plant = [i for _, _, from_plant, i in layout if from_plant]
         self._from_ctrl = [i for _, _, from_plant, i in layout if not from_plant]
         self._input_src = [ctrl_pos[source[n]] for n in inputs]
@@ -109,6 +127,14 @@ class Recording:
             self._recorder.add([plant[i] for i in self._from_plant] + [controller[i] for i in self._from_ctrl])
 
     def result(self, master: Master, wall_time: float) -> Result:
+        rows = self._recorder.rows
+        columns = list(zip(*rows)) if rows else [()] * len(self.layout)
+        arrays = [np.array(col, dtype=dt) for col, (_, dt, _, _) in zip(columns, self.layout)]
+        return self.result_of_columns(master, wall_time, arrays, self._first_k or 0)
+
+    def result_of_columns(self, master: Master, wall_time: float, arrays: list[np.ndarray], first_k: int) -> Result:
+        """The :class:`Result` of the columns of :attr:`layout` (one array each, in its
+        dtype), whose first row is communication point ``first_k``."""
         loop = self._loop
         setup = loop.setup
         meta = {
@@ -124,25 +150,15 @@ class Recording:
             "plant_params": setup.plant_params,
             "controller_params": setup.controller_params,
         }
-        res = self._recorder.result(loop.scenario.id, meta)
+        n = len(arrays[0]) if arrays else len(self._recorder.rows)
         # time and target.x, the same numbers as comm_time(k) and the set-point, without a
         # per-step cost
-        k = np.arange(self._first_k or 0, (self._first_k or 0) + len(self._recorder.rows), dtype=np.int64)
-        res.columns = {"time": (k * loop.h_ns) / 1e9,
-                       "target.x": np.full(len(k), loop.scenario.target, dtype=np.float64), **res.columns}
-        return res
+        k = np.arange(first_k, first_k + n, dtype=np.int64)
+        columns = {"time": (k * loop.h_ns) / 1e9, "target.x": np.full(n, loop.scenario.target, dtype=np.float64)}
+        columns.update((name, a) for (name, _, _, _), a in zip(self.layout, arrays))
+        return Result(loop.scenario.id, columns, meta)
 
 
 def simulate(master: Master, loop: ClosedLoop, progress: Callable[[float], None] | None = None) -> Result:
     """Run ``loop`` on ``master`` (initialised here) and return the recorded time series."""
-    wall0 = time.perf_counter()
-    master.init(loop)
-    rec = Recording(loop)
-    if master.observes_start:
-        rec.add(0, *master.read())
-    for k in range(loop.n_steps):
-        master.step(k)
-        rec.add(k + 1, *master.read())
-        if progress is not None and k % 500 == 0:
-            progress(comm_time(k, loop.h_ns))
-    return rec.result(master, time.perf_counter() - wall0)
+    return master.run(loop, progress)

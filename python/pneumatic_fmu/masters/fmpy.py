@@ -120,6 +120,10 @@ class FmpySlave:
 
     def reset(self) -> None:
         self.fmu.reset()
+        self.forget_run()
+
+    def forget_run(self) -> None:
+        """What a reset makes of the instance's Python side: not initialised, no messages."""
         self.initialized = False
         self.messages.clear()
 
@@ -201,17 +205,21 @@ class FmpyMaster(Master):
 
 
     # ------------------------------------------------------------------ internals
-    def _instances(self, loop: ClosedLoop) -> None:
-        """Instantiate both FMUs, or reset the ones loaded for the same files."""
+    def _instances(self, loop: ClosedLoop) -> bool:
+        """Instantiate both FMUs, or reset the ones loaded for the same files (then True)."""
         same = (self.plant is not None and self.plant.info.path == loop.plant.path
                 and self.controller.info.path == loop.controller.path)
         if same:
-            self.plant.reset()
-            self.controller.reset()
-            return
+            self._reset_instances()
+            return True
         self.close()
         self.plant = FmpySlave(loop.plant, "plant", self.echo_level)
         self.controller = FmpySlave(loop.controller, "controller", self.echo_level)
+        return False
+
+    def _reset_instances(self) -> None:
+        self.plant.reset()
+        self.controller.reset()
 
     def _wire(self, loop: ClosedLoop) -> None:
         setup = loop.setup

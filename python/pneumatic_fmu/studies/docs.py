@@ -28,31 +28,31 @@ from pneumatic_fmu.masters.registry import MASTERS
 def _reproduction(args) -> Path:
     from .reproduction.report import write_report
 
-    return write_report(master=args.master, step=args.step, overrides=parse_params(args.param) or None)
+    return write_report(master=args.master or "fmpy", step=args.step, overrides=parse_params(args.param) or None)
 
 
 def _sensitivity(args) -> Path:
     from .sensitivity import write
 
-    return write(master=args.master)
+    return write(master=args.master or "fmpy")
 
 
 def _precision(args) -> Path:
     from .precision import write
 
-    return write(master=args.master)
+    return write(master=args.master or "fmpy")
 
 
 def _stability_map(args) -> Path:
     from .maps.stability import write
 
-    return write(args.workers, args.reuse)
+    return write(args.workers, args.reuse, args.master or "native")
 
 
 def _robustness_map(args) -> Path:
     from .maps.robustness import write
 
-    return write(args.workers, args.reuse)
+    return write(args.workers, args.reuse, args.master or "native")
 
 
 def _calibration(args) -> Path:
@@ -77,8 +77,9 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("names", nargs="+", choices=(*DOCUMENTS, "all"), metavar="NAME",
                     help=f"{', '.join(DOCUMENTS)} or all")
-    ap.add_argument("--master", choices=tuple(MASTERS), default="fmpy",
-                    help="master of reproduction, sensitivity and precision (the maps run on fmpy)")
+    ap.add_argument("--master", choices=tuple(MASTERS), default=None,
+                    help="the master (default: fmpy for reproduction, sensitivity and precision; native, "
+                         "or fmpy where its library is missing, for the maps' sweeps)")
     ap.add_argument("--step", type=float, default=None, help="reproduction: communication step, s")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help="reproduction: a parameter override for every case (repeatable)")

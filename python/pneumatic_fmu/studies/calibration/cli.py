@@ -51,14 +51,14 @@ def run_study(args) -> dict:
     info: dict = {"samples_requested": args.samples, "seed": args.seed, "workers": args.workers,
                   "cases": list(study.SEARCH_CASES), "chunk": CHUNK}
     with dask_client(workers=args.workers, dashboard_address=None) as client:
-        base = study.run_sets([dict(study.DEFAULTS)], client)
+        base = study.run_sets([dict(study.DEFAULTS)], client, master=args.master)
         records += [{**r, "phase": "default", "start": -1} for r in base]
         sets = study.sobol_sets(args.samples, args.seed)
         t_search = time.perf_counter()
         done = 0
         for i in range(0, len(sets), CHUNK):
             chunk = sets[i:i + CHUNK]
-            recs = study.run_sets(chunk, client)
+            recs = study.run_sets(chunk, client, master=args.master)
             records += [{**r, "phase": "sobol", "start": -1} for r in recs]
             done += len(chunk)
             best = min((r["objective"] for r in records if r["phase"] == "sobol" and r["error"] == ""),
@@ -75,14 +75,14 @@ def run_study(args) -> dict:
         t_ref = time.perf_counter()
         if starts and args.refine_evals > 0:
             for k, recs in enumerate(study.refine(client, [{p: s[p] for p in study.PARAM_IDS} for s in starts],
-                                              args.refine_evals)):
+                                              args.refine_evals, master=args.master)):
                 records += [{**r, "phase": "refine", "start": k} for r in recs]
         info["refine_s"] = time.perf_counter() - t_ref
         info["refine_starts"] = len(starts)
         refine_keeping(client, records, args, info)
     _records_frame_write(records, data)
     info["search_runs"] = len(records) * len(study.SEARCH_CASES)
-    info.update(verify_records(records, data))
+    info.update(verify_records(records, data, args.master))
     info["wall_s"] = time.perf_counter() - t0
     (data / "run.json").write_text(json.dumps(info, indent=1) + "\n")
     return info
@@ -106,7 +106,7 @@ def refine_keeping(client, records: list[dict], args, info: dict) -> None:
     starts = sorted(ok, key=rank)[:args.refine_keep]
     if starts and args.refine_evals > 0:
         for k, recs in enumerate(study.refine(client, [{p: s[p] for p in study.PARAM_IDS} for s in starts],
-                                          args.refine_evals, keep)):
+                                          args.refine_evals, keep, master=args.master)):
             records += [{**r, "phase": "refine-keep", "start": k} for r in recs]
     info["refine_keep_s"] = time.perf_counter() - t
     info["refine_keep_starts"] = len(starts)
@@ -125,13 +125,13 @@ def resume(args) -> dict:
         refine_keeping(client, records, args, info)
     _records_frame_write(records, data)
     info["search_runs"] = len(records) * len(study.SEARCH_CASES)
-    info.update(verify_records(records, data))
+    info.update(verify_records(records, data, args.master))
     info["wall_s"] = info.get("wall_s", 0.0) + time.perf_counter() - t0
     (data / "run.json").write_text(json.dumps(info, indent=1) + "\n")
     return info
 
 
-def verify_records(records: list[dict], data: Path) -> dict:
+def verify_records(records: list[dict], data: Path, master: str = "fmpy") -> dict:
     """Run today's defaults, the best set (fewest misses, then lowest objective) and the best
     set that keeps every statement the defaults meet (if there is one and it is not the best) on all
     scenarios; write ``verification.json``; return the counts and the time taken."""
@@ -142,7 +142,7 @@ def verify_records(records: list[dict], data: Path) -> dict:
     adoptable = best_adoptable(records)
     if adoptable is not None and any(adoptable[p] != sets["best"][p] for p in study.PARAM_IDS):
         sets["adoptable"] = {p: adoptable[p] for p in study.PARAM_IDS}
-    ver = {k: asdict(study.verify(v)) for k, v in sets.items()}
+    ver = {k: asdict(study.verify(v, master)) for k, v in sets.items()}
     (data / "verification.json").write_text(json.dumps(ver, indent=1) + "\n")
     return {"verify_s": time.perf_counter() - t_ver, "verify_runs": len(sets) * len(scenarios.load_all())}
 
@@ -158,6 +158,9 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap.add_argument("--samples", type=int, default=1024)
     ap.add_argument("--seed", type=int, default=16)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--master", choices=("native", "fmpy"), default="native",
+                    help="the search's and refinements' runs: the native master (default; fmpy where its library "
+                         "is missing) or fmpy (the same results, slower)")
     ap.add_argument("--budget-min", type=float, default=33.0, help="stop the Sobol search after this (0: none)")
     ap.add_argument("--refine", type=int, default=3)
     ap.add_argument("--refine-evals", type=int, default=60)
@@ -181,7 +184,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
 
         data = Path(args.data)
         info = json.loads((data / "run.json").read_text())
-        info.update(verify_records(load_records(data), data))
+        info.update(verify_records(load_records(data), data, args.master))
         (data / "run.json").write_text(json.dumps(info, indent=1) + "\n")
     elif args.resume:
         print(json.dumps(resume(args)))

@@ -354,13 +354,14 @@ def score_rows(sets: list[dict[str, float]], rows_by_case: dict[str, list[dict]]
 
 
 def run_sets(sets: list[dict[str, float]], client, cases: Iterable[str] = SEARCH_CASES,
-             on_case: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
-    """Every case for every set on the Dask ``client`` (one :func:`pneumatic_fmu.studies.sweep.engine.run_points` per case)."""
+             on_case: Callable[[str], None] | None = None, master: str = "native") -> list[dict[str, Any]]:
+    """Every case for every set on the Dask ``client`` (one :func:`pneumatic_fmu.studies.sweep.engine.run_points`
+    per case, on ``master``)."""
     from pneumatic_fmu.studies.sweep.engine import run_points
 
     rows_by_case = {}
     for cid in cases:
-        rows_by_case[cid] = run_points(cid, case_points(cid, sets), client=client)
+        rows_by_case[cid] = run_points(cid, case_points(cid, sets), client=client, master=master)
         if on_case:
             on_case(cid)
     return score_rows(sets, rows_by_case)
@@ -370,10 +371,11 @@ def run_sets(sets: list[dict[str, float]], client, cases: Iterable[str] = SEARCH
 class CaseRunners:
     """The search cases on one worker thread's FMUs (a :class:`pneumatic_fmu.studies.sweep.engine.WorkerRunner` each)."""
 
-    def __init__(self, plant, controller, cases: Iterable[str], workdir: str):
+    def __init__(self, plant, controller, cases: Iterable[str], workdir: str, master: str = "native"):
         from pneumatic_fmu.studies.sweep.engine import RunSettings, WorkerRunner
 
-        self.runners = {c: WorkerRunner(plant, controller, RunSettings(scenarios.get(c)), workdir) for c in cases}
+        self.runners = {c: WorkerRunner(plant, controller, RunSettings(scenarios.get(c), master=master), workdir)
+                        for c in cases}
 
     def rows(self, values: dict[str, float]) -> dict[str, dict]:
         return {c: r.run(0, overrides_for(r.settings.scenario, values)) for c, r in self.runners.items()}
@@ -388,14 +390,15 @@ KEEP_PENALTY = 10.0
 
 
 def refine_task(plant, controller, start: dict[str, float], max_evals: int,
-                cases: tuple[str, ...] = SEARCH_CASES, keep: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+                cases: tuple[str, ...] = SEARCH_CASES, keep: tuple[str, ...] = (),
+                master: str = "native") -> list[dict[str, Any]]:
     """A Dask task: Nelder-Mead (scipy) in the unit box from ``start``; every evaluation's record.
     With ``keep`` (statement ids), each of them missed adds :data:`KEEP_PENALTY` to the objective."""
     from scipy.optimize import minimize
 
     from pneumatic_fmu.studies.sweep.engine import _worker_dir
 
-    runners = CaseRunners(plant, controller, cases, _worker_dir())
+    runners = CaseRunners(plant, controller, cases, _worker_dir(), master)
     records: list[dict[str, Any]] = []
 
     def f(u):
@@ -425,14 +428,17 @@ def refine_task(plant, controller, start: dict[str, float], max_evals: int,
 
 
 def refine(client, starts: list[dict[str, float]], max_evals: int,
-           keep: tuple[str, ...] = ()) -> list[list[dict[str, Any]]]:
-    """One refinement task per start on the cluster; their records in start order."""
+           keep: tuple[str, ...] = (), master: str = "native") -> list[list[dict[str, Any]]]:
+    """One refinement task per start on the cluster (on ``master``); their records in start order."""
+    from pneumatic_fmu.masters.registry import available_master
     from pneumatic_fmu.studies.sweep.engine import FmuFile
+
+    master = available_master(master)
 
     plant = FmuFile.read(paths.plant_fmu())
     controller = FmuFile.read(paths.controller_fmu())
     pf, cf = client.scatter([plant, controller], broadcast=True, hash=False)
-    futures = [client.submit(refine_task, pf, cf, s, max_evals, SEARCH_CASES, tuple(keep), pure=False)
+    futures = [client.submit(refine_task, pf, cf, s, max_evals, SEARCH_CASES, tuple(keep), master, pure=False)
                for s in starts]
     return [f.result() for f in futures]
 
@@ -459,9 +465,9 @@ class Verification:
         return len(self.checks) + len(self.targets)
 
 
-def verify(values: dict[str, float]) -> Verification:
-    """``values`` on all scenarios (in this process, fmpy): every expectation as the reproduction
-    report checks it, and the targets."""
+def verify(values: dict[str, float], master: str = "fmpy") -> Verification:
+    """``values`` on all scenarios (in this process, closed loops on ``master``): every
+    expectation as the reproduction report checks it, and the targets."""
     from pneumatic_fmu.masters import runner
 
     all_s = scenarios.load_all()
@@ -470,7 +476,7 @@ def verify(values: dict[str, float]) -> Verification:
     def run(cid):
         if cid not in cache:
             scn = all_s[cid]
-            cache[cid] = runner.run(scn, overrides=overrides_for(scn, values))
+            cache[cid] = runner.run(scn, master=master, overrides=overrides_for(scn, values))
         return cache[cid]
 
     v = Verification(dict(values))
@@ -483,7 +489,7 @@ def verify(values: dict[str, float]) -> Verification:
             v.open_loop_strokes[cid] = m.stroke_time_s
     ms = {c: run(c)[1] for c in {t.case for t in TARGETS} | {"EXP23"}}
     exp24 = all_s["EXP24"]
-    m24 = runner.run(exp24, overrides={**overrides_for(exp24, values), **EXP24_TABLE_GAINS})[1]
+    m24 = runner.run(exp24, master=master, overrides={**overrides_for(exp24, values), **EXP24_TABLE_GAINS})[1]
     v.exp24_table_gains = {k: getattr(m24, k) for k in ("classification", "window_pp_mm", "final_error_mm",
                                                         "stationary_spells", "settle_time_s")}
     for t in TARGETS:

@@ -63,6 +63,9 @@ def parse_args(argv: list[str] | None, prog: str | None = None):
     ap.add_argument("--batch", type=int, default=None, help="runs per Dask task (default: about 4 tasks per worker, <= 16)")
     ap.add_argument("--step", type=float, default=None, help="communication step, s")
     ap.add_argument("--feedback", choices=("sensor", "true"), default="sensor")
+    ap.add_argument("--master", choices=("native", "fmpy"), default="native",
+                    help="closed-loop runs: the native master (default; fmpy where its library is missing) "
+                         "or fmpy (the same rows, slower)")
     ap.add_argument("--out", type=Path, required=True, help="FILE.csv or FILE.parquet (a .csv is written in both cases)")
     ap.add_argument("--plot", action="store_true", help="heat map (two grids), curves (one grid) or histograms (samples)")
     ap.add_argument("--no-progress", action="store_true")
@@ -112,7 +115,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     wall0 = time.perf_counter()
     try:
         rows = run_points(scn, points, workers=workers, scheduler=args.scheduler, batch_size=args.batch,
-                          step=args.step, feedback=args.feedback, on_start=started, on_rows=finished)
+                          step=args.step, feedback=args.feedback, master=args.master, on_start=started,
+                          on_rows=finished)
     except OSError as e:  # e.g. no scheduler at that address
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -17,10 +17,12 @@ How the work is spread
     Runs go to the workers in batches (:func:`default_batch_size`), one Dask task per batch.
     The two FMU files are sent to every worker once (``scatter(broadcast=True)``), so
     workers need no shared file system; each worker thread extracts and instantiates each
-    FMU once and starts every further run with ``fmi2Reset`` on the same instances
-    (``FmpyMaster``). A run that fails frees its instances; the next run loads fresh ones.
-    Closed-loop scenarios run on the fmpy master; open-loop ones on the plant alone
-    (fresh instance per run).
+    FMU once and starts every further run with ``fmi2Reset`` on the same instances. A run
+    that fails frees its instances; the next run loads fresh ones. Closed-loop scenarios run
+    on ``master``: by default the native master (:mod:`pneumatic_fmu.masters.native`, each
+    whole run in compiled code; where its library is missing, the fmpy master with a
+    one-line notice), ``"fmpy"`` for the fmpy master (the same rows, bit for bit); open-loop
+    ones on the plant alone (fresh instance per run).
 Where it runs
     ``client``: an existing ``distributed.Client``; ``scheduler``: the address of a running
     scheduler (``dask scheduler`` / ``dask worker``); otherwise a ``LocalCluster`` of
@@ -106,6 +108,7 @@ class RunSettings:
     feedback: str = "sensor"
     coupling: str = "jacobi"
     code_version: str = ""
+    master: str = "native"  # closed loops; a name of pneumatic_fmu.masters.registry.MASTERS
 
 
 @cache
@@ -133,12 +136,13 @@ class WorkerRunner:
         self.master = None
 
     def _master(self):
-        from pneumatic_fmu.masters.fmpy import FmpyMaster
+        from pneumatic_fmu.masters.registry import make_master
 
         if self.master is None:
             for info in (self.plant, self.controller):
                 info.unzipdir(parent=self.workdir)
-            self.master = FmpyMaster(self.settings.coupling, echo_level=99)  # errors go into the rows
+            # errors go into the rows, not to stderr
+            self.master = make_master(self.settings.master, self.settings.coupling, echo_level=99)
         return self.master
 
     def run(self, index: int, point: dict[str, Any]) -> dict[str, Any]:
@@ -313,7 +317,7 @@ def dashboard_link(client) -> str | None:
 def run_points(scenario: str | Scenario, points: list[dict[str, Any]], *, client=None,
                workers: int | None = None, scheduler: str | None = None, batch_size: int | None = None,
                step: float | None = None, feedback: str = "sensor", coupling: str = "jacobi",
-               plant_path=None, controller_path=None, retries: int = 2,
+               plant_path=None, controller_path=None, retries: int = 2, master: str = "native",
                dashboard_address: str | None = ":8787",
                on_start: Callable[[Any], None] | None = None,
                on_rows: Callable[[list[dict]], None] | None = None) -> list[dict[str, Any]]:
@@ -331,7 +335,9 @@ def run_points(scenario: str | Scenario, points: list[dict[str, Any]], *, client
     points = typed_points(points, scn, plant_path, controller_path)
     plant = FmuFile.read(plant_path or paths.plant_fmu())
     controller = FmuFile.read(controller_path or paths.controller_fmu())
-    settings = RunSettings(scn, step, feedback, coupling)
+    from pneumatic_fmu.masters.registry import available_master
+
+    settings = RunSettings(scn, step, feedback, coupling, master=available_master(master))
     indexed = list(enumerate(points))
     with dask_client(client, workers, scheduler, dashboard_address) as c:
         if scheduler is not None:
