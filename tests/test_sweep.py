@@ -117,6 +117,41 @@ def test_failing_run_is_a_row_and_the_sweep_goes_on(local_client):
     assert _without_wall([rows[0]])[0] | {"run": 0} == _without_wall([rows[2]])[0] | {"run": 0}
 
 
+def test_native_and_fmpy_masters_give_the_same_rows(local_client):
+    """The sweep's default master against --master fmpy, failed runs included: every row but
+    the run's wall time, bit for bit (the metrics are computed from the same recorded columns)."""
+    points = [*GRID, {**EXP12_GAINS, "scheme": 4}, {**EXP12_GAINS, "load.m": -1.0},
+              {**EXP12_GAINS, "scheme": 2, "tau_c": 0.5}, {**EXP12_GAINS, "valve.switchDelay": 0.02}]
+    native = engine.run_points("EXP12", points, client=local_client, batch_size=3)
+    fmpy = engine.run_points("EXP12", points, client=local_client, batch_size=3, master="fmpy")
+    assert _without_wall(native) == _without_wall(fmpy)
+    assert sum(1 for r in native if r["error"]) == 1
+    assert np.median([r["wall_time_s"] for r in native]) < np.median([r["wall_time_s"] for r in fmpy])
+
+
+def _sweep_with_progress(where: list[str], out) -> str:
+    proc = subprocess.run(["bash", str(REPO / "scripts" / "sweep"), "EXP12", "--grid", "tau_c=0.016:0.032:5",
+                           "--grid", "Kp=46e-9:92e-9:4", *where, "--batch", "2", "--out", str(out)],
+                          cwd=REPO, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc.stderr
+
+
+def test_a_sweep_shows_its_progress_locally_and_through_a_scheduler(scheduler_and_two_workers, tmp_path):
+    """tqdm's bar on stderr: runs done of the total, the rate and the time left, as batches finish."""
+    address, _ = scheduler_and_two_workers
+    for where in (["--workers", "2"], ["--scheduler", address]):
+        states = _bar_states(_sweep_with_progress(where, tmp_path / "p.csv"))
+        assert states[-1].startswith("100%") and "20/20" in states[-1], states
+        assert any(f"{n}/20" in s for s in states for n in range(2, 20, 2)), states  # it moved in between
+        assert all("run/s" in s and "<" in s for s in states[1:]), states  # rate and time left
+
+
+def _bar_states(stderr: str) -> list[str]:
+    """The states of a tqdm bar written to a pipe (each redrawn after a carriage return)."""
+    return [s.strip() for s in stderr.replace("\r", "\n").splitlines() if "/20 [" in s]
+
+
 def test_scripts_sweep_writes_one_row_per_point(fmus, tmp_path):
     out = tmp_path / "grid.parquet"
     proc = subprocess.run(

@@ -14,9 +14,15 @@
 //! floor-master --plant LIB GUID RESOURCES --step H --steps N --replay VALVES_FILE [the plant options]
 //! ```
 //!
+//! `--runner`: the same run through the library's generic [`native_master::runner::Runner`]
+//! (what the Python native master calls) instead of the fixed loop, to measure what its
+//! generality costs.
+//!
 //! `--replay`: the plant alone, its valve inputs from a file of "v1 v2" lines
 //! (plant-fmu/benches/data/exp12_valves.txt). Output: `median-ns-per-run`, `min-ns-per-run`
-//! and `final-x` (the last recorded piston.x as 16 hex digits of its IEEE 754 bits).
+//! (wall time), `median-cpu-ns-per-run` (the thread's CPU time, which a busy machine's waits
+//! for a core do not count) and `final-x` (the last recorded piston.x as 16 hex digits of its
+//! IEEE 754 bits).
 
 use std::path::Path;
 use std::process::exit;
@@ -26,21 +32,37 @@ use fmu::ffi::{fmi2CallbackFunctions, fmi2Component, fmi2ValueReference};
 use fmu_testing::host::Host;
 use native_master::api::Functions;
 use native_master::library::Library;
+use native_master::runner::{Batch, Coupling, Kind, Parameters, Record, Runner, Side};
 
-type Instantiate = unsafe extern "C" fn(
-    *const u8,
-    i32,
-    *const u8,
-    *const u8,
-    *const fmi2CallbackFunctions,
-    i32,
-    i32,
-) -> fmi2Component;
+type Instantiate =
+    unsafe extern "C" fn(*const u8, i32, *const u8, *const u8, *const fmi2CallbackFunctions, i32, i32) -> fmi2Component;
 
 struct Fmu {
     f: Functions,
     c: fmi2Component,
     params: Vec<(char, fmi2ValueReference, f64)>,
+}
+
+/// CPU time of this thread (clock_gettime(CLOCK_THREAD_CPUTIME_ID)), ns.
+fn thread_cpu_ns() -> f64 {
+    #[repr(C)]
+    struct Timespec {
+        sec: i64,
+        nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock: i32, t: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut t = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: a valid clock id and a timespec to fill.
+    unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.sec as f64 * 1e9 + t.nsec as f64
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
 
 fn fail(what: &str) -> ! {
@@ -116,7 +138,17 @@ struct Signals {
 }
 
 /// One run; returns the last piston.x. `replay`: the plant alone with these valves.
-unsafe fn run(plant: &Fmu, controller: Option<&Fmu>, w: &Wiring, s: &mut Signals, rec: &mut [Vec<f64>; 3], steps: usize, h: f64, reset: bool, replay: &[[i32; 2]]) -> f64 {
+unsafe fn run(
+    plant: &Fmu,
+    controller: Option<&Fmu>,
+    w: &Wiring,
+    s: &mut Signals,
+    rec: &mut [Vec<f64>; 3],
+    steps: usize,
+    h: f64,
+    reset: bool,
+    replay: &[[i32; 2]],
+) -> f64 {
     let h_ns = (h * 1e9).round() as i64;
     let (pf, pc) = (&plant.f, plant.c);
     let n_reals = w.plant_reals.len();
@@ -178,6 +210,75 @@ unsafe fn run(plant: &Fmu, controller: Option<&Fmu>, w: &Wiring, s: &mut Signals
     }
 }
 
+/// The run of [`run`] as a generic [`Runner`]: plant values x, v, the feedback signals,
+/// stuck; controller values the two valves.
+fn generic(plant: &Fmu, controller: &Fmu, w: &Wiring) -> Runner {
+    let n = w.plant_reals.len();
+    let plant_side = Side::new(
+        plant.f,
+        plant.c,
+        n + 1,
+        vec![
+            Batch::new(Kind::Real, w.plant_reals.clone(), (0..n).collect()),
+            Batch::new(Kind::Boolean, w.plant_stuck.clone(), vec![n]),
+        ],
+        vec![Batch::new(Kind::Boolean, w.plant_valves.clone(), vec![0, 1])],
+    );
+    let controller_side = Side::new(
+        controller.f,
+        controller.c,
+        2,
+        vec![Batch::new(Kind::Boolean, w.controller_valves.clone(), vec![0, 1])],
+        vec![Batch::new(Kind::Real, w.feedback.clone(), (2..2 + w.feedback.len()).collect())],
+    );
+    Runner::new([plant_side, controller_side], Coupling::Jacobi, vec![(0, 0), (0, 1), (0, n)])
+        .unwrap_or_else(|e| fail(&e))
+}
+
+fn parameters(grouped: &[(Kind, Vec<u32>, Vec<f64>)]) -> Vec<Parameters<'_>> {
+    grouped.iter().map(|(kind, vrs, values)| Parameters { kind: *kind, vrs, values }).collect()
+}
+
+/// One run on the generic runner; returns the last piston.x.
+fn run_generic(
+    runner: &mut Runner,
+    plant: &Fmu,
+    controller: &Fmu,
+    data: &mut [f64],
+    steps: usize,
+    h: f64,
+    reset: bool,
+) -> f64 {
+    let grouped = |fmu: &Fmu| -> Vec<(Kind, Vec<u32>, Vec<f64>)> {
+        let mut out: Vec<(Kind, Vec<u32>, Vec<f64>)> = Vec::new();
+        for &(kind, vr, value) in &fmu.params {
+            let kind = match kind {
+                'r' => Kind::Real,
+                'i' => Kind::Integer,
+                _ => Kind::Boolean,
+            };
+            match out.iter_mut().find(|(k, _, _)| *k == kind) {
+                Some((_, vrs, values)) => {
+                    vrs.push(vr);
+                    values.push(value);
+                }
+                None => out.push((kind, vec![vr], vec![value])),
+            }
+        }
+        out
+    };
+    let (p, c) = (grouped(plant), grouped(controller));
+    let (pp, cp) = (parameters(&p), parameters(&c));
+    let h_ns = (h * 1e9).round() as i64;
+    let mut record = Record { data, rows: steps + 1 };
+    // SAFETY: live instances of the loaded libraries, in the states these calls need.
+    unsafe {
+        runner.init([&pp, &cp], reset, Some(&mut record)).unwrap_or_else(|e| fail(&format!("{e:?}")));
+        runner.steps(0, steps as i64, h, h_ns, Some(&mut record)).unwrap_or_else(|e| fail(&format!("{e:?}")));
+    }
+    record.data[steps]
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let host = Host::new();
@@ -185,6 +286,7 @@ fn main() {
     let (mut step, mut steps, mut runs) = (0.0, 0usize, 1usize);
     let mut w = Wiring::default();
     let mut replay: Vec<[i32; 2]> = Vec::new();
+    let mut through_runner = false;
     let mut params: Vec<(String, char, fmi2ValueReference, f64)> = Vec::new();
     let mut i = 0;
     let next = |i: &mut usize| -> String {
@@ -203,6 +305,7 @@ fn main() {
             "--feedback" => w.feedback = list(&next(&mut i)),
             "--controller-valves" => w.controller_valves = list(&next(&mut i)),
             "--plant-valves" => w.plant_valves = list(&next(&mut i)),
+            "--runner" => through_runner = true,
             "--replay" => {
                 let text = std::fs::read_to_string(next(&mut i)).unwrap_or_else(|e| fail(&e.to_string()));
                 replay = text
@@ -221,7 +324,13 @@ fn main() {
                 let (side, kind, vr) = (parts.next(), parts.next(), parts.next());
                 let (Some(side), Some(kind), Some(vr)) = (side, kind, vr) else { fail(&format!("bad --param {text}")) };
                 let vr = vr.parse().unwrap_or_else(|_| fail(&format!("bad --param {text}")));
-                let value = if value == "true" { 1.0 } else if value == "false" { 0.0 } else { value.parse().unwrap_or_else(|_| fail(&format!("bad --param {text}"))) };
+                let value = if value == "true" {
+                    1.0
+                } else if value == "false" {
+                    0.0
+                } else {
+                    value.parse().unwrap_or_else(|_| fail(&format!("bad --param {text}")))
+                };
                 params.push((side.to_string(), kind.chars().next().unwrap_or('r'), vr, value));
             }
             other => fail(&format!("unknown option {other}")),
@@ -230,7 +339,11 @@ fn main() {
     }
     let mut plant = plant.unwrap_or_else(|| fail("--plant is required"));
     for (side, kind, vr, value) in params {
-        let fmu = if side == "plant" { &mut plant } else { controller.as_mut().unwrap_or_else(|| fail("a controller parameter without --controller")) };
+        let fmu = if side == "plant" {
+            &mut plant
+        } else {
+            controller.as_mut().unwrap_or_else(|| fail("a controller parameter without --controller"))
+        };
         fmu.params.push((kind, vr, value));
     }
     if w.plant_reals.len() < 2 + w.feedback.len() || w.plant_stuck.len() != 1 || w.plant_valves.len() != 2 {
@@ -244,16 +357,27 @@ fn main() {
     }
     let mut s = Signals { reals: vec![0.0; w.plant_reals.len()], stuck: [0], valves: [0, 0] };
     let mut rec = [vec![0.0; steps], vec![0.0; steps], vec![0.0; steps]];
-    let mut times = Vec::with_capacity(runs);
+    let (mut times, mut cpu) = (Vec::with_capacity(runs), Vec::with_capacity(runs));
     let mut final_x = 0.0;
+    let mut runner = match (&controller, through_runner) {
+        (Some(c), true) => Some(generic(&plant, c, &w)),
+        (None, true) => fail("--runner needs --controller"),
+        _ => None,
+    };
+    let mut data = vec![0.0; 3 * (steps + 1)];
     for r in 0..runs {
-        let t0 = Instant::now();
-        // SAFETY: live instances of the loaded libraries, in the states these calls need.
-        final_x = unsafe { run(&plant, controller.as_ref(), &w, &mut s, &mut rec, steps, step, r > 0, &replay) };
+        let (t0, c0) = (Instant::now(), thread_cpu_ns());
+        final_x = match (runner.as_mut(), controller.as_ref()) {
+            (Some(runner), Some(c)) => run_generic(runner, &plant, c, &mut data, steps, step, r > 0),
+            // SAFETY: live instances of the loaded libraries, in the states these calls need.
+            _ => unsafe { run(&plant, controller.as_ref(), &w, &mut s, &mut rec, steps, step, r > 0, &replay) },
+        };
         times.push(t0.elapsed().as_nanos() as f64);
+        cpu.push(thread_cpu_ns() - c0);
     }
-    times.sort_by(f64::total_cmp);
-    println!("median-ns-per-run {:.0}", times[times.len() / 2]);
-    println!("min-ns-per-run {:.0}", times[0]);
+    let fastest = times.iter().copied().fold(f64::INFINITY, f64::min);
+    println!("median-ns-per-run {:.0}", median(times));
+    println!("min-ns-per-run {fastest:.0}");
+    println!("median-cpu-ns-per-run {:.0}", median(cpu));
     println!("final-x {:016x}", final_x.to_bits());
 }

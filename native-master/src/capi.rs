@@ -119,7 +119,10 @@ unsafe fn slot_batches(list: &BatchList) -> Result<Vec<Batch>, String> {
         return Err("a read or input batch list without slots".into());
     }
     // SAFETY: the caller's contract.
-    Ok(unsafe { batches(list)? }.into_iter().map(|(kind, vrs, slots, _)| Batch::new(kind, vrs.to_vec(), slots.to_vec())).collect())
+    Ok(unsafe { batches(list)? }
+        .into_iter()
+        .map(|(kind, vrs, slots, _)| Batch::new(kind, vrs.to_vec(), slots.to_vec()))
+        .collect())
 }
 
 fn write_message(message: *mut c_char, len: usize, text: &str) {
@@ -158,7 +161,12 @@ pub unsafe extern "C" fn native_master_new(
     len: usize,
 ) -> *mut Runner {
     let made = catch_unwind(AssertUnwindSafe(|| -> Result<Runner, String> {
-        if plant_api.is_null() || controller_api.is_null() || wiring.is_null() || plant.is_null() || controller.is_null() {
+        if plant_api.is_null()
+            || controller_api.is_null()
+            || wiring.is_null()
+            || plant.is_null()
+            || controller.is_null()
+        {
             return Err("a NULL argument".into());
         }
         // SAFETY: non-null, and the caller's contract.
@@ -173,13 +181,20 @@ pub unsafe extern "C" fn native_master_new(
             c => return Err(format!("unknown coupling {c}")),
         };
         // SAFETY: the caller's contract.
-        let (sides, slots) = unsafe { (slice(w.record_sides, w.record_columns), slice(w.record_slots, w.record_columns)) };
+        let (sides, slots) =
+            unsafe { (slice(w.record_sides, w.record_columns), slice(w.record_slots, w.record_columns)) };
         let record = sides.iter().zip(slots).map(|(&side, &slot)| (side.clamp(0, 2) as usize, slot)).collect();
         // SAFETY: the caller's contract.
         let sides = unsafe {
             [
                 Side::new(pf, plant, w.plant_values, slot_batches(&w.plant_reads)?, slot_batches(&w.plant_inputs)?),
-                Side::new(cf, controller, w.controller_values, slot_batches(&w.controller_reads)?, slot_batches(&w.controller_inputs)?),
+                Side::new(
+                    cf,
+                    controller,
+                    w.controller_values,
+                    slot_batches(&w.controller_reads)?,
+                    slot_batches(&w.controller_inputs)?,
+                ),
             ]
         };
         Runner::new(sides, coupling, record)
@@ -207,7 +222,10 @@ pub unsafe extern "C" fn native_master_free(runner: *mut Runner) {
     }
 }
 
-fn report(result: Result<Result<(), crate::runner::CallError>, Box<dyn std::any::Any + Send>>, error: *mut CallStatus) -> c_int {
+fn report(
+    result: Result<Result<(), crate::runner::CallError>, Box<dyn std::any::Any + Send>>,
+    error: *mut CallStatus,
+) -> c_int {
     match result {
         Ok(Ok(())) => OK,
         Ok(Err(e)) => {

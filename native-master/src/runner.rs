@@ -87,7 +87,12 @@ impl Batch {
 
     /// # Safety
     /// `component` is a live instance of the FMU whose functions `fns` are.
-    unsafe fn get(&mut self, fns: &Functions, component: fmi2Component, values: &mut [f64]) -> Result<(), (Function, Status)> {
+    unsafe fn get(
+        &mut self,
+        fns: &Functions,
+        component: fmi2Component,
+        values: &mut [f64],
+    ) -> Result<(), (Function, Status)> {
         let (vrs, n) = (self.vrs.as_ptr(), self.vrs.len());
         // SAFETY (all three calls): vrs and the value array have n elements; the caller
         // guarantees the instance.
@@ -116,7 +121,12 @@ impl Batch {
 
     /// # Safety
     /// As [`Batch::get`].
-    unsafe fn set(&mut self, fns: &Functions, component: fmi2Component, values: &[f64]) -> Result<(), (Function, Status)> {
+    unsafe fn set(
+        &mut self,
+        fns: &Functions,
+        component: fmi2Component,
+        values: &[f64],
+    ) -> Result<(), (Function, Status)> {
         if self.kind == Kind::Real {
             for (&slot, r) in self.slots.iter().zip(self.reals.iter_mut()) {
                 *r = values[slot];
@@ -175,7 +185,13 @@ pub struct Side {
 impl Side {
     /// `reads` write slots of this side's buffer of `n_values`; `inputs` take theirs from
     /// the other side's buffer.
-    pub fn new(fns: Functions, component: fmi2Component, n_values: usize, reads: Vec<Batch>, inputs: Vec<Batch>) -> Side {
+    pub fn new(
+        fns: Functions,
+        component: fmi2Component,
+        n_values: usize,
+        reads: Vec<Batch>,
+        inputs: Vec<Batch>,
+    ) -> Side {
         Side { fns, component, values: vec![0.0; n_values], reads, inputs }
     }
 
@@ -226,7 +242,10 @@ impl Runner {
             }
             for b in &side.inputs {
                 if b.largest_slot().is_some_and(|s| s >= other.values.len()) {
-                    return Err(format!("an input of side {i} reads beyond the other side's {} values", other.values.len()));
+                    return Err(format!(
+                        "an input of side {i} reads beyond the other side's {} values",
+                        other.values.len()
+                    ));
                 }
             }
         }
@@ -366,8 +385,11 @@ impl Runner {
         let (dst, src) = if side == PLANT { (plant, &*controller) } else { (controller, &*plant) };
         for b in &mut dst.inputs {
             // SAFETY: the caller's contract.
-            unsafe { b.set(&dst.fns, dst.component, &src.values) }
-                .map_err(|(function, status)| CallError { side, function, status })?;
+            unsafe { b.set(&dst.fns, dst.component, &src.values) }.map_err(|(function, status)| CallError {
+                side,
+                function,
+                status,
+            })?;
         }
         Ok(())
     }
@@ -376,8 +398,11 @@ impl Runner {
         let s = &mut self.sides[side];
         for b in &mut s.reads {
             // SAFETY: the caller's contract.
-            unsafe { b.get(&s.fns, s.component, &mut s.values) }
-                .map_err(|(function, status)| CallError { side, function, status })?;
+            unsafe { b.get(&s.fns, s.component, &mut s.values) }.map_err(|(function, status)| CallError {
+                side,
+                function,
+                status,
+            })?;
         }
         Ok(())
     }
@@ -396,5 +421,257 @@ impl Runner {
         for (c, &(side, slot)) in self.record.iter().enumerate() {
             record.data[c * record.rows + row] = self.sides[side].values[slot];
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The call order and the values passed, on two mock FMUs: each has one Real output
+    //! (its step count plus its Real input), one Boolean output (true, as a C 7, after an odd
+    //! number of steps) and one input of each type; every call goes into one shared log.
+
+    use std::cell::RefCell;
+    use std::os::raw::c_int;
+
+    use super::*;
+
+    #[derive(Default)]
+    struct Mock {
+        name: &'static str,
+        steps: f64,
+        real_in: f64,
+    }
+
+    thread_local! { static LOG: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) }; }
+
+    fn mock<'a>(c: fmi2Component) -> &'a mut Mock {
+        // SAFETY: the tests pass pointers to live Mocks.
+        unsafe { &mut *(c as *mut Mock) }
+    }
+
+    fn log(c: fmi2Component, what: String) -> Status {
+        let name = mock(c).name;
+        LOG.with(|l| l.borrow_mut().push(format!("{name}.{what}")));
+        0
+    }
+
+    fn taken() -> Vec<String> {
+        LOG.with(|l| std::mem::take(&mut *l.borrow_mut()))
+    }
+
+    unsafe extern "C" fn reset(c: fmi2Component) -> Status {
+        mock(c).steps = 0.0;
+        log(c, "reset".into())
+    }
+    unsafe extern "C" fn setup(c: fmi2Component, _: c_int, _: f64, t: f64, _: c_int, _: f64) -> Status {
+        log(c, format!("setup({t})"))
+    }
+    unsafe extern "C" fn enter(c: fmi2Component) -> Status {
+        log(c, "enter".into())
+    }
+    unsafe extern "C" fn exit(c: fmi2Component) -> Status {
+        log(c, "exit".into())
+    }
+    unsafe extern "C" fn set_real(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> Status {
+        // SAFETY: n elements.
+        let (vr, v) = unsafe { (std::slice::from_raw_parts(vr, n), std::slice::from_raw_parts(v, n)) };
+        if vr == [9] && v[0].is_nan() {
+            return 3; // a refused value
+        }
+        if vr == [1] {
+            mock(c).real_in = v[0];
+        }
+        log(c, format!("set_real({vr:?}, {v:?})"))
+    }
+    unsafe extern "C" fn set_int(c: fmi2Component, vr: *const u32, n: usize, v: *const i32) -> Status {
+        // SAFETY: n elements.
+        let (vr, v) = unsafe { (std::slice::from_raw_parts(vr, n), std::slice::from_raw_parts(v, n)) };
+        log(c, format!("set_int({vr:?}, {v:?})"))
+    }
+    unsafe extern "C" fn get_real(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> Status {
+        let m = mock(c);
+        // SAFETY: n elements.
+        unsafe { std::slice::from_raw_parts_mut(v, n) }.fill(m.steps + m.real_in);
+        log(c, format!("get_real({:?})", unsafe { std::slice::from_raw_parts(vr, n) }))
+    }
+    unsafe extern "C" fn get_int(c: fmi2Component, vr: *const u32, n: usize, v: *mut i32) -> Status {
+        let odd = mock(c).steps as i64 % 2 == 1;
+        // SAFETY: n elements.
+        unsafe { std::slice::from_raw_parts_mut(v, n) }.fill(if odd { 7 } else { 0 });
+        log(c, format!("get_int({:?})", unsafe { std::slice::from_raw_parts(vr, n) }))
+    }
+    unsafe extern "C" fn do_step(c: fmi2Component, t: f64, h: f64, _: c_int) -> Status {
+        mock(c).steps += 1.0;
+        log(c, format!("do_step({t}, {h})"))
+    }
+
+    fn functions() -> Functions {
+        Functions {
+            reset,
+            setup_experiment: setup,
+            enter_initialization_mode: enter,
+            exit_initialization_mode: exit,
+            set_real,
+            set_integer: set_int,
+            set_boolean: set_int,
+            get_real,
+            get_integer: get_int,
+            get_boolean: get_int,
+            do_step,
+        }
+    }
+
+    /// Both: outputs Real vr 10 and Boolean vr 11 in slots 0 and 1. The plant's Boolean input
+    /// vr 2 comes from the controller's slot 1, the controller's Real input vr 1 from the
+    /// plant's slot 0. Recorded: the plant's slot 0, the controller's slots 0 and 1.
+    fn runner(plant: &mut Mock, controller: &mut Mock, coupling: Coupling) -> Runner {
+        let side = |m: &mut Mock, input: Batch| {
+            let reads = vec![Batch::new(Kind::Real, vec![10], vec![0]), Batch::new(Kind::Boolean, vec![11], vec![1])];
+            Side::new(functions(), m as *mut Mock as fmi2Component, 2, reads, vec![input])
+        };
+        let sides = [
+            side(plant, Batch::new(Kind::Boolean, vec![2], vec![1])),
+            side(controller, Batch::new(Kind::Real, vec![1], vec![0])),
+        ];
+        Runner::new(sides, coupling, vec![(PLANT, 0), (CONTROLLER, 0), (CONTROLLER, 1)]).unwrap()
+    }
+
+    fn pair() -> (Mock, Mock) {
+        taken();
+        (Mock { name: "p", ..Mock::default() }, Mock { name: "c", ..Mock::default() })
+    }
+
+    const INIT: [&str; 27] = [
+        "p.reset",
+        "c.reset",
+        "p.set_real([5], [0.5])",
+        "p.setup(0)",
+        "p.enter",
+        "c.set_int([6], [3])",
+        "c.set_int([7], [1])",
+        "c.setup(0)",
+        "c.enter",
+        // round 1: nothing is pending yet
+        "p.get_real([10])",
+        "p.get_int([11])",
+        "c.get_real([10])",
+        "c.get_int([11])",
+        // round 2
+        "p.set_int([2], [0])",
+        "p.get_real([10])",
+        "p.get_int([11])",
+        "c.set_real([1], [0.0])",
+        "c.get_real([10])",
+        "c.get_int([11])",
+        // out of initialisation
+        "p.set_int([2], [0])",
+        "p.exit",
+        "p.get_real([10])",
+        "p.get_int([11])",
+        "c.set_real([1], [0.0])",
+        "c.exit",
+        "c.get_real([10])",
+        "c.get_int([11])",
+    ];
+
+    #[test]
+    fn jacobi_and_gauss_seidel_call_in_the_fmpy_masters_order() {
+        let jacobi = [
+            "p.set_int([2], [0])",
+            "p.do_step(0, 0.001)",
+            "c.set_real([1], [0.0])",
+            "c.do_step(0, 0.001)",
+            "p.get_real([10])",
+            "p.get_int([11])",
+            "c.get_real([10])",
+            "c.get_int([11])",
+            // the controller's Boolean after one step is a C 7: written on as 1
+            "p.set_int([2], [1])",
+            "p.do_step(0.001, 0.001)",
+            "c.set_real([1], [1.0])",
+            "c.do_step(0.001, 0.001)",
+            "p.get_real([10])",
+            "p.get_int([11])",
+            "c.get_real([10])",
+            "c.get_int([11])",
+        ];
+        let gauss_seidel = [
+            "c.set_real([1], [0.0])",
+            "c.do_step(0, 0.001)",
+            "c.get_real([10])",
+            "c.get_int([11])",
+            "p.set_int([2], [1])",
+            "p.do_step(0, 0.001)",
+            "p.get_real([10])",
+            "p.get_int([11])",
+            "c.set_real([1], [1.0])",
+            "c.do_step(0.001, 0.001)",
+            "c.get_real([10])",
+            "c.get_int([11])",
+            "p.set_int([2], [0])",
+            "p.do_step(0.001, 0.001)",
+            "p.get_real([10])",
+            "p.get_int([11])",
+        ];
+        for (coupling, steps) in [(Coupling::Jacobi, &jacobi), (Coupling::GaussSeidel, &gauss_seidel)] {
+            let (mut p, mut c) = pair();
+            let mut r = runner(&mut p, &mut c, coupling);
+            let pp = [Parameters { kind: Kind::Real, vrs: &[5], values: &[0.5] }];
+            let cp = [
+                Parameters { kind: Kind::Integer, vrs: &[6], values: &[3.0] },
+                Parameters { kind: Kind::Boolean, vrs: &[7], values: &[2.0] },
+            ];
+            let mut data = vec![f64::NAN; 3 * 4];
+            let mut record = Record { data: &mut data, rows: 4 };
+            // SAFETY: the mocks outlive the runner.
+            unsafe {
+                r.init([&pp, &cp], true, Some(&mut record)).unwrap();
+                r.steps(0, 2, 1e-3, 1_000_000, Some(&mut record)).unwrap();
+            }
+            let expected: Vec<&str> = INIT.iter().chain(steps).copied().collect();
+            assert_eq!(taken(), expected, "{coupling:?}");
+            // column-major rows: after initialisation, then after each step; row 3 never written.
+            // The controller's Real is its steps plus the plant's Real it was last given.
+            assert_eq!(&data[0..3], &[0.0, 1.0, 2.0]);
+            assert_eq!(&data[4..7], &[0.0, 1.0, 3.0]);
+            assert_eq!(&data[8..11], &[0.0, 1.0, 0.0]);
+            assert!(data[3].is_nan() && data[7].is_nan() && data[11].is_nan());
+        }
+    }
+
+    #[test]
+    fn a_refused_call_is_reported_with_its_side_function_and_status() {
+        let (mut p, mut c) = pair();
+        let mut r = runner(&mut p, &mut c, Coupling::Jacobi);
+        let cp = [Parameters { kind: Kind::Real, vrs: &[9], values: &[f64::NAN] }];
+        // SAFETY: the mocks outlive the runner.
+        let e = unsafe { r.init([&[], &cp], false, None) }.unwrap_err();
+        assert_eq!(e, CallError { side: CONTROLLER, function: Function::SetReal, status: 3 });
+        assert_eq!(taken(), ["p.setup(0)", "p.enter"]);
+    }
+
+    #[test]
+    fn slots_outside_the_buffers_are_refused_before_any_call() {
+        let (mut p, mut c) = pair();
+        let side = |m: &mut Mock, reads: Vec<Batch>, inputs: Vec<Batch>| {
+            Side::new(functions(), m as *mut Mock as fmi2Component, 2, reads, inputs)
+        };
+        let read = || vec![Batch::new(Kind::Real, vec![10], vec![0])];
+        let bad_read = Runner::new(
+            [side(&mut p, vec![Batch::new(Kind::Real, vec![10], vec![2])], vec![]), side(&mut c, read(), vec![])],
+            Coupling::Jacobi,
+            vec![],
+        );
+        assert!(bad_read.err().unwrap().contains("writes beyond"));
+        let bad_input = Runner::new(
+            [side(&mut p, read(), vec![Batch::new(Kind::Real, vec![1], vec![5])]), side(&mut c, read(), vec![])],
+            Coupling::Jacobi,
+            vec![],
+        );
+        assert!(bad_input.err().unwrap().contains("reads beyond"));
+        let bad_record =
+            Runner::new([side(&mut p, read(), vec![]), side(&mut c, read(), vec![])], Coupling::Jacobi, vec![(1, 2)]);
+        assert!(bad_record.err().unwrap().contains("does not exist"));
+        assert!(taken().is_empty());
     }
 }

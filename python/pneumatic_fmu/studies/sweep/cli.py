@@ -32,7 +32,8 @@ from .points import make_points, parse_grid, parse_sample
 from .table import write_csv, write_parquet
 
 
-def summary(rows: list[dict], wall: float, workers: str) -> str:
+def summary(rows: list[dict], wall: float, workers: str, running: float | None = None) -> str:
+    """The closing line; ``running``: the time from the cluster being up to the last row."""
     failed = sum(1 for r in rows if r["error"])
     classes: dict[str, int] = {}
     for r in rows:
@@ -40,8 +41,10 @@ def summary(rows: list[dict], wall: float, workers: str) -> str:
             classes[r["classification"]] = classes.get(r["classification"], 0) + 1
     step = [r["wall_time_s"] for r in rows]
     cls = ", ".join(f"{k} {v}" for k, v in sorted(classes.items()))
-    return (f"{len(rows)} runs in {wall:.1f} s on {workers} ({len(rows) / wall:.1f} runs/s; median run "
-            f"{np.median(step) * 1e3:.0f} ms on its worker); {failed} failed; {cls}")
+    phase = (f"; cluster up in {wall - running:.1f} s, then {running:.2f} s of runs = "
+             f"{len(rows) / running:.1f} runs/s" if running else "")
+    return (f"{len(rows)} runs in {wall:.1f} s on {workers} ({len(rows) / wall:.1f} runs/s{phase}; median run "
+            f"{np.median(step) * 1e3:.2f} ms on its worker); {failed} failed; {cls}")
 
 
 # ---------------------------------------------------------------------- main
@@ -60,7 +63,7 @@ def parse_args(argv: list[str] | None, prog: str | None = None):
     where.add_argument("--workers", type=int, default=None,
                        help="LocalCluster worker processes (default: the CPUs this process may use)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing scheduler, e.g. tcp://host:8786")
-    ap.add_argument("--batch", type=int, default=None, help="runs per Dask task (default: about 4 tasks per worker, <= 16)")
+    ap.add_argument("--batch", type=int, default=None, help="runs per Dask task (default: about 4 tasks per worker, at most 128 native runs or 16 fmpy ones)")
     ap.add_argument("--step", type=float, default=None, help="communication step, s")
     ap.add_argument("--feedback", choices=("sensor", "true"), default="sensor")
     ap.add_argument("--master", choices=("native", "fmpy"), default="native",
@@ -97,9 +100,11 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     print(f"{scn.id}: {len(points)} runs on {where}", file=sys.stderr)
 
     bar = None
+    up = None
 
     def started(client) -> None:
-        nonlocal bar
+        nonlocal bar, up
+        up = time.perf_counter()
         link = dashboard_link(client)
         print(f"Dask dashboard: {link}" if link else "Dask dashboard: none (the scheduler serves none)",
               file=sys.stderr)
@@ -120,13 +125,14 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     except OSError as e:  # e.g. no scheduler at that address
         print(f"error: {e}", file=sys.stderr)
         return 2
-    wall = time.perf_counter() - wall0
+    end = time.perf_counter()
+    wall = end - wall0
     if bar is not None:
         bar.close()
     names = list(dict.fromkeys(n for p in points for n in p))
     cols = columns(names)
     csv_path = write_csv(rows, cols, args.out.with_suffix(".csv"))
-    print(summary(rows, wall, where))
+    print(summary(rows, wall, where, end - up if up is not None else None))
     print(f"wrote {csv_path}")
     if args.out.suffix == ".parquet":
         print(f"wrote {write_parquet(rows, cols, args.out)}")

@@ -207,9 +207,15 @@ def run_batch(plant: FmuFile, controller: FmuFile, settings: RunSettings,
 
 
 # ---------------------------------------------------------------------- client side
-def default_batch_size(n_points: int, n_workers: int) -> int:
-    """About four batches per worker for load balance, at most 16 runs per task."""
-    return max(1, min(16, math.ceil(n_points / (4 * max(1, n_workers)))))
+# the most runs per task by master: a task of a few tenths of a second keeps Dask's share of a
+# run small (a native run takes about 2 ms, an fmpy run about 50 times that) and the progress
+# bar moving
+MAX_BATCH = {"native": 128, "fmpy": 16}
+
+
+def default_batch_size(n_points: int, n_workers: int, master: str = "native") -> int:
+    """About four batches per worker for load balance, at most :data:`MAX_BATCH` runs per task."""
+    return max(1, min(MAX_BATCH.get(master, 16), math.ceil(n_points / (4 * max(1, n_workers)))))
 
 
 def typed_points(points: list[dict[str, Any]], scenario: Scenario, plant_path=None,
@@ -345,7 +351,7 @@ def run_points(scenario: str | Scenario, points: list[dict[str, Any]], *, client
         if on_start is not None:
             on_start(c)
         n_workers = len(c.scheduler_info().get("workers", {})) or (workers or 1)
-        size = batch_size or default_batch_size(len(points), n_workers)
+        size = batch_size or default_batch_size(len(points), n_workers, settings.master)
         plant_f, ctrl_f = c.scatter([plant, controller], broadcast=True, hash=False)
         futures = [c.submit(run_batch, plant_f, ctrl_f, settings, indexed[i:i + size], pure=False, retries=retries)
                    for i in range(0, len(indexed), size)]
