@@ -21,8 +21,16 @@ pub struct Sample {
 }
 
 pub fn exp12_inputs() -> Vec<Sample> {
-    include_str!("../data/exp12_inputs.txt")
-        .lines()
+    parse_samples(include_str!("../data/exp12_inputs.txt"))
+}
+
+/// The same for EXP12 with scheme 4 (`scripts/run EXP12 --param scheme=4`, fmpy, 1 ms).
+pub fn exp12_scheme4_inputs() -> Vec<Sample> {
+    parse_samples(include_str!("../data/exp12_scheme4_inputs.txt"))
+}
+
+fn parse_samples(text: &str) -> Vec<Sample> {
+    text.lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .map(|l| {
             let f: Vec<&str> = l.split_whitespace().collect();
@@ -40,7 +48,14 @@ pub struct FmiController {
 impl FmiController {
     /// Instantiate with the default parameters (those of EXP12, target 130 mm), initialise at 0.
     pub fn new() -> FmiController {
-        let instance = fmu_testing::QuietInstance::new(fmu_testing::exports!(controller_fmu), "controller", &[]);
+        Self::with_scheme(None)
+    }
+
+    /// As [`FmiController::new`] with `scheme` set (None: the default, 3).
+    pub fn with_scheme(scheme: Option<i32>) -> FmiController {
+        let values: Vec<_> =
+            scheme.map(|s| (vr("scheme"), fmu::model_description::Value::Integer(s))).into_iter().collect();
+        let instance = fmu_testing::QuietInstance::new(fmu_testing::exports!(controller_fmu), "controller", &values);
         FmiController { c: instance.c, _instance: instance }
     }
 

@@ -1,0 +1,38 @@
+//! A fixed number of plant steps, for counting instructions with callgrind (the criterion
+//! bench `plant_step` times them; instruction counts do not depend on the machine's load):
+//!
+//!     cargo bench -p plant-fmu --bench step_count --no-run
+//!     valgrind --tool=callgrind --callgrind-out-file=/dev/null \
+//!         target/release/deps/step_count-HASH (exp12|chatter) STEPS
+//!
+//! replays the first STEPS communication steps (1 ms) of a valve command sequence
+//! (benches/common: the recorded EXP12 commands, or the 1 kHz chatter) through the exported
+//! C entry points (`fmi2SetBoolean` of the two valves, `fmi2DoStep`, `fmi2GetReal` of the
+//! four sensor outputs). The difference of two runs of different STEPS divided by the
+//! difference of STEPS is the cost of one step over that stretch, without instantiation and
+//! initialisation.
+
+mod common;
+
+use common::{exp12_chatter, exp12_recorded, FmiPlant};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
+    let commands = match args.first().map(String::as_str) {
+        Some("exp12") => exp12_recorded(),
+        Some("chatter") => exp12_chatter(),
+        _ => {
+            // `cargo bench` runs every bench target without arguments: nothing to count
+            eprintln!("usage: step_count (exp12|chatter) STEPS");
+            return;
+        }
+    };
+    let steps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(commands.len()).min(commands.len());
+    let mut plant = FmiPlant::new(None);
+    let mut sum = 0.0;
+    for (k, &cmd) in commands[..steps].iter().enumerate() {
+        plant.step(k, cmd);
+        sum += std::hint::black_box(plant.sensors())[0];
+    }
+    println!("{steps} steps, final x {} m, mean sensor.x {} m", plant.x(), sum / steps.max(1) as f64);
+}
