@@ -168,11 +168,11 @@ fn crafted_scheme4_planners_are_refused() {
     let at = payload.windows(prefix.len()).position(|w| w == prefix).expect("the planner's parameters") + prefix.len();
     // The planner's model parameters (17 numbers, f64 each in the order of ModelParams),
     // its 4 derived constants, then per valve: base (1 byte), 32 change times, 32 values,
-    // the count (1 byte); then the two delays and the last change; phase, stage, direction.
+    // the count (1 byte); then the two delays and the last change; phase, direction.
     let model = &s4.model;
     let field = |skip: usize| f64::from_le_bytes(payload[at + skip..at + skip + 8].try_into().unwrap());
     let (mass, coulomb, static_friction, first_delay, direction) =
-        (0, 13 * 8, 17 * 8, 22 * 8 + 2 * 290, 22 * 8 + 2 * 290 + 3 * 8 + 2);
+        (0, 13 * 8, 17 * 8, 22 * 8 + 2 * 290, 22 * 8 + 2 * 290 + 3 * 8 + 1);
     assert_eq!(field(coulomb), model.coulomb, "layout: the model's Coulomb friction");
     assert_eq!(field(first_delay), s4.first_delay, "layout: the valve first-actuation delay");
     assert_eq!(field(direction), 1.0, "layout: the move direction");

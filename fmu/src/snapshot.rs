@@ -19,8 +19,9 @@ const MAGIC: &[u8; 4] = b"PNFS";
 /// keys its derivative cache on its discrete state. 3: the controller remembers whether it
 /// warned about a communication step longer than its largest safe one. 4: the plant's
 /// friction state and derivative-cache key hold the time of the latest reversal (the
-/// relaxing C_FV).
-pub const FORMAT_VERSION: u16 = 4;
+/// relaxing C_FV). 5: the controller's scheme-4 planner holds its state by phase
+/// (tracking, identification, landing, corrections, balancer).
+pub const FORMAT_VERSION: u16 = 5;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Snapshot<M> {

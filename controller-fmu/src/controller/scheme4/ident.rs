@@ -10,7 +10,12 @@
 //! the mean pressure difference and velocity over the same window. Least squares over all
 //! the pairs of the move (3x3 normal equations, no allocation).
 
+use model_description::range::FmtValue;
 use serde::{Deserialize, Serialize};
+
+use super::model::ModelParams;
+use super::tuning::{IDENTIFICATION_PAIRS, IDENTIFIED_COULOMB, IDENTIFIED_MASS};
+use crate::controller::ControllerParams;
 
 /// Samples spanned by one acceleration estimate.
 pub const WINDOW: usize = 10;
@@ -78,6 +83,66 @@ pub struct LoadEstimate {
 }
 
 impl LoadIdentifier {
+    /// One transport sample: velocity reading `v`, chamber pressures `p1, p2`, in a move of
+    /// direction `dir`. Returns the model parameters refined by the estimate once it is in
+    /// and plausible (mass within [`IDENTIFIED_MASS`] of the nominal one, Coulomb friction
+    /// within [`IDENTIFIED_COULOMB`], static friction moved with it), else `None`.
+    pub fn sample(
+        &mut self,
+        nominal: &ModelParams,
+        dir: f64,
+        v: f64,
+        p1: f64,
+        p2: f64,
+        period: f64,
+    ) -> Option<ModelParams> {
+        let dp = p1 - p2;
+        let drive = dir * (nominal.area * dp) - nominal.pressure_friction * dp.abs();
+        let sliding = v * dir > 0.02;
+        if !sliding {
+            self.break_sequence();
+            return None;
+        }
+        self.add(v * dir, drive, period);
+        let e = self.estimate(IDENTIFICATION_PAIRS)?;
+        let mass_ok = e.mass > IDENTIFIED_MASS.0 * nominal.mass && e.mass < IDENTIFIED_MASS.1 * nominal.mass;
+        (mass_ok && e.coulomb >= IDENTIFIED_COULOMB.0 && e.coulomb < IDENTIFIED_COULOMB.1).then_some(ModelParams {
+            mass: e.mass,
+            static_friction: nominal.static_friction - nominal.coulomb + e.coulomb,
+            coulomb: e.coulomb,
+            ..*nominal
+        })
+    }
+
+    /// Checks the mass and Coulomb friction of a restored model `p` against what
+    /// [`LoadIdentifier::sample`] accepts: the nominal value, or an estimate within
+    /// [`IDENTIFIED_MASS`] and [`IDENTIFIED_COULOMB`].
+    pub fn check_identified(p: &ModelParams, nominal: &ModelParams) -> Result<(), String> {
+        let names = &ControllerParams::NAMES;
+        let (lo, hi) = (IDENTIFIED_MASS.0 * nominal.mass, IDENTIFIED_MASS.1 * nominal.mass);
+        if p.mass != nominal.mass && !(p.mass > lo && p.mass < hi) {
+            return Err(format!(
+                "its model's identified {} = {} kg is outside the allowed range ({}, {}) kg ({} to {} times the parameter)",
+                names.s4_mass,
+                FmtValue(p.mass),
+                FmtValue(lo),
+                FmtValue(hi),
+                IDENTIFIED_MASS.0,
+                IDENTIFIED_MASS.1
+            ));
+        }
+        let (lo, hi) = IDENTIFIED_COULOMB;
+        if p.coulomb != nominal.coulomb && !(p.coulomb >= lo && p.coulomb < hi) {
+            return Err(format!(
+                "its model's identified {} = {} N is outside the allowed range [{lo}, {}) N",
+                names.s4_coulomb,
+                FmtValue(p.coulomb),
+                FmtValue(hi)
+            ));
+        }
+        Ok(())
+    }
+
     /// Forget everything (a new move).
     pub fn reset(&mut self) {
         *self = LoadIdentifier::default();
