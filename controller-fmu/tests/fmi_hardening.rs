@@ -6,7 +6,8 @@
 //! behind the FMU's time. Each case is refused with a message naming what is wrong, and
 //! the instance stays usable.
 
-use controller_fmu::controller::{ControllerParams, Scheme};
+use controller_fmu::controller::scheme4::model::ModelParams;
+use controller_fmu::controller::{ControllerParams, Scheme, Scheme4Params};
 use controller_fmu::{vr, DualModeController};
 use fmu::ffi::fmi2Status;
 use fmu::model_description::Value;
@@ -162,8 +163,10 @@ fn crafted_scheme4_planners_are_refused() {
     }
     let bytes = serialized(&i);
     let params = ControllerParams { scheme: Scheme::Precision, ..ControllerParams::default() };
-    let s4 = params.scheme4();
-    let prefix = encoded(&s4);
+    let s4 = params.scheme4;
+    // the planner's copy of its parameters: after the `Some` of the controller's planner
+    // (the controller's own parameters end with the same bytes, after another one)
+    let prefix = [&[1u8][..], &encoded(&s4)].concat();
     let payload = hostile::payload(&bytes);
     let at = payload.windows(prefix.len()).position(|w| w == prefix).expect("the planner's parameters") + prefix.len();
     // The planner's model parameters (17 numbers, f64 each in the order of ModelParams),
@@ -176,7 +179,7 @@ fn crafted_scheme4_planners_are_refused() {
     assert_eq!(field(coulomb), model.coulomb, "layout: the model's Coulomb friction");
     assert_eq!(field(first_delay), s4.first_delay, "layout: the valve first-actuation delay");
     assert_eq!(field(direction), 1.0, "layout: the move direction");
-    let names = &ControllerParams::NAMES;
+    let names = &ModelParams::NAMES;
     let identified = field(mass);
     assert!(identified > 0.3 * model.mass && identified < 3.0 * model.mass);
     let case = |what: &str, skip: usize, x: f64, needles: Vec<&'static str>| {
@@ -187,13 +190,13 @@ fn crafted_scheme4_planners_are_refused() {
             "mass 100 times the parameter",
             mass,
             100.0 * model.mass,
-            vec![names.s4_mass, "allowed range (11.1, 111) kg"],
+            vec![names.mass, "allowed range (11.1, 111) kg"],
         ),
-        case("NaN mass", mass, f64::NAN, vec![names.s4_mass, "allowed range"]),
-        case("NaN Coulomb friction", coulomb, f64::NAN, vec![names.s4_coulomb, "allowed range [0, 10000) N"]),
-        case("negative static friction", static_friction, -1.0, vec![names.s4_static_friction, "allowed range ["]),
+        case("NaN mass", mass, f64::NAN, vec![names.mass, "allowed range"]),
+        case("NaN Coulomb friction", coulomb, f64::NAN, vec![names.coulomb, "allowed range [0, 10000) N"]),
+        case("negative static friction", static_friction, -1.0, vec![names.static_friction, "allowed range ["]),
         case("a derived constant", 18 * 8, 1.0, vec!["derived constants", "allowed"]),
-        case("a delay of 0", first_delay, 0.0, vec![names.s4_first_delay, "allowed: equal"]),
+        case("a delay of 0", first_delay, 0.0, vec![Scheme4Params::NAMES.first_delay, "allowed: equal"]),
         case("direction 0", direction, 0.0, vec!["direction 0", "allowed -1, +1"]),
         (
             "33 changes in flight at valve 1".to_string(),

@@ -84,14 +84,14 @@ fn implausible_readings_vent_and_it_recovers() {
 #[test]
 fn refuses_inconsistent_parameters_by_name() {
     let mut p = precision();
-    p.s4_release_band = 0.5 * p.s4_tolerance;
+    p.scheme4.release_band = 0.5 * p.scheme4.tolerance;
     let e = Controller::new(p, 0.0).unwrap_err();
     assert_eq!(e.name, "scheme4.releaseBand");
     let mut p = precision();
-    p.s4_mass = f64::NAN;
+    p.scheme4.model.mass = f64::NAN;
     assert_eq!(Controller::new(p, 0.0).unwrap_err().name, "scheme4.model.m");
     let mut p = precision();
-    p.s4_supply_pressure = 0.5e5;
+    p.scheme4.model.supply_pressure = 0.5e5;
     assert_eq!(Controller::new(p, 0.0).unwrap_err().name, "scheme4.model.p_supply");
 }
 

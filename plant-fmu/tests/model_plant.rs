@@ -3,7 +3,9 @@
 
 mod common;
 use common::reversal_and_hold;
+use plant_fmu::model::chamber::GasParams;
 use plant_fmu::model::params::BAR;
+use plant_fmu::model::valve::ValveParams;
 use plant_fmu::model::{Plant, PlantOutputs, PlantParams};
 
 /// One sample of a run.
@@ -47,7 +49,8 @@ fn min_by(run: &[Sample], f: impl Fn(&PlantOutputs) -> f64) -> f64 {
 fn isothermal_mass_balance_over_a_full_stroke() {
     // SIM1-SIM5 set-up (x0 = 0, both chambers at 6.4 bar, valve 2 to exhaust at t = 0)
     // with n = 1, for which p V / (R T) is the gas mass exactly (section 3.3.1).
-    let params = PlantParams { polytropic_exponent: 1.0, ..PlantParams::sim5() };
+    let mut params = PlantParams::sim5();
+    params.gas.polytropic = 1.0;
     let plant0 = Plant::new(params.clone(), 0.0).unwrap();
     let m0 = plant0.chamber_gas_masses();
     let (plant, run) = open_loop(params.clone(), 1e-3, 1.6);
@@ -237,7 +240,7 @@ fn sim11() -> PlantParams {
         viscous_friction: 75.0,
         viscous_friction_reversed: 75.0,
         pressure_friction: 30e-5,
-        first_actuation_delay: 0.030,
+        valve: ValveParams { first_delay: 0.030, ..ValveParams::default() },
         ..PlantParams::default()
     }
 }
@@ -370,9 +373,8 @@ fn reversal_right_at_the_stop_stays_inside() {
     // Found by the proptest: break away from the bump stop and reverse the force at once.
     let p = PlantParams {
         x0: 0.0,
-        polytropic_exponent: 1.0,
-        first_actuation_delay: 0.0,
-        switching_delay: 0.0,
+        gas: GasParams { polytropic: 1.0, ..GasParams::default() },
+        valve: ValveParams { first_delay: 0.0, switch_delay: 0.0, ..ValveParams::default() },
         ..PlantParams::default()
     };
     let mut plant = Plant::new(p, 0.0).unwrap();
@@ -394,11 +396,11 @@ fn valve_delays_in_the_plant() {
     let p = PlantParams::default();
     let mut plant = Plant::new(p.clone(), 10.0).unwrap(); // arbitrary start time
     plant.command_valves(false, true);
-    plant.advance_to(10.0 + p.first_actuation_delay - 1e-6).unwrap();
+    plant.advance_to(10.0 + p.valve.first_delay - 1e-6).unwrap();
     assert_eq!(plant.valve_positions(), [false, false]);
     // Only the small back-flow that lets chamber 2 follow the falling supply (0.17 bar/s).
     assert!(plant.outputs().mdot2 > -5e-4, "no exhaust flow yet");
-    plant.advance_to(10.0 + p.first_actuation_delay).unwrap();
+    plant.advance_to(10.0 + p.valve.first_delay).unwrap();
     assert_eq!(plant.valve_positions(), [false, true]);
     assert!(plant.outputs().mdot2 < -5e-3, "exhausting (choked)");
     // A later change (reversal) takes the switching delay.
@@ -406,9 +408,9 @@ fn valve_delays_in_the_plant() {
     plant.command_valves(true, false);
     plant.command_valves(true, false); // unchanged: no-op
     assert_eq!(plant.valves().line(0).pending_len(), 1);
-    plant.advance_to(10.3 + p.switching_delay - 1e-6).unwrap();
+    plant.advance_to(10.3 + p.valve.switch_delay - 1e-6).unwrap();
     assert_eq!(plant.valve_positions(), [false, true]);
-    plant.advance_to(10.3 + p.switching_delay).unwrap();
+    plant.advance_to(10.3 + p.valve.switch_delay).unwrap();
     assert_eq!(plant.valve_positions(), [true, false]);
     // Hold, let it take effect, then a new move: first-actuation delay again.
     plant.command_valves(false, false);
@@ -416,7 +418,7 @@ fn valve_delays_in_the_plant() {
     assert_eq!(plant.valve_positions(), [false, false]);
     plant.command_valves(true, false);
     let t = plant.time();
-    assert_eq!(plant.valves().line(0).next_time(), Some(t + p.first_actuation_delay));
+    assert_eq!(plant.valves().line(0).next_time(), Some(t + p.valve.first_delay));
 }
 
 // ---------------------------------------------------------------------------------------

@@ -1,5 +1,7 @@
 //! Random command sequences and advance intervals never produce NaN/inf or panic.
 
+use plant_fmu::model::chamber::GasParams;
+use plant_fmu::model::valve::ValveParams;
 use plant_fmu::model::{Plant, PlantParams};
 use proptest::prelude::*;
 
@@ -36,9 +38,8 @@ proptest! {
             brake_static: brake,
             brake_coulomb: 0.8 * brake,
             acceleration_friction: c_fa,
-            polytropic_exponent: n,
-            first_actuation_delay: first,
-            switching_delay: switch,
+            gas: GasParams { polytropic: n, ..GasParams::default() },
+            valve: ValveParams { first_delay: first, switch_delay: switch, ..ValveParams::default() },
             ..PlantParams::default()
         };
         let mut plant = Plant::new(params.clone(), 1.5).unwrap();

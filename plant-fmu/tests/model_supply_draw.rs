@@ -2,6 +2,7 @@
 //! other, only chambers on supply draw, and adding them changed no trajectory.
 
 use plant_fmu::model::params::BAR;
+use plant_fmu::model::valve::ValveParams;
 use plant_fmu::model::{Plant, PlantParams};
 
 /// A closed-loop-like valve sequence: thrust, reversals, short pulses, vent, supply.
@@ -42,7 +43,11 @@ fn cumulative_draw_is_the_integral_of_the_supply_flow() {
 #[test]
 fn only_chambers_on_supply_draw_and_both_on_supply_draw_what_the_chambers_gain() {
     // both chambers vented from the start: the supply gives nothing
-    let mut p = Plant::new(PlantParams { first_actuation_delay: 0.0, ..PlantParams::default() }, 0.0).unwrap();
+    let mut p = Plant::new(
+        PlantParams { valve: ValveParams { first_delay: 0.0, ..ValveParams::default() }, ..PlantParams::default() },
+        0.0,
+    )
+    .unwrap();
     p.command_valves(true, true);
     p.advance_to(0.5).unwrap();
     assert_eq!(p.outputs().supply_m, 0.0);

@@ -6,11 +6,9 @@
 //! [`ParamError`] whose `name` is the FMU variable name of the offending parameter, so the
 //! binding can pass it straight to the log.
 
-use model_description::range::FmtValue;
 pub use model_description::range::ParamError;
 use model_description::{integer_enum, variables, VariableGroup};
 
-use super::scheme4::model::ModelParams;
 use super::scheme4::Scheme4Params;
 use serde::{Deserialize, Serialize};
 
@@ -135,67 +133,9 @@ variables! {
         /// the rounding noise of a double passed through a co-simulation master (~1e-17 m).
         pub target_tolerance: f64 = 1e-6 => "targetChange.threshold" .tunable().quantity(Position).above(0.0).max(10.0),
             "Smallest change of target.x that starts a new move, in (0, 10] m (default 1 um, far below the 80 um position resolution of Table 3.1; 10 m is the longest stroke the plant model accepts)";
-        // ---- scheme 4 (precision positioning): its tuning, the valve delays it plans with
-        // and its model of the actuator (defaults: the actuator of Table 4.2 as the
-        // PneumaticActuator FMU models it). Unused by schemes 1-3.
-        /// m: the move is done when the position estimate is this close.
-        pub s4_tolerance: f64 = 30e-6 => "scheme4.tolerance" .quantity(Position).above(0.0).max(10.0),
-            "Scheme 4: the move is done when the position estimate is this close to the target, in (0, 10] m (10 m: the longest stroke the plant model accepts)";
-        /// m: hysteresis of the hold.
-        pub s4_release_band: f64 = 90e-6 => "scheme4.releaseBand" .quantity(Position).above(0.0).max(10.0),
-            "Scheme 4: while holding, corrections resume only beyond this error, in (0, 10] m (>= scheme4.tolerance)";
-        /// m.
-        pub s4_new_move_band: f64 = 3e-3 => "scheme4.newMoveBand" .quantity(Position).above(0.0).max(10.0),
-            "Scheme 4: beyond this error at rest a new transport starts instead of a correction, in (0, 10] m (>= scheme4.releaseBand)";
-        /// m: so that the correction moves toward the target instead of back.
-        pub s4_aim: f64 = 0.3e-3 => "scheme4.aim" .quantity(Position).range(0.0, 10.0),
-            "Scheme 4: the landing aims this far short of the target, in [0, 10] m; a correction completes the move";
-        pub s4_identify_load: bool = true => "scheme4.identifyLoad",
-            "Scheme 4: identify the moving mass and sliding friction during transport and plan with them";
-        /// s (Table 4.2: solenoid dead time).
-        pub s4_first_delay: f64 = 0.030 => "scheme4.valve.firstDelay" .quantity(Time).range(0.0, 10.0),
-            "Scheme 4: valve dead time of a command given in the closed mode, as its plans assume (Table 4.2: 30 ms)";
-        /// s (section 4.3.1).
-        pub s4_switch_delay: f64 = 0.010 => "scheme4.valve.switchDelay" .quantity(Time).range(0.0, 10.0),
-            "Scheme 4: valve dead time of every later command change, as its plans assume (section 4.3.1: 10 ms)";
-        pub s4_mass: f64 = 37.0 => "scheme4.model.m" .quantity(Mass).range(1e-3, 1e5),
-            "Scheme 4 model: moving mass (Table 4.2: 37 kg; refined during transport when scheme4.identifyLoad)";
-        pub s4_area: f64 = 2.9e-3 => "scheme4.model.A" .quantity(Area).range(1e-6, 1.0),
-            "Scheme 4 model: piston area (2.9e-3 m^2)";
-        pub s4_stroke: f64 = 0.3 => "scheme4.model.L" .quantity(Position).range(1e-3, 10.0),
-            "Scheme 4 model: stroke (300 mm)";
-        pub s4_dead_volume1: f64 = 1.5e-5 => "scheme4.model.V_dead1" .quantity(Volume).range(1e-8, 1.0),
-            "Scheme 4 model: dead volume of chamber 1 at x = 0";
-        pub s4_dead_volume2: f64 = 1.5e-5 => "scheme4.model.V_dead2" .quantity(Volume).range(1e-8, 1.0),
-            "Scheme 4 model: dead volume of chamber 2 at x = L";
-        pub s4_supply_area: f64 = 3.1e-6 => "scheme4.model.A_supply" .quantity(Area).above(0.0).max(1e-3),
-            "Scheme 4 model: effective area of each valve's supply path (Table 4.2: 3.1e-6 m^2)";
-        pub s4_exhaust_area: f64 = 4.6e-6 => "scheme4.model.A_exhaust" .quantity(Area).above(0.0).max(1e-3),
-            "Scheme 4 model: effective area of each valve's exhaust path (Table 4.2: 4.6e-6 m^2)";
-        /// Below 1 - the model's linear band (1e-3), with a margin.
-        pub s4_critical_ratio: f64 = 0.3 => "scheme4.model.b" .quantity(Ratio).min(0.0).below(0.998),
-            "Scheme 4 model: critical pressure ratio of the Sanville flow formula";
-        pub s4_polytropic: f64 = 1.27 => "scheme4.model.n" .quantity(Ratio).range(1.0, 1.67),
-            "Scheme 4 model: polytropic exponent of the chambers (Table 4.2: 1.27)";
-        pub s4_temperature: f64 = 293.0 => "scheme4.model.T" .quantity(Temperature).range(1.0, 2000.0),
-            "Scheme 4 model: gas temperature (293 K)";
-        pub s4_exhaust_pressure: f64 = 1.0e5 => "scheme4.model.p_exhaust" .quantity(Pressure).above(0.0).max(1e8),
-            "Scheme 4 model: absolute exhaust pressure (1.0 bar)";
-        /// Pa abs; only when the first sample does not show the closed mode.
-        pub s4_supply_pressure: f64 = 6.5e5 => "scheme4.model.p_supply" .quantity(Pressure).above(0.0).max(1e8),
-            "Scheme 4 model: absolute supply pressure, used only when the first sample does not find both chambers at one pressure (closed mode), which is then taken as the supply (> scheme4.model.p_exhaust)";
-        pub s4_supply_rate: f64 = 0.17e5 => "scheme4.model.k_supply" .quantity(PressureRate).range(0.0, 1e8),
-            "Scheme 4 model: fall rate of the supply pressure (Table 4.2: 0.17 bar/s)";
-        pub s4_coulomb: f64 = 22.0 => "scheme4.model.F_C" .quantity(Force).range(0.0, 1e5),
-            "Scheme 4 model: Coulomb friction (22 N; refined during transport when scheme4.identifyLoad)";
-        pub s4_viscous_first: f64 = 75.0 => "scheme4.model.C_FV" .quantity(ViscousDamping).range(0.0, 1e6),
-            "Scheme 4 model: velocity friction before the first reversal (75 N s/m)";
-        pub s4_viscous: f64 = 375.0 => "scheme4.model.C_FV_reversed" .quantity(ViscousDamping).range(0.0, 1e6),
-            "Scheme 4 model: velocity friction after the first reversal (375 N s/m)";
-        pub s4_pressure_friction: f64 = 30e-5 => "scheme4.model.C_FP" .quantity(Area).range(0.0, 1.0),
-            "Scheme 4 model: pressure-difference friction coefficient (30e-5 m^2)";
-        pub s4_static_friction: f64 = 22.0 => "scheme4.model.F_static" .quantity(Force).range(0.0, 1e5),
-            "Scheme 4 model: static (break-away) friction (22 N)";
+        /// Scheme 4's tuning, the valve delays it plans with and its model of the actuator
+        /// (declared with scheme 4, [`Scheme4Params`]).
+        pub scheme4: Scheme4Params => group "scheme4.";
     }
 }
 
@@ -212,62 +152,12 @@ impl ControllerParams {
 
     /// Refuses every value outside its declared range: negative or absurdly large gains,
     /// rates outside [[`MIN_RATE`], [`MAX_RATE`]], non-positive tolerances, a negative hold
-    /// time and anything non-finite. Three rules span several parameters, all of scheme 4:
-    /// its bands nest (tolerance <= release band <= new-move band) and its model's supply
-    /// is above its exhaust. The enums are valid by construction; an out-of-range integer
-    /// is refused by `Scheme::try_from` / `PositionSource::try_from`.
+    /// time and anything non-finite. The rules that span several parameters are all
+    /// scheme 4's ([`Scheme4Params::validate`]). The enums are valid by construction; an
+    /// out-of-range integer is refused by `Scheme::try_from` / `PositionSource::try_from`.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.check_ranges()?;
-        let names = &ControllerParams::NAMES;
-        let at_least = |name: &'static str, value: f64, lo: f64, what: &str| {
-            if value >= lo {
-                Ok(())
-            } else {
-                Err(ParamError { name, allowed: format!("range [{}, inf) ({what})", FmtValue(lo)), value })
-            }
-        };
-        at_least(names.s4_release_band, self.s4_release_band, self.s4_tolerance, "at least scheme4.tolerance")?;
-        at_least(names.s4_new_move_band, self.s4_new_move_band, self.s4_release_band, "at least scheme4.releaseBand")?;
-        if self.s4_supply_pressure <= self.s4_exhaust_pressure {
-            return Err(ParamError {
-                name: names.s4_supply_pressure,
-                allowed: format!("range ({}, 1e8] (above scheme4.model.p_exhaust)", FmtValue(self.s4_exhaust_pressure)),
-                value: self.s4_supply_pressure,
-            });
-        }
-        Ok(())
-    }
-
-    /// Scheme 4's parameters as its planner uses them.
-    pub fn scheme4(&self) -> Scheme4Params {
-        Scheme4Params {
-            model: ModelParams {
-                mass: self.s4_mass,
-                area: self.s4_area,
-                stroke: self.s4_stroke,
-                dead_volume: [self.s4_dead_volume1, self.s4_dead_volume2],
-                supply_area: self.s4_supply_area,
-                exhaust_area: self.s4_exhaust_area,
-                critical_ratio: self.s4_critical_ratio,
-                polytropic: self.s4_polytropic,
-                temperature: self.s4_temperature,
-                exhaust_pressure: self.s4_exhaust_pressure,
-                supply_pressure: self.s4_supply_pressure,
-                supply_rate: self.s4_supply_rate,
-                coulomb: self.s4_coulomb,
-                viscous_first: self.s4_viscous_first,
-                viscous: self.s4_viscous,
-                pressure_friction: self.s4_pressure_friction,
-                static_friction: self.s4_static_friction,
-            },
-            first_delay: self.s4_first_delay,
-            switch_delay: self.s4_switch_delay,
-            tolerance: self.s4_tolerance,
-            release_band: self.s4_release_band,
-            new_move_band: self.s4_new_move_band,
-            aim: self.s4_aim,
-            identify_load: self.s4_identify_load,
-        }
+        self.scheme4.validate()
     }
 
     pub(crate) fn mode1_period(&self) -> f64 {

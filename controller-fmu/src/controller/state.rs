@@ -185,7 +185,7 @@ impl Controller {
             return Err(ParamError { name: "startTime", allowed: "range (-inf, inf)".to_string(), value: start_time });
         }
         let period = params.mode2_period();
-        let scheme4 = (params.scheme == Scheme::Precision).then(|| Box::new(Scheme4::new(params.scheme4())));
+        let scheme4 = (params.scheme == Scheme::Precision).then(|| Box::new(Scheme4::new(params.scheme4)));
         Ok(Controller {
             params,
             clock: SampleClock::new(start_time, period),
@@ -379,7 +379,7 @@ impl Controller {
             ));
         }
         if let Some(s4) = s4 {
-            s4.check_restored(&p.scheme4(), self.mode as i32, period, time)
+            s4.check_restored(&p.scheme4, self.mode as i32, period, time)
                 .map_err(|e| format!("its scheme 4 planner: {e}"))?;
         }
         Ok(())

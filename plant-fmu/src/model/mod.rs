@@ -197,7 +197,7 @@ pub struct Plant {
 variables! {
     /// What the plant reads at each communication point.
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct PlantInputs as inputs {
+    pub struct PlantInputs as inputs with names PlantInputNames {
         pub valve1_to_exhaust: bool = false => "valve1.toExhaust",
             "Valve 1 command: true connects chamber 1 to exhaust, false to supply (3/2 valve, section 3.2); applied after the valve delays";
         pub valve2_to_exhaust: bool = false => "valve2.toExhaust",
@@ -207,6 +207,9 @@ variables! {
             "External force on the load, positive toward +x, at most 1 MN either way (eq 12; 0 in the thesis's tests)";
     }
 }
+
+/// The inputs' names, which the outputs' ModelStructure dependencies name them by.
+const INPUT: PlantInputNames = PlantInputs::NAMES;
 
 variables! {
     /// Outputs at the plant's current time (SI, absolute pressures). None follows an input
@@ -221,20 +224,20 @@ variables! {
     pub struct PlantOutputs as outputs {
         pub x: f64 => "piston.x" .quantity(Position), "Piston position x from the bump stop of chamber 1 (section 3.3.3)";
         pub v: f64 => "piston.v" .constant_at_start().quantity(Velocity), "Piston velocity dx/dt";
-        pub a: f64 => "piston.a" .initial_feedthrough(&["external.F"]).quantity(Acceleration), "Piston acceleration d2x/dt2 (eq 12)";
+        pub a: f64 => "piston.a" .initial_feedthrough(&[INPUT.external_force]).quantity(Acceleration), "Piston acceleration d2x/dt2 (eq 12)";
         pub p1: f64 => "chamber1.p" .quantity(Pressure), "Absolute pressure p1 of chamber 1 (eqs 1-7)";
         pub p2: f64 => "chamber2.p" .quantity(Pressure), "Absolute pressure p2 of chamber 2 (eqs 1-7)";
         pub dp: f64 => "dp" .quantity(Pressure), "Pressure difference p1 - p2 across the piston";
         /// Positive while moving toward +x; at rest the static friction that holds the piston,
         /// zero for the part an end stop carries.
-        pub friction: f64 => "piston.F_friction" .initial_feedthrough(&["external.F"]).quantity(Force),
+        pub friction: f64 => "piston.F_friction" .initial_feedthrough(&[INPUT.external_force]).quantity(Force),
             "Total friction force incl. brake, signed so that m a = A dp + external.F - piston.F_friction (eq 16, section 5.7)";
-        pub mdot1: f64 => "chamber1.mdot" .initial_feedthrough(&["valve1.toExhaust"]).quantity(MassFlowRate),
+        pub mdot1: f64 => "chamber1.mdot" .initial_feedthrough(&[INPUT.valve1_to_exhaust]).quantity(MassFlowRate),
             "Net mass flow into chamber 1 through valve 1 (Sanville, eqs 10-11)";
-        pub mdot2: f64 => "chamber2.mdot" .initial_feedthrough(&["valve2.toExhaust"]).quantity(MassFlowRate),
+        pub mdot2: f64 => "chamber2.mdot" .initial_feedthrough(&[INPUT.valve2_to_exhaust]).quantity(MassFlowRate),
             "Net mass flow into chamber 2 through valve 2 (Sanville, eqs 10-11)";
         pub supply_p: f64 => "supply.p" .quantity(Pressure), "Absolute supply pressure p_s(t) (section 3.5.1)";
-        pub stuck: bool => "piston.stuck" .discrete().initial_feedthrough(&["external.F"]),
+        pub stuck: bool => "piston.stuck" .discrete().initial_feedthrough(&[INPUT.external_force]),
             "True while the piston is held at rest by static friction or an end stop (Karnopp stick state)";
         pub sensor_x: f64 => "sensor.x" .quantity(Position),
             "Position as the rig's transducer reads it, quantised to the resolution of Table 3.1";
@@ -245,7 +248,7 @@ variables! {
         pub sensor_p2: f64 => "sensor.p2" .quantity(Pressure),
             "Chamber 2 pressure as the rig's transducer reads it, quantised to the resolution of Table 3.1";
         /// Negative while a chamber above supply pressure blows back into the supply.
-        pub supply_mdot: f64 => "supply.mdot" .initial_feedthrough(&["valve1.toExhaust", "valve2.toExhaust"]).quantity(MassFlowRate),
+        pub supply_mdot: f64 => "supply.mdot" .initial_feedthrough(&[INPUT.valve1_to_exhaust, INPUT.valve2_to_exhaust]).quantity(MassFlowRate),
             "Mass flow drawn from the supply through the supply paths of both valves (negative while a chamber above supply pressure blows back)";
         pub supply_m: f64 => "supply.m" .constant_at_start().quantity(Mass),
             "Net air mass drawn from the supply since the start time: the integral of supply.mdot, exact at valve switches";
@@ -307,12 +310,7 @@ impl Plant {
     /// New valve commands at the plant's current time (true = chamber to exhaust, false =
     /// chamber to supply); delays applied internally; a call with unchanged commands is a no-op.
     pub fn command_valves(&mut self, valve1_to_exhaust: bool, valve2_to_exhaust: bool) {
-        let p = &self.core.model.params;
-        let delays = valve::Delays {
-            first: p.first_actuation_delay,
-            switching: p.switching_delay,
-            supply_offset: p.supply_delay_offset,
-        };
+        let delays = self.core.model.params.valve.delays();
         let before = self.core.valves.effective();
         self.core.valves.command(self.time, [valve1_to_exhaust, valve2_to_exhaust], &delays);
         let after = self.core.valves.effective();
@@ -505,7 +503,7 @@ impl Plant {
         // The external force came from the external.F input: its declared range.
         let force = PlantInputs { external_force: core.external_force, ..PlantInputs::default() };
         force.check_ranges().map_err(|e| format!("its external force {e}"))?;
-        core.valves.check_restored(self.time, p.first_actuation_delay.max(p.switching_delay))?;
+        core.valves.check_restored(self.time, p.valve.first_delay.max(p.valve.switch_delay))?;
         let step = self.solver.step;
         if !(step > 0.0 && step <= p.max_step.max(integrator::INITIAL_STEP)) {
             return Err(format!(
@@ -533,8 +531,8 @@ impl Plant {
         let p = &self.core.model.params;
         let vol = chamber::volumes(self.state[X], p.piston_area, p.stroke, p.dead_volume1, p.dead_volume2);
         [
-            chamber::gas_mass(self.state[P1], vol[0], p.gas_constant, p.temperature),
-            chamber::gas_mass(self.state[P2], vol[1], p.gas_constant, p.temperature),
+            chamber::gas_mass(self.state[P1], vol[0], p.gas.gas_constant, p.gas.temperature),
+            chamber::gas_mass(self.state[P2], vol[1], p.gas.gas_constant, p.gas.temperature),
         ]
     }
 

@@ -17,6 +17,9 @@ use model_description::range::{check, Bound};
 use model_description::{variables, VariableGroup};
 use serde::{Deserialize, Serialize};
 
+use super::chamber::GasParams;
+use super::valve::ValveParams;
+
 /// 1 bar in Pa.
 pub const BAR: f64 = 1.0e5;
 
@@ -38,40 +41,8 @@ variables! {
         /// Stroke, m. Table 4.2 (300 mm).
         pub stroke: f64 = 0.3 => "cylinder.L" .quantity(Position).range(1e-3, 10.0),
             "Stroke L, > 0 (Table 4.2: 300 mm)";
-        /// Effective orifice area of the supply path A_O1, m^2. Table 4.2; found by matching the
-        /// measured pressure difference (section 3.5).
-        pub supply_orifice_area: f64 = 3.1e-6 => "valve.A_supply" .quantity(Area).range(0.0, 1e-3),
-            "Effective orifice area A_O1 of the supply path of each valve (Table 4.2: 3.1e-6 m^2, section 3.5)";
-        /// Effective orifice area of the exhaust path A_O2, m^2. Table 4.2; set the peak velocity
-        /// (section 3.5).
-        pub exhaust_orifice_area: f64 = 4.6e-6 => "valve.A_exhaust" .quantity(Area).range(0.0, 1e-3),
-            "Effective orifice area A_O2 of the exhaust path of each valve (Table 4.2: 4.6e-6 m^2, section 3.5)";
-        /// Sanville / ISO 6358 critical pressure ratio, eqs 10-11. The thesis gives no value; 0.3 is
-        /// typical of small solenoid valves (a series of restrictions chokes at a lower ratio than the
-        /// 0.528 of a single ideal orifice, section 3.3.2).
-        pub critical_pressure_ratio: f64 = 0.3 => "valve.b" .quantity(Ratio).min(0.0).below(1.0),
-            "Critical pressure ratio b of the Sanville flow formula (eqs 10-11), in [0, 1); not given by the thesis: 0.3, typical of small solenoid valves";
-        /// Width, in downstream/upstream pressure ratio, of the linear (laminar) region next to r = 1
-        /// that replaces the infinitely steep end of the Sanville ellipse. 1e-3 (linear above r =
-        /// 0.999) follows ISO 6358-style orifice models; it only shapes the last per mille of pressure
-        /// equalisation and keeps dmdot/dp finite for the integrator.
-        pub laminar_band: f64 = 1.0e-3 => "valve.laminarBand" .quantity(Ratio).above(0.0).max(1.0),
-            "Width in pressure ratio of the linear (laminar) flow region next to r = 1 (ISO 6358 style), in (0, 1 - b); keeps the flow slope finite; not in the thesis";
-        /// Dead time of the first command change after rest (closed mode), s. Table 4.2 "solenoid dead
-        /// time" 30 ms, found from the slow start of the first opening (section 3.5.1).
-        pub first_actuation_delay: f64 = 0.030 => "valve.firstDelay" .quantity(Time).range(0.0, 10.0),
-            "Dead time of a command change made while both valves are at supply (closed mode), >= 0 (Table 4.2 solenoid dead time: 30 ms, section 3.5.1)";
-        /// Dead time of every later change, s. 10 ms: the AC-solenoid bound of section 4.3.1 (half a 50
-        /// Hz cycle).
-        pub switching_delay: f64 = 0.010 => "valve.switchDelay" .quantity(Time).range(0.0, 10.0),
-            "Dead time of every later valve command change, >= 0 (section 4.3.1 bounds the AC solenoid delay at 10 ms)";
-        /// Extra dead time of a later change of a valve to supply, over `valve.switchDelay` (a change
-        /// to exhaust takes `valve.switchDelay` alone), s. Default 0: both directions alike, as the
-        /// thesis models them. A solenoid's pull-in and drop-out times differ; a nonzero value lets
-        /// the two chambers overlap at supply (offset > 0) or at exhaust (offset < 0) for that long
-        /// after each reversal. Must keep the delay to supply >= 0.
-        pub supply_delay_offset: f64 = 0.0 => "valve.supplyDelayOffset" .quantity(Time).range(-10.0, 10.0),
-            "Extra dead time of a later change to supply over valve.switchDelay (a change to exhaust takes valve.switchDelay), in [-valve.switchDelay, 10] s; 0 = both directions alike (the thesis's model)";
+        /// The two valves' orifices and delays (declared with the valves).
+        pub valve: ValveParams => group "valve.";
         /// Coulomb friction of actuator and load, N. Table 4.2 (22 N), eq 13.
         pub coulomb_friction: f64 = 22.0 => "friction.F_C" .quantity(Force).range(0.0, 1e5),
             "Coulomb friction F_C of actuator and load while sliding (eq 16, Table 4.2: 22 N)";
@@ -117,15 +88,8 @@ variables! {
         /// Viscous friction of the brake, N s/m. Default 0.
         pub brake_viscous: f64 = 0.0 => "brake.C_V" .quantity(ViscousDamping).range(0.0, 1e6),
             "Viscous friction coefficient of the friction brake (section 5.7)";
-        /// Polytropic exponent, section 3.5.1 / Table 4.2 (1.27).
-        pub polytropic_exponent: f64 = 1.27 => "gas.n" .quantity(Ratio).range(1.0, 1.67),
-            "Polytropic exponent n of the chamber processes, in [1, 1.67] (section 3.5.1, Table 4.2: 1.27)";
-        /// Gas temperature (constant, section 3.3.1), K. Table 4.2 (293 K).
-        pub temperature: f64 = 293.0 => "gas.T" .quantity(Temperature).range(1.0, 2000.0),
-            "Gas temperature T_s, constant, > 0 (section 3.3.1, Table 4.2: 293 K)";
-        /// Specific gas constant of air, J/(kg K). 287 (standard value, eqs 5, 10).
-        pub gas_constant: f64 = 287.0 => "gas.R" .quantity(GasConstant).range(1.0, 1e5),
-            "Specific gas constant R of air, > 0 (287 J/(kg K))";
+        /// The air in the chambers and orifices (declared with the chambers).
+        pub gas: GasParams => group "gas.";
         /// Supply pressure at the plant's start time, Pa abs. Table 4.2 (6.50 bar).
         pub supply_pressure: f64 = 6.50 * BAR => "source.p0" .quantity(Pressure).range(0.0, 1e8),
             "Absolute supply pressure p_s0 at the start time (Table 4.2: 6.50 bar, i.e. about 5.5 bar gauge)";
@@ -190,7 +154,7 @@ impl PlantParams {
             viscous_friction: 34.0,
             viscous_friction_reversed: 34.0,
             pressure_friction: 0.4e-5,
-            first_actuation_delay: 0.050,
+            valve: ValveParams { first_delay: 0.050, ..ValveParams::default() },
             ..PlantParams::default()
         }
     }
@@ -202,16 +166,17 @@ impl PlantParams {
         self.check_ranges()?;
         let names = &Self::NAMES;
         // The linear band must lie above b (r in [1 - band, 1] with 1 - band > b).
-        let band_limit = Bound::Open(1.0 - self.critical_pressure_ratio);
-        check(names.laminar_band, self.laminar_band, Bound::Open(0.0), band_limit)?;
+        let valve = &self.valve;
+        let band_limit = Bound::Open(1.0 - valve.critical_ratio);
+        check(ValveParams::NAMES.laminar_band, valve.laminar_band, Bound::Open(0.0), band_limit)?;
         // C_FA < m keeps m a + C_FA |a| sign(v) = G strictly monotone in a (unique solution).
         check(names.acceleration_friction, self.acceleration_friction, Bound::Closed(0.0), Bound::Open(self.mass))?;
         check(names.x0, self.x0, Bound::Closed(0.0), Bound::Closed(self.stroke))?;
         // The delay of a change to supply, switchDelay + offset, must not be negative.
         check(
-            names.supply_delay_offset,
-            self.supply_delay_offset,
-            Bound::Closed(-self.switching_delay),
+            ValveParams::NAMES.supply_delay_offset,
+            valve.supply_delay_offset,
+            Bound::Closed(-valve.switch_delay),
             Bound::Closed(10.0),
         )?;
         Ok(())

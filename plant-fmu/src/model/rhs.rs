@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::friction::{FrictionCoefficients, SlidingFriction};
 use super::integrator::ExactF64;
-use super::valve::{Orifice, OrificeGas};
+use super::valve::Orifice;
 use super::{chamber, load, supply, Motion, PlantParams, N_STATES, P1, P2, V, X};
 
 /// Every discrete quantity the right-hand side reads.
@@ -87,24 +87,21 @@ impl Constants {
             brake_viscous: p.brake_viscous,
             viscous_decay_rate: p.viscous_decay_rate,
         };
-        let gas = OrificeGas {
-            b: p.critical_pressure_ratio,
-            laminar_band: p.laminar_band,
-            gas_constant: p.gas_constant,
-            temperature: p.temperature,
-        };
+        let (valve, gas) = (&p.valve, &p.gas);
+        let orifice =
+            |area| Orifice::new(area, valve.critical_ratio, valve.laminar_band, gas.gas_constant, gas.temperature);
         let supply_clamp_time =
             supply::clamp_elapsed_time(p.supply_pressure, p.supply_pressure_rate, p.exhaust_pressure)
                 .map_or(f64::INFINITY, |dt| start_time + dt);
         let p_ref = p.supply_pressure.max(p.p1_initial).max(p.p2_initial).max(p.exhaust_pressure);
         let v_total = p.dead_volume1 + p.dead_volume2 + p.piston_area * p.stroke;
-        let m_ref = chamber::gas_mass(p_ref, v_total, p.gas_constant, p.temperature);
+        let m_ref = chamber::gas_mass(p_ref, v_total, gas.gas_constant, gas.temperature);
         Constants {
             friction,
             sliding: SlidingFriction::new(&friction, p.mass),
-            supply_orifice: Orifice::new(p.supply_orifice_area, &gas),
-            exhaust_orifice: Orifice::new(p.exhaust_orifice_area, &gas),
-            n_rt: p.polytropic_exponent * p.gas_constant * p.temperature,
+            supply_orifice: orifice(valve.supply_area),
+            exhaust_orifice: orifice(valve.exhaust_area),
+            n_rt: gas.polytropic * gas.gas_constant * gas.temperature,
             supply_clamp_time,
             error_scale: [p.stroke, 1.0, p_ref, p_ref, m_ref, m_ref],
         }
@@ -189,7 +186,7 @@ impl Model {
         let (v, a, friction) = self.mechanics(d, t, y);
         let volume = chamber::volumes(y[X], p.piston_area, p.stroke, p.dead_volume1, p.dead_volume2);
         let dv_dt = chamber::volume_rates(v, p.piston_area);
-        let [rate1, rate2] = chamber::pressure_rates(p.polytropic_exponent, self.k.n_rt, volume, [p1, p2], mdot, dv_dt);
+        let [rate1, rate2] = chamber::pressure_rates(p.gas.polytropic, self.k.n_rt, volume, [p1, p2], mdot, dv_dt);
         let deriv = [v, a, rate1, rate2, mdot[0], mdot[1]];
         Eval { supply_p, mdot, a, friction, deriv }
     }

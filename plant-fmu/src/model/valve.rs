@@ -24,7 +24,57 @@
 //! entry toggled the valve the other way, so replacing it amounts to cancelling
 //! it (the net commanded state is then the newest command, as required).
 
+use model_description::variables;
 use serde::{Deserialize, Serialize};
+
+variables! {
+    /// The valves' parameters (the `valve.*` rows of
+    /// [`PlantParams`](super::PlantParams), its field `valve`): both valves alike.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    pub struct ValveParams as parameters with names ValveParamNames {
+        /// Effective orifice area of the supply path A_O1, m^2. Table 4.2; found by matching the
+        /// measured pressure difference (section 3.5).
+        pub supply_area: f64 = 3.1e-6 => "valve.A_supply" .quantity(Area).range(0.0, 1e-3),
+            "Effective orifice area A_O1 of the supply path of each valve (Table 4.2: 3.1e-6 m^2, section 3.5)";
+        /// Effective orifice area of the exhaust path A_O2, m^2. Table 4.2; set the peak velocity
+        /// (section 3.5).
+        pub exhaust_area: f64 = 4.6e-6 => "valve.A_exhaust" .quantity(Area).range(0.0, 1e-3),
+            "Effective orifice area A_O2 of the exhaust path of each valve (Table 4.2: 4.6e-6 m^2, section 3.5)";
+        /// Sanville / ISO 6358 critical pressure ratio, eqs 10-11. The thesis gives no value; 0.3 is
+        /// typical of small solenoid valves (a series of restrictions chokes at a lower ratio than the
+        /// 0.528 of a single ideal orifice, section 3.3.2).
+        pub critical_ratio: f64 = 0.3 => "valve.b" .quantity(Ratio).min(0.0).below(1.0),
+            "Critical pressure ratio b of the Sanville flow formula (eqs 10-11), in [0, 1); not given by the thesis: 0.3, typical of small solenoid valves";
+        /// Width, in downstream/upstream pressure ratio, of the linear (laminar) region next to r = 1
+        /// that replaces the infinitely steep end of the Sanville ellipse. 1e-3 (linear above r =
+        /// 0.999) follows ISO 6358-style orifice models; it only shapes the last per mille of pressure
+        /// equalisation and keeps dmdot/dp finite for the integrator.
+        pub laminar_band: f64 = 1.0e-3 => "valve.laminarBand" .quantity(Ratio).above(0.0).max(1.0),
+            "Width in pressure ratio of the linear (laminar) flow region next to r = 1 (ISO 6358 style), in (0, 1 - b); keeps the flow slope finite; not in the thesis";
+        /// Dead time of the first command change after rest (closed mode), s. Table 4.2 "solenoid dead
+        /// time" 30 ms, found from the slow start of the first opening (section 3.5.1).
+        pub first_delay: f64 = 0.030 => "valve.firstDelay" .quantity(Time).range(0.0, 10.0),
+            "Dead time of a command change made while both valves are at supply (closed mode), >= 0 (Table 4.2 solenoid dead time: 30 ms, section 3.5.1)";
+        /// Dead time of every later change, s. 10 ms: the AC-solenoid bound of section 4.3.1 (half a 50
+        /// Hz cycle).
+        pub switch_delay: f64 = 0.010 => "valve.switchDelay" .quantity(Time).range(0.0, 10.0),
+            "Dead time of every later valve command change, >= 0 (section 4.3.1 bounds the AC solenoid delay at 10 ms)";
+        /// Extra dead time of a later change of a valve to supply, over `valve.switchDelay` (a change
+        /// to exhaust takes `valve.switchDelay` alone), s. Default 0: both directions alike, as the
+        /// thesis models them. A solenoid's pull-in and drop-out times differ; a nonzero value lets
+        /// the two chambers overlap at supply (offset > 0) or at exhaust (offset < 0) for that long
+        /// after each reversal. Must keep the delay to supply >= 0.
+        pub supply_delay_offset: f64 = 0.0 => "valve.supplyDelayOffset" .quantity(Time).range(-10.0, 10.0),
+            "Extra dead time of a later change to supply over valve.switchDelay (a change to exhaust takes valve.switchDelay), in [-valve.switchDelay, 10] s; 0 = both directions alike (the thesis's model)";
+    }
+}
+
+impl ValveParams {
+    /// The dead times of the commands.
+    pub fn delays(&self) -> Delays {
+        Delays { first: self.first_delay, switching: self.switch_delay, supply_offset: self.supply_delay_offset }
+    }
+}
 
 /// Ratio of specific heats of air used in the orifice flow constant K of eq 10.
 /// Orifice flow is a fast, nearly isentropic expansion, so it uses gamma = 1.4 even
@@ -38,15 +88,6 @@ pub const DELAY_CAPACITY: usize = 32;
 pub fn flow_constant(gas_constant: f64) -> f64 {
     let g = GAMMA_AIR;
     (g / gas_constant * (2.0 / (g + 1.0)).powf((g + 1.0) / (g - 1.0))).sqrt()
-}
-
-/// Geometric and gas data for the orifice flow.
-#[derive(Clone, Copy, Debug)]
-pub struct OrificeGas {
-    pub b: f64,
-    pub laminar_band: f64,
-    pub gas_constant: f64,
-    pub temperature: f64,
 }
 
 /// One orifice (a valve's supply or exhaust path) of effective area A: Sanville's flow
@@ -73,12 +114,12 @@ pub struct Orifice {
 }
 
 impl Orifice {
-    /// Orifice of effective `area` for `gas`.
-    pub fn new(area: f64, gas: &OrificeGas) -> Self {
-        let (b, band) = (gas.b, gas.laminar_band);
+    /// Orifice of effective `area` with the critical pressure ratio `b` and the laminar
+    /// band `band` of its flow, for a gas of constant `gas_constant` at `temperature`.
+    pub fn new(area: f64, b: f64, band: f64, gas_constant: f64, temperature: f64) -> Self {
         let r_lam = 1.0 - band;
         let s = (r_lam - b) / (1.0 - b);
-        let gain = if area > 0.0 { flow_constant(gas.gas_constant) / gas.temperature.sqrt() * area } else { 0.0 };
+        let gain = if area > 0.0 { flow_constant(gas_constant) / temperature.sqrt() * area } else { 0.0 };
         Orifice {
             b,
             inv_one_minus_b: 1.0 / (1.0 - b),
@@ -340,7 +381,14 @@ impl ValvePair {
 mod tests {
     use super::*;
 
-    const GAS: OrificeGas = OrificeGas { b: 0.3, laminar_band: 1e-3, gas_constant: 287.0, temperature: 293.0 };
+    /// The orifice characteristics and gas of the tests.
+    struct Gas {
+        b: f64,
+        laminar_band: f64,
+        gas_constant: f64,
+        temperature: f64,
+    }
+    const GAS: Gas = Gas { b: 0.3, laminar_band: 1e-3, gas_constant: 287.0, temperature: 293.0 };
     const D: Delays = Delays { first: 0.030, switching: 0.010, supply_offset: 0.0 };
 
     /// Eqs 10-11 as printed (with the laminar line): the oracle for [`Orifice`].
@@ -366,7 +414,8 @@ mod tests {
     }
 
     fn flow(area: f64, p_port: f64, p_chamber: f64) -> f64 {
-        Orifice::new(area, &GAS).mass_flow_into_chamber(p_port, p_chamber)
+        Orifice::new(area, GAS.b, GAS.laminar_band, GAS.gas_constant, GAS.temperature)
+            .mass_flow_into_chamber(p_port, p_chamber)
     }
 
     #[test]

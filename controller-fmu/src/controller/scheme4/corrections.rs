@@ -11,7 +11,6 @@ use super::model::{thrust, ActuatorModel, ModelParams, ModelState, Valves, VENT}
 use super::plan::Plan;
 use super::tuning::{MAX_CORRECTIONS, MAX_FUTILE, POSITION_RESOLUTION};
 use super::Context;
-use crate::controller::ControllerParams;
 
 /// A planned correction.
 #[derive(Clone, Copy, Debug)]
@@ -136,17 +135,17 @@ impl Corrections {
 /// Checks the static friction of a restored `model` against what break-away learning can
 /// leave from `nominal`: at least [`base_static`], finite.
 pub fn check_learnt(model: &ModelParams, nominal: &ModelParams) -> Result<(), String> {
-    let names = &ControllerParams::NAMES;
+    let names = &ModelParams::NAMES;
     let floor = base_static(model, nominal);
     if !(model.static_friction.is_finite() && model.static_friction >= floor) {
         return Err(format!(
                 "its model's learnt {} = {} N is outside the allowed range [{}, inf) N (its {} plus the parameters' {} - {})",
-                names.s4_static_friction,
+                names.static_friction,
                 FmtValue(model.static_friction),
                 FmtValue(floor),
-                names.s4_coulomb,
-                names.s4_static_friction,
-                names.s4_coulomb
+                names.coulomb,
+                names.static_friction,
+                names.coulomb
             ));
     }
     Ok(())
@@ -306,6 +305,6 @@ mod tests {
         // a restored model below the floor is refused, naming the parameter
         let low = ModelParams { static_friction: 1.0, ..nominal };
         let e = check_learnt(&low, &nominal).unwrap_err();
-        assert!(e.contains(ControllerParams::NAMES.s4_static_friction), "{e}");
+        assert!(e.contains(ModelParams::NAMES.static_friction), "{e}");
     }
 }

@@ -15,7 +15,6 @@ use serde::{Deserialize, Serialize};
 
 use super::model::ModelParams;
 use super::tuning::{IDENTIFICATION_PAIRS, IDENTIFIED_COULOMB, IDENTIFIED_MASS};
-use crate::controller::ControllerParams;
 
 /// Samples spanned by one acceleration estimate.
 pub const WINDOW: usize = 10;
@@ -118,12 +117,12 @@ impl LoadIdentifier {
     /// [`LoadIdentifier::sample`] accepts: the nominal value, or an estimate within
     /// [`IDENTIFIED_MASS`] and [`IDENTIFIED_COULOMB`].
     pub fn check_identified(p: &ModelParams, nominal: &ModelParams) -> Result<(), String> {
-        let names = &ControllerParams::NAMES;
+        let names = &ModelParams::NAMES;
         let (lo, hi) = (IDENTIFIED_MASS.0 * nominal.mass, IDENTIFIED_MASS.1 * nominal.mass);
         if p.mass != nominal.mass && !(p.mass > lo && p.mass < hi) {
             return Err(format!(
                 "its model's identified {} = {} kg is outside the allowed range ({}, {}) kg ({} to {} times the parameter)",
-                names.s4_mass,
+                names.mass,
                 FmtValue(p.mass),
                 FmtValue(lo),
                 FmtValue(hi),
@@ -135,7 +134,7 @@ impl LoadIdentifier {
         if p.coulomb != nominal.coulomb && !(p.coulomb >= lo && p.coulomb < hi) {
             return Err(format!(
                 "its model's identified {} = {} N is outside the allowed range [{lo}, {}) N",
-                names.s4_coulomb,
+                names.coulomb,
                 FmtValue(p.coulomb),
                 FmtValue(hi)
             ));

@@ -365,12 +365,12 @@ impl Scheme4 {
         let (p, nominal) = (&self.model.p, &self.params.model);
         LoadIdentifier::check_identified(p, nominal)?;
         corrections::check_learnt(p, nominal)?;
-        let names = &crate::controller::ControllerParams::NAMES;
+        let names = &ModelParams::NAMES;
         let refined = ModelParams { mass: p.mass, coulomb: p.coulomb, static_friction: p.static_friction, ..*nominal };
         if *p != refined {
             return Err(format!(
                 "its model's parameters other than {}, {} and {} differ from the scheme4.model.* parameters (allowed: equal to them)",
-                names.s4_mass, names.s4_coulomb, names.s4_static_friction
+                names.mass, names.coulomb, names.static_friction
             ));
         }
         if self.model != ActuatorModel::new(*p) {
@@ -407,7 +407,7 @@ mod tests {
         let mode = s.phase as i32;
         let check = |c: &Scheme4| c.check_restored(&params, mode, 1e-3, time);
         check(&s).expect("the planner as sample left it");
-        let names = &crate::controller::ControllerParams::NAMES;
+        let names = &ModelParams::NAMES;
         let floor = format!(
             "[{}, inf)",
             model_description::range::FmtValue(corrections::base_static(&s.model.p, &s.params.model))
@@ -424,32 +424,28 @@ mod tests {
             (
                 "mass x10",
                 Box::new(move |c| c.model = model(|p| p.mass *= 10.0)),
-                vec![names.s4_mass, "allowed range", "kg"],
+                vec![names.mass, "allowed range", "kg"],
             ),
-            (
-                "mass NaN",
-                Box::new(move |c| c.model = model(|p| p.mass = f64::NAN)),
-                vec![names.s4_mass, "allowed range"],
-            ),
+            ("mass NaN", Box::new(move |c| c.model = model(|p| p.mass = f64::NAN)), vec![names.mass, "allowed range"]),
             (
                 "coulomb 1e6",
                 Box::new(move |c| c.model = model(|p| p.coulomb = 1e6)),
-                vec![names.s4_coulomb, "allowed range [0, 10000)"],
+                vec![names.coulomb, "allowed range [0, 10000)"],
             ),
             (
                 "coulomb < 0",
                 Box::new(move |c| c.model = model(|p| p.coulomb = -1.0)),
-                vec![names.s4_coulomb, "allowed range"],
+                vec![names.coulomb, "allowed range"],
             ),
             (
                 "static friction below its floor",
                 Box::new(move |c| c.model = model(|p| p.static_friction -= 1.0)),
-                vec![names.s4_static_friction, &floor],
+                vec![names.static_friction, &floor],
             ),
             (
                 "static friction inf",
                 Box::new(move |c| c.model = model(|p| p.static_friction = f64::INFINITY)),
-                vec![names.s4_static_friction, "allowed range"],
+                vec![names.static_friction, "allowed range"],
             ),
             (
                 "another area",

@@ -12,6 +12,7 @@
 //!
 //! Everything is plain `Copy` data: a prediction never allocates.
 
+use model_description::variables;
 use serde::{Deserialize, Serialize};
 
 /// Integration step of the predictions, s.
@@ -32,52 +33,52 @@ pub fn thrust(dir: f64) -> Valves {
     }
 }
 
-/// Physical parameters of the model (SI, absolute pressures): the `scheme4.model.*`
-/// parameters. Their defaults are the actuator of Table 4.2 with the dead volumes and
-/// orifice characteristics documented for the PneumaticActuator FMU.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ModelParams {
-    /// Moving mass, kg.
-    pub mass: f64,
-    /// Piston area, m^2.
-    pub area: f64,
-    /// Stroke, m.
-    pub stroke: f64,
-    /// Dead volume of chamber 1 (at x = 0) and of chamber 2 (at x = L), m^3.
-    pub dead_volume: [f64; 2],
-    /// Effective orifice area of the supply and of the exhaust path of each valve, m^2.
-    pub supply_area: f64,
-    pub exhaust_area: f64,
-    /// Critical pressure ratio of the Sanville flow formula.
-    pub critical_ratio: f64,
-    /// Polytropic exponent of the chambers.
-    pub polytropic: f64,
-    /// Gas temperature, K.
-    pub temperature: f64,
-    /// Exhaust pressure, Pa abs.
-    pub exhaust_pressure: f64,
-    /// Supply pressure at the controller's first sample when the chambers do not show it
-    /// (the first sample finds both chambers at one pressure, the closed mode of section
-    /// 3.2: then that reading is used), Pa abs.
-    pub supply_pressure: f64,
-    /// Fall rate of the supply pressure, Pa/s.
-    pub supply_rate: f64,
-    /// Coulomb friction while sliding, N.
-    pub coulomb: f64,
-    /// Velocity friction before and after the first reversal of motion, N s/m.
-    pub viscous_first: f64,
-    pub viscous: f64,
-    /// Pressure-difference friction coefficient, m^2.
-    pub pressure_friction: f64,
-    /// Static (break-away) friction, N.
-    pub static_friction: f64,
-}
-
-impl Default for ModelParams {
-    /// The defaults of the `scheme4.model.*` parameters (declared in
-    /// [`ControllerParams`](crate::controller::ControllerParams)).
-    fn default() -> Self {
-        crate::controller::ControllerParams::default().scheme4().model
+variables! {
+    /// Physical parameters of the model (SI, absolute pressures): the `scheme4.model.*`
+    /// parameters. Their defaults are the actuator of Table 4.2 with the dead volumes and
+    /// orifice characteristics documented for the PneumaticActuator FMU.
+    #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+    pub struct ModelParams as parameters with names ModelParamNames {
+        pub mass: f64 = 37.0 => "scheme4.model.m" .quantity(Mass).range(1e-3, 1e5),
+            "Scheme 4 model: moving mass (Table 4.2: 37 kg; refined during transport when scheme4.identifyLoad)";
+        pub area: f64 = 2.9e-3 => "scheme4.model.A" .quantity(Area).range(1e-6, 1.0),
+            "Scheme 4 model: piston area (2.9e-3 m^2)";
+        pub stroke: f64 = 0.3 => "scheme4.model.L" .quantity(Position).range(1e-3, 10.0),
+            "Scheme 4 model: stroke (300 mm)";
+        pub dead_volume1: f64 = 1.5e-5 => "scheme4.model.V_dead1" .quantity(Volume).range(1e-8, 1.0),
+            "Scheme 4 model: dead volume of chamber 1 at x = 0";
+        pub dead_volume2: f64 = 1.5e-5 => "scheme4.model.V_dead2" .quantity(Volume).range(1e-8, 1.0),
+            "Scheme 4 model: dead volume of chamber 2 at x = L";
+        pub supply_area: f64 = 3.1e-6 => "scheme4.model.A_supply" .quantity(Area).above(0.0).max(1e-3),
+            "Scheme 4 model: effective area of each valve's supply path (Table 4.2: 3.1e-6 m^2)";
+        pub exhaust_area: f64 = 4.6e-6 => "scheme4.model.A_exhaust" .quantity(Area).above(0.0).max(1e-3),
+            "Scheme 4 model: effective area of each valve's exhaust path (Table 4.2: 4.6e-6 m^2)";
+        /// Below 1 - the model's linear band (1e-3), with a margin.
+        pub critical_ratio: f64 = 0.3 => "scheme4.model.b" .quantity(Ratio).min(0.0).below(0.998),
+            "Scheme 4 model: critical pressure ratio of the Sanville flow formula";
+        pub polytropic: f64 = 1.27 => "scheme4.model.n" .quantity(Ratio).range(1.0, 1.67),
+            "Scheme 4 model: polytropic exponent of the chambers (Table 4.2: 1.27)";
+        pub temperature: f64 = 293.0 => "scheme4.model.T" .quantity(Temperature).range(1.0, 2000.0),
+            "Scheme 4 model: gas temperature (293 K)";
+        pub exhaust_pressure: f64 = 1.0e5 => "scheme4.model.p_exhaust" .quantity(Pressure).above(0.0).max(1e8),
+            "Scheme 4 model: absolute exhaust pressure (1.0 bar)";
+        /// Pa abs; used at the controller's first sample only when the chambers do not
+        /// show it (the first sample finds both chambers at one pressure, the closed mode
+        /// of section 3.2: then that reading is used).
+        pub supply_pressure: f64 = 6.5e5 => "scheme4.model.p_supply" .quantity(Pressure).above(0.0).max(1e8),
+            "Scheme 4 model: absolute supply pressure, used only when the first sample does not find both chambers at one pressure (closed mode), which is then taken as the supply (> scheme4.model.p_exhaust)";
+        pub supply_rate: f64 = 0.17e5 => "scheme4.model.k_supply" .quantity(PressureRate).range(0.0, 1e8),
+            "Scheme 4 model: fall rate of the supply pressure (Table 4.2: 0.17 bar/s)";
+        pub coulomb: f64 = 22.0 => "scheme4.model.F_C" .quantity(Force).range(0.0, 1e5),
+            "Scheme 4 model: Coulomb friction (22 N; refined during transport when scheme4.identifyLoad)";
+        pub viscous_first: f64 = 75.0 => "scheme4.model.C_FV" .quantity(ViscousDamping).range(0.0, 1e6),
+            "Scheme 4 model: velocity friction before the first reversal (75 N s/m)";
+        pub viscous: f64 = 375.0 => "scheme4.model.C_FV_reversed" .quantity(ViscousDamping).range(0.0, 1e6),
+            "Scheme 4 model: velocity friction after the first reversal (375 N s/m)";
+        pub pressure_friction: f64 = 30e-5 => "scheme4.model.C_FP" .quantity(Area).range(0.0, 1.0),
+            "Scheme 4 model: pressure-difference friction coefficient (30e-5 m^2)";
+        pub static_friction: f64 = 22.0 => "scheme4.model.F_static" .quantity(Force).range(0.0, 1e5),
+            "Scheme 4 model: static (break-away) friction (22 N)";
     }
 }
 
@@ -180,8 +181,8 @@ impl ActuatorModel {
     pub fn volumes(&self, x: f64) -> [f64; 2] {
         let p = &self.p;
         [
-            (p.dead_volume[0] + p.area * x).max(0.1 * p.dead_volume[0]),
-            (p.dead_volume[1] + p.area * (p.stroke - x)).max(0.1 * p.dead_volume[1]),
+            (p.dead_volume1 + p.area * x).max(0.1 * p.dead_volume1),
+            (p.dead_volume2 + p.area * (p.stroke - x)).max(0.1 * p.dead_volume2),
         ]
     }
 

@@ -4,37 +4,68 @@
 //! model, its integration step) is in [`super::model`], what it assumes about the valves
 //! (delays, the command reaching them one sample later) in [`super::valves`].
 
+use model_description::range::{FmtValue, ParamError};
+use model_description::variables;
 use serde::{Deserialize, Serialize};
 
 use super::model::ModelParams;
 
-/// Tuning of scheme 4 (SI), built from the `scheme4.*` rows of
-/// [`ControllerParams`](crate::controller::ControllerParams) (`ControllerParams::scheme4`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Scheme4Params {
-    /// The controller's model of the actuator.
-    pub model: ModelParams,
-    /// Valve dead times the plans account for, s (Table 4.2, section 4.3.1).
-    pub first_delay: f64,
-    pub switch_delay: f64,
-    /// The move is done when the position estimate is this close to the target, m.
-    pub tolerance: f64,
-    /// While holding, corrections resume only beyond this error, m.
-    pub release_band: f64,
-    /// Beyond this error at rest a new transport starts instead of a correction, m.
-    pub new_move_band: f64,
-    /// The landing aims this far short of the target, m (the correction then moves toward
-    /// the target instead of back).
-    pub aim: f64,
-    /// Identify mass and friction during transport and use them in the plans.
-    pub identify_load: bool,
+variables! {
+    /// Tuning of scheme 4 (SI): the `scheme4.*` parameters, embedded in
+    /// [`ControllerParams`](crate::controller::ControllerParams) as its field `scheme4`.
+    /// Unused by schemes 1-3.
+    #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+    pub struct Scheme4Params as parameters with names Scheme4ParamNames {
+        /// m: the move is done when the position estimate is this close.
+        pub tolerance: f64 = 30e-6 => "scheme4.tolerance" .quantity(Position).above(0.0).max(10.0),
+            "Scheme 4: the move is done when the position estimate is this close to the target, in (0, 10] m (10 m: the longest stroke the plant model accepts)";
+        /// m: hysteresis of the hold.
+        pub release_band: f64 = 90e-6 => "scheme4.releaseBand" .quantity(Position).above(0.0).max(10.0),
+            "Scheme 4: while holding, corrections resume only beyond this error, in (0, 10] m (>= scheme4.tolerance)";
+        /// m.
+        pub new_move_band: f64 = 3e-3 => "scheme4.newMoveBand" .quantity(Position).above(0.0).max(10.0),
+            "Scheme 4: beyond this error at rest a new transport starts instead of a correction, in (0, 10] m (>= scheme4.releaseBand)";
+        /// m: so that the correction moves toward the target instead of back.
+        pub aim: f64 = 0.3e-3 => "scheme4.aim" .quantity(Position).range(0.0, 10.0),
+            "Scheme 4: the landing aims this far short of the target, in [0, 10] m; a correction completes the move";
+        pub identify_load: bool = true => "scheme4.identifyLoad",
+            "Scheme 4: identify the moving mass and sliding friction during transport and plan with them";
+        /// s (Table 4.2: solenoid dead time).
+        pub first_delay: f64 = 0.030 => "scheme4.valve.firstDelay" .quantity(Time).range(0.0, 10.0),
+            "Scheme 4: valve dead time of a command given in the closed mode, as its plans assume (Table 4.2: 30 ms)";
+        /// s (section 4.3.1).
+        pub switch_delay: f64 = 0.010 => "scheme4.valve.switchDelay" .quantity(Time).range(0.0, 10.0),
+            "Scheme 4: valve dead time of every later command change, as its plans assume (section 4.3.1: 10 ms)";
+        /// The controller's model of the actuator (defaults: the actuator of Table 4.2 as
+        /// the PneumaticActuator FMU models it).
+        pub model: ModelParams => group "scheme4.model.";
+    }
 }
 
-impl Default for Scheme4Params {
-    /// The defaults of the `scheme4.*` parameters (declared in
-    /// [`ControllerParams`](crate::controller::ControllerParams)).
-    fn default() -> Self {
-        crate::controller::ControllerParams::default().scheme4()
+impl Scheme4Params {
+    /// The rules that span several `scheme4.*` parameters (each one's range is checked by
+    /// the declaration): the bands nest (tolerance <= release band <= new-move band) and
+    /// the model's supply is above its exhaust.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let names = &Scheme4Params::NAMES;
+        let at_least = |name: &'static str, value: f64, lo: f64, what: &str| {
+            if value >= lo {
+                Ok(())
+            } else {
+                Err(ParamError { name, allowed: format!("range [{}, inf) ({what})", FmtValue(lo)), value })
+            }
+        };
+        at_least(names.release_band, self.release_band, self.tolerance, "at least scheme4.tolerance")?;
+        at_least(names.new_move_band, self.new_move_band, self.release_band, "at least scheme4.releaseBand")?;
+        let m = &self.model;
+        if m.supply_pressure <= m.exhaust_pressure {
+            return Err(ParamError {
+                name: ModelParams::NAMES.supply_pressure,
+                allowed: format!("range ({}, 1e8] (above scheme4.model.p_exhaust)", FmtValue(m.exhaust_pressure)),
+                value: m.supply_pressure,
+            });
+        }
+        Ok(())
     }
 }
 
