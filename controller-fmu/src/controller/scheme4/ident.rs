@@ -8,9 +8,11 @@
 //! is the central difference of the velocity reading over [`WINDOW`] samples (the reading
 //! is quantised to 0.5 mm/s, Table 3.1, so one sample would be far too noisy), paired with
 //! the mean pressure difference and velocity over the same window. Least squares over all
-//! the pairs of the move (3x3 normal equations, no allocation).
+//! the pairs of the move: the 3x3 normal equations `(sum phi phi^T) theta = sum phi a`,
+//! in nalgebra's fixed-size types (on the stack, no allocation).
 
 use model_description::range::FmtValue;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::model::ModelParams;
@@ -26,9 +28,9 @@ pub struct LoadIdentifier {
     drive: [f64; WINDOW + 1],
     head: usize,
     filled: usize,
-    /// Normal equations.
-    ata: [[f64; 3]; 3],
-    atb: [f64; 3],
+    /// Normal equations: sum of phi phi^T, sum of phi a.
+    ata: Matrix3<f64>,
+    atb: Vector3<f64>,
     pairs: u32,
 }
 
@@ -39,8 +41,8 @@ impl Default for LoadIdentifier {
             drive: [0.0; WINDOW + 1],
             head: 0,
             filled: 0,
-            ata: [[0.0; 3]; 3],
-            atb: [0.0; 3],
+            ata: Matrix3::zeros(),
+            atb: Vector3::zeros(),
             pairs: 0,
         }
     }
@@ -63,7 +65,7 @@ impl LoadIdentifier {
                 WINDOW + 1
             ));
         }
-        let numbers = self.v.iter().chain(&self.drive).chain(self.ata.iter().flatten()).chain(&self.atb);
+        let numbers = self.v.iter().chain(&self.drive).chain(self.ata.iter()).chain(self.atb.iter());
         if let Some(x) = numbers.into_iter().find(|x| !x.is_finite()) {
             return Err(format!("its load identifier holds {x}, not a finite number"));
         }
@@ -174,13 +176,9 @@ impl LoadIdentifier {
         }
         d /= WINDOW as f64;
         vm /= WINDOW as f64;
-        let phi = [d, -1.0, -vm];
-        for i in 0..3 {
-            for j in 0..3 {
-                self.ata[i][j] += phi[i] * phi[j];
-            }
-            self.atb[i] += phi[i] * a;
-        }
+        let phi = Vector3::new(d, -1.0, -vm);
+        self.ata += phi * phi.transpose();
+        self.atb += phi * a;
         // saturating: a restored count cannot overflow it
         self.pairs = self.pairs.saturating_add(1);
     }
@@ -201,26 +199,20 @@ impl LoadIdentifier {
     }
 }
 
-/// Solves the 3x3 system by Cramer's rule; `None` if it is (nearly) singular.
-fn solve3(a: &[[f64; 3]; 3], b: &[f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(a);
-    let scale = a[0][0].abs() * a[1][1].abs() * a[2][2].abs();
+/// Solves the 3x3 system by Cramer's rule (four closed-form determinants: no pivoting,
+/// no branches, fewer operations than a factorization of a 3x3); `None` if it is (nearly)
+/// singular, its determinant below 1e-12 of the product of its diagonal's magnitudes.
+fn solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let d = a.determinant();
+    let scale = a.diagonal().abs().product();
     if d.abs().partial_cmp(&(1e-12 * scale)) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
-    let mut x = [0.0; 3];
-    for (k, xk) in x.iter_mut().enumerate() {
+    Some(Vector3::from_fn(|k, _| {
         let mut m = *a;
-        for i in 0..3 {
-            m[i][k] = b[i];
-        }
-        *xk = det(&m) / d;
-    }
-    Some(x)
+        m.set_column(k, b);
+        m.determinant() / d
+    }))
 }
 
 #[cfg(test)]
@@ -255,7 +247,7 @@ mod tests {
         let edits: [(Edit, &str); 4] = [
             (|i| i.head = WINDOW + 1, "ring head 11 is outside the allowed range [0, 10]"),
             (|i| i.filled = usize::MAX, "outside the allowed range [0, 11]"),
-            (|i| i.ata[2][1] = f64::INFINITY, "holds inf, not a finite number"),
+            (|i| i.ata[(2, 1)] = f64::INFINITY, "holds inf, not a finite number"),
             (|i| i.v[3] = f64::NAN, "holds NaN"),
         ];
         for (edit, needle) in edits {
