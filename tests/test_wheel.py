@@ -106,6 +106,36 @@ def test_wheel_holds_both_fmus_for_every_platform(wheel):
     scenarios = {p.relative_to(REPO).as_posix() for p in (REPO / "scenarios").rglob("*.toml")}
     assert {f"pneumatic_fmu/{s}" for s in scenarios} <= names
     assert "pneumatic_fmu/masters/runner.py" in names and "pneumatic_fmu/tuning/tune.py" in names
+    assert "pneumatic_fmu/native/linux64/libnative_master.so" in names
+
+
+def test_wheel_native_master_needs_glibc_2_17_at_most(wheel, tmp_path):
+    """The native master is built as the FMUs' .so are (manylinux2014: glibc 2.17)."""
+    import re
+
+    with zipfile.ZipFile(wheel) as whl:
+        library = Path(whl.extract("pneumatic_fmu/native/linux64/libnative_master.so", tmp_path))
+    dynamic = _sh(["objdump", "-T", library], cwd=tmp_path)
+    versions = {tuple(map(int, v.split("."))) for v in re.findall(r"\bGLIBC_(\d+(?:\.\d+)+)", dynamic)}
+    assert versions, "no GLIBC symbol versions read"
+    assert max(versions) <= (2, 17), sorted(versions)[-3:]
+
+
+def test_installed_package_sweeps_on_its_native_master(venv, tmp_path):
+    """The wheel's native master (built for glibc 2.17) is the one the installed package
+    loads, so its sweeps run without fmpy in the loop and without the fallback notice."""
+    code = ("from pneumatic_fmu.masters import native, registry\n"
+            "print(native.unavailable_reason())\n"
+            "print(native.library_path())\n"
+            "print(type(registry.MASTERS['native']('jacobi')).__name__)\n")
+    proc = subprocess.run([venv / "bin" / "python", "-c", code], cwd=tmp_path, env=_clean_env(),
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    reason, path, master = proc.stdout.split("\n")[:3]
+    assert reason == "None"
+    assert Path(path).is_relative_to(venv) and path.endswith("pneumatic_fmu/native/linux64/libnative_master.so")
+    assert master == "NativeMaster"
+    assert "native master unavailable" not in proc.stderr
 
 
 def test_wheel_ships_the_package_as_it_is_in_the_tree(wheel):
