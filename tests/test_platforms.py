@@ -27,8 +27,8 @@ from fmpy.validation import validate_fmu
 
 from pneumatic_fmu.core import paths
 from pneumatic_fmu.platforms.harness import (
-    MINGW_GCC, PLATFORM_DIR, WORK, arguments, bits, build, extract_binary, from_bits, run, simulate,
-    value_references,
+    MINGW_GCC, PLATFORM_DIR, WORK, arguments, build, controller_lists, controller_stdin, extract_binary,
+    from_bits, plant_lists, plant_stdin, run, simulate, value_references,
 )
 
 REPO = paths.REPO
@@ -95,25 +95,10 @@ def wine_env() -> dict[str, str]:
     return env
 
 
-def _plant_lists(fmu: Path) -> dict[str, list[int]]:
-    bools = value_references(fmu, "input", "Boolean")
-    return {
-        "real-in": [value_references(fmu, "input", "Real")["external.F"]],
-        "bool-in": [bools["valve1.toExhaust"], bools["valve2.toExhaust"]],
-        "real-out": list(value_references(fmu, "output", "Real").values()),
-        "bool-out": list(value_references(fmu, "output", "Boolean").values()),
-    }
-
-
-def _plant_stdin(commands) -> str:
-    """One input line per step from (external.F, valve1.toExhaust, valve2.toExhaust)."""
-    return "".join(f"{bits(force)} {int(v1)} {int(v2)}\n" for force, v1, v2 in commands)
-
-
 def _plant_case(fmu: Path):
     """Valve 1 on supply and valve 2 on exhaust, switched over at 300 ms and back at 700 ms."""
     switched = [300 <= k < 700 for k in range(STEPS)]
-    return _plant_lists(fmu), _plant_stdin((0.0, s, not s) for s in switched)
+    return plant_lists(fmu), plant_stdin((0.0, s, not s) for s in switched)
 
 
 def _trajectory(output: str, n_real: int) -> list[list[float]]:
@@ -195,7 +180,7 @@ def test_plant_under_wine_is_bitwise_the_linux_library_over_20000_random_steps(r
         held -= 1
         commands.append((rng.uniform(-300.0, 300.0) if k % 2000 < 1000 else 0.0, *valves))
     fmu = release_pair["plant"]
-    args, stdin = arguments(fmu, STEP_SIZE, _plant_lists(fmu)), _plant_stdin(commands)
+    args, stdin = arguments(fmu, STEP_SIZE, plant_lists(fmu)), plant_stdin(commands)
     linux = simulate(harnesses["fmi2_cs_harness"]["linux"], extract_binary(fmu, "linux64"), args, stdin)
     windows = simulate(harnesses["fmi2_cs_harness"]["windows"], extract_binary(fmu, "win64"), args, stdin, env=wine_env)
     assert len(linux.splitlines()) == 20000 + 2 and linux.splitlines()[-1] == "free ok"
@@ -205,24 +190,10 @@ def test_plant_under_wine_is_bitwise_the_linux_library_over_20000_random_steps(r
 def test_controller_under_wine_is_bitwise_the_linux_library(release_pair, plant_runs, harnesses, wine_env):
     """The controller fed the plant's recorded trajectory, with the target below the piston for 500 ms, then above it."""
     fmu = release_pair["controller"]
-    plant = release_pair["plant"]
-    plant_out = list(value_references(plant, "output", "Real"))
-    trajectory = _trajectory(plant_runs["linux"], len(plant_out))
-    column = {name: i for i, name in enumerate(plant_out)}
-    reals = value_references(fmu, "input", "Real")
-    signals = ["target.x", "piston.x", "piston.v", "chamber1.p", "chamber2.p"]
-    assert set(signals) == set(reals), reals
-    lines = []
-    for k, row in enumerate(trajectory):
-        target = 0.01 if k < 500 else 0.20
-        lines.append(" ".join(bits(target if s == "target.x" else row[column[s]]) for s in signals))
-    lists = {
-        "real-in": [reals[s] for s in signals],
-        "real-out": list(value_references(fmu, "output", "Real").values()),
-        "int-out": list(value_references(fmu, "output", "Integer").values()),
-        "bool-out": list(value_references(fmu, "output", "Boolean").values()),
-    }
-    args, stdin = arguments(fmu, STEP_SIZE, lists), "\n".join(lines) + "\n"
+    _trajectory(plant_runs["linux"], len(value_references(release_pair["plant"], "output", "Real")))
+    lists = controller_lists(fmu)
+    stdin = controller_stdin(release_pair["plant"], plant_runs["linux"], lambda k: 0.01 if k < 500 else 0.20)
+    args = arguments(fmu, STEP_SIZE, lists)
     linux = simulate(harnesses["fmi2_cs_harness"]["linux"], extract_binary(fmu, "linux64"), args, stdin)
     windows = simulate(harnesses["fmi2_cs_harness"]["windows"], extract_binary(fmu, "win64"), args, stdin, env=wine_env)
     rows = [line.split() for line in linux.splitlines() if line[0].isdigit()]

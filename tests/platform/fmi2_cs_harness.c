@@ -16,6 +16,10 @@
  * then, if there is a real input, a probe of the error path:
  *   nan-input <fmi2SetReal status>   (a NaN into the first real input)
  *   free ok
+ * With the extra argument misuse=1 it then calls the FMU as a careless or hostile importer
+ * would (section "misuse" below) and prints one line per case, "misuse NAME STATUS": the
+ * status returned (or 0/1 for a NULL/non-NULL instance), for the sanitizer builds of the
+ * platform tests (tests/test_sanitizers.py).
  * With the extra argument repeat=R it prints no trajectory but times R replays of the
  * input sequence (each on a fresh instance, set-up untimed; timed: setting the inputs and
  * fmi2DoStep, per step) and prints "median-ns-per-step <median over the R replays>".
@@ -72,6 +76,16 @@ typedef fmi2Status (*fmi2GetIntegerTYPE)(fmi2Component, const fmi2ValueReference
 typedef fmi2Status (*fmi2SetBooleanTYPE)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Boolean[]);
 typedef fmi2Status (*fmi2GetBooleanTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Boolean[]);
 typedef fmi2Status (*fmi2DoStepTYPE)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
+typedef void *fmi2FMUstate;
+typedef unsigned char fmi2Byte;
+typedef fmi2Status (*fmi2SetDebugLoggingTYPE)(fmi2Component, fmi2Boolean, size_t, const fmi2String[]);
+typedef fmi2Status (*fmi2GetStringTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2String[]);
+typedef fmi2Status (*fmi2GetFMUstateTYPE)(fmi2Component, fmi2FMUstate *);
+typedef fmi2Status (*fmi2FMUstateTYPE)(fmi2Component, fmi2FMUstate);
+typedef fmi2Status (*fmi2FreeFMUstateTYPE)(fmi2Component, fmi2FMUstate *);
+typedef fmi2Status (*fmi2SerializedFMUstateSizeTYPE)(fmi2Component, fmi2FMUstate, size_t *);
+typedef fmi2Status (*fmi2SerializeFMUstateTYPE)(fmi2Component, fmi2FMUstate, fmi2Byte[], size_t);
+typedef fmi2Status (*fmi2DeSerializeFMUstateTYPE)(fmi2Component, const fmi2Byte[], size_t, fmi2FMUstate *);
 
 enum { MAX_VR = 64 };
 typedef struct {
@@ -159,6 +173,15 @@ static fmi2GetIntegerTYPE get_integer;
 static fmi2SetBooleanTYPE set_boolean;
 static fmi2GetBooleanTYPE get_boolean;
 static fmi2DoStepTYPE do_step;
+static fmi2SetDebugLoggingTYPE set_debug_logging;
+static fmi2GetStringTYPE get_string;
+static fmi2ComponentTYPE reset;
+static fmi2GetFMUstateTYPE get_state;
+static fmi2FMUstateTYPE set_state;
+static fmi2FreeFMUstateTYPE free_state;
+static fmi2SerializedFMUstateSizeTYPE serialized_size;
+static fmi2SerializeFMUstateTYPE serialize;
+static fmi2DeSerializeFMUstateTYPE deserialize;
 
 static void load_fmi2(const char *path) {
     open_library(path);
@@ -174,6 +197,15 @@ static void load_fmi2(const char *path) {
     set_boolean = (fmi2SetBooleanTYPE)symbol("fmi2SetBoolean");
     get_boolean = (fmi2GetBooleanTYPE)symbol("fmi2GetBoolean");
     do_step = (fmi2DoStepTYPE)symbol("fmi2DoStep");
+    set_debug_logging = (fmi2SetDebugLoggingTYPE)symbol("fmi2SetDebugLogging");
+    get_string = (fmi2GetStringTYPE)symbol("fmi2GetString");
+    reset = (fmi2ComponentTYPE)symbol("fmi2Reset");
+    get_state = (fmi2GetFMUstateTYPE)symbol("fmi2GetFMUstate");
+    set_state = (fmi2FMUstateTYPE)symbol("fmi2SetFMUstate");
+    free_state = (fmi2FreeFMUstateTYPE)symbol("fmi2FreeFMUstate");
+    serialized_size = (fmi2SerializedFMUstateSizeTYPE)symbol("fmi2SerializedFMUstateSize");
+    serialize = (fmi2SerializeFMUstateTYPE)symbol("fmi2SerializeFMUstate");
+    deserialize = (fmi2DeSerializeFMUstateTYPE)symbol("fmi2DeSerializeFMUstate");
 }
 
 /* fmi2Instantiate (Co-Simulation) through fmi2ExitInitializationMode, default experiment. */
@@ -187,6 +219,117 @@ static fmi2Component start_instance(const char *guid, const char *resources, con
     return c;
 }
 
+static void report(const char *name, int status) { printf("misuse %s %d\n", name, status); }
+
+/* Calls a well-behaved importer never makes, each on a fresh initialised instance (so one
+ * refusal does not hide the next), then the recovery the standard allows: fmi2Reset and a
+ * new initialisation. An FMU passes when every case reports an error status or a NULL
+ * instance and nothing crashes; under -fsanitize=address,undefined, also when the
+ * sanitizers stay silent. A printed status is the FMU's answer, checked by the test. */
+static void misuse(const char *guid, const char *resources, const fmi2CallbackFunctions *callbacks,
+                   const VrList *real_in, const VrList *real_out, int *all_ok) {
+    fmi2Component c;
+    fmi2Real value = 0.0, nan = NAN;
+    fmi2ValueReference unknown = 4000000000u;
+    fmi2String categories[1] = {NULL}, text = NULL;
+    fmi2FMUstate state = NULL, restored = NULL;
+    fmi2Byte garbage[64];
+    fmi2Byte *bytes;
+    size_t size = 0, j;
+    /* a block the FMU did not allocate, shaped like nothing of its own */
+    uint64_t foreign[32];
+    memset(foreign, 0, sizeof foreign);
+    for (j = 0; j < sizeof garbage; j++) garbage[j] = (fmi2Byte)(37 * j + 11);
+
+    c = instantiate("misuse", fmi2CoSimulation, "not-the-guid", resources, callbacks, 0, 0);
+    report("instantiate-wrong-guid", c != NULL);
+    if (c) free_instance(c);
+    c = instantiate("misuse", fmi2CoSimulation, guid, resources, NULL, 0, 0);
+    report("instantiate-null-callbacks", c != NULL);
+    if (c) free_instance(c);
+    c = instantiate(NULL, fmi2CoSimulation, guid, resources, callbacks, 0, 0);
+    report("instantiate-null-name", c != NULL);
+    if (c) free_instance(c);
+    free_instance(NULL);
+    report("free-null", 0);
+    report("do-step-foreign-instance", (int)do_step((fmi2Component)foreign, 0.0, 1e-3, 1));
+    report("get-real-foreign-instance", (int)get_real((fmi2Component)foreign, real_out->vr, 1, &value));
+
+    c = instantiate("misuse", fmi2CoSimulation, guid, resources, callbacks, 0, 0);
+    if (!c) die("fmi2Instantiate returned NULL");
+    report("do-step-before-initialisation", (int)do_step(c, 0.0, 1e-3, 1));
+    free_instance(c);
+
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("set-real-null-values", real_in->n ? (int)set_real(c, real_in->vr, 1, NULL) : 3);
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("get-real-null-references", (int)get_real(c, NULL, 1, &value));
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("get-real-unknown-reference", (int)get_real(c, &unknown, 1, &value));
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("set-real-nan", real_in->n ? (int)set_real(c, real_in->vr, 1, &nan) : 3);
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("get-string-unknown-reference", (int)get_string(c, &unknown, 1, &text));
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("debug-logging-null-category", (int)set_debug_logging(c, 1, 1, categories));
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("do-step-negative-size", (int)do_step(c, 0.0, -1e-3, 1));
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("do-step-nan-size", (int)do_step(c, 0.0, nan, 1));
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    *all_ok &= ok(do_step(c, 0.0, 1e-3, 1), "fmi2DoStep");
+    report("do-step-time-back", (int)do_step(c, 0.0, 1e-3, 1));
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("deserialize-garbage", (int)deserialize(c, garbage, sizeof garbage, &restored));
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("deserialize-empty", (int)deserialize(c, garbage, 0, &restored));
+    free_instance(c);
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    report("set-foreign-state", (int)set_state(c, (fmi2FMUstate)foreign));
+    free_instance(c);
+
+    /* A real state, serialized, damaged in its last byte, and restored. */
+    c = start_instance(guid, resources, callbacks, 0, all_ok);
+    *all_ok &= ok(do_step(c, 0.0, 1e-3, 1), "fmi2DoStep");
+    *all_ok &= ok(get_state(c, &state), "fmi2GetFMUstate");
+    *all_ok &= ok(serialized_size(c, state, &size), "fmi2SerializedFMUstateSize");
+    bytes = malloc(size ? size : 1);
+    if (!bytes) die("out of memory");
+    *all_ok &= ok(serialize(c, state, bytes, size), "fmi2SerializeFMUstate");
+    report("serialize-short-buffer", size ? (int)serialize(c, state, bytes, size - 1) : 3);
+    bytes[size - 1] ^= 0x5a;
+    report("deserialize-damaged", (int)deserialize(c, bytes, size, &restored));
+    bytes[size - 1] ^= 0x5a;
+    *all_ok &= ok(deserialize(c, bytes, size, &restored), "fmi2DeSerializeFMUstate");
+    *all_ok &= ok(set_state(c, restored), "fmi2SetFMUstate");
+    *all_ok &= ok(free_state(c, &restored), "fmi2FreeFMUstate");
+    report("free-state-twice", (int)free_state(c, &restored));
+    *all_ok &= ok(free_state(c, &state), "fmi2FreeFMUstate");
+    free(bytes);
+    /* After an error the standard allows fmi2Reset; the instance then starts again. */
+    report("after-error-do-step", (int)do_step(c, 0.0, -1.0, 1));
+    report("after-error-get-real", (int)get_real(c, real_out->vr, 1, &value));
+    *all_ok &= ok(reset(c), "fmi2Reset");
+    *all_ok &= ok(setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment after fmi2Reset");
+    *all_ok &= ok(enter_init(c), "fmi2EnterInitializationMode after fmi2Reset");
+    *all_ok &= ok(exit_init(c), "fmi2ExitInitializationMode after fmi2Reset");
+    *all_ok &= ok(do_step(c, 0.0, 1e-3, 1), "fmi2DoStep after fmi2Reset");
+    *all_ok &= ok(get_real(c, real_out->vr, real_out->n, (fmi2Real[MAX_VR]){0}), "fmi2GetReal after fmi2Reset");
+    report("recovered", 0);
+    *all_ok &= ok(terminate(c), "fmi2Terminate");
+    free_instance(c);
+}
+
 int main(int argc, char **argv) {
     VrList real_in = {{0}, 0}, bool_in = {{0}, 0}, real_out = {{0}, 0}, int_out = {{0}, 0}, bool_out = {{0}, 0};
     fmi2Real reals[MAX_VR];
@@ -197,6 +340,7 @@ int main(int argc, char **argv) {
     char line[4096];
     int all_ok = 1;
     long steps = 0, capacity = 1024, repeats = 0, k, r;
+    int with_misuse = 0;
     fmi2Real *step_reals;
     fmi2Boolean *step_bools;
     int i;
@@ -213,6 +357,10 @@ int main(int argc, char **argv) {
         if (!strncmp(argv[i], "repeat=", 7)) {
             repeats = strtol(eq + 1, NULL, 10);
             if (repeats < 1) die("repeat must be at least 1");
+            continue;
+        }
+        if (!strncmp(argv[i], "misuse=", 7)) {
+            with_misuse = strtol(eq + 1, NULL, 10) != 0;
             continue;
         }
         if (!strncmp(argv[i], "real-in=", 8)) list = &real_in;
@@ -306,6 +454,9 @@ int main(int argc, char **argv) {
     all_ok &= ok(terminate(c), "fmi2Terminate");
     free_instance(c);
     printf("free ok\n");
+    if (with_misuse) misuse(argv[2], argv[3], &callbacks, &real_in, &real_out, &all_ok);
+    free(step_reals);
+    free(step_bools);
     fflush(stdout);
     return all_ok ? 0 : 1;
 }

@@ -30,13 +30,21 @@ def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, capture_output=True, text=True, check=True, **kw)
 
 
-def build(source: Path, windows: bool) -> Path:
+SANITIZER_FLAGS = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=all"]
+
+
+def build(source: Path, windows: bool, sanitized: bool = False) -> Path:
     """Compiles one C program of tests/platform/ into target/platform-tests/ (Windows
-    programs into its win/ folder)."""
+    programs into its win/ folder; Linux programs with AddressSanitizer and
+    UndefinedBehaviorSanitizer into its sanitized/ folder)."""
     if not source.is_file():
         raise FileNotFoundError(f"{source}: the platform harness builds the C programs of a checkout's "
                                 "tests/platform/")
-    if windows:
+    if sanitized:
+        exe = WORK / "sanitized" / source.stem
+        exe.parent.mkdir(parents=True, exist_ok=True)
+        run(["gcc", *C_FLAGS, *SANITIZER_FLAGS, "-D_POSIX_C_SOURCE=200809L", "-o", str(exe), str(source), "-ldl"])
+    elif windows:
         exe = WORK / "win" / f"{source.stem}.exe"
         exe.parent.mkdir(parents=True, exist_ok=True)
         run([MINGW_GCC, *C_FLAGS, "-o", str(exe), str(source)])
@@ -62,6 +70,50 @@ def value_references(fmu: Path, causality: str, kind: str) -> dict[str, int]:
     """{name: value reference} of the variables of one causality and type, in file order."""
     md = read_model_description(str(fmu))
     return {v.name: v.valueReference for v in md.modelVariables if v.causality == causality and v.type == kind}
+
+
+def plant_lists(fmu: Path) -> dict[str, list[int]]:
+    """The importer's lists for the plant: the force and both valve commands in, every output out."""
+    bools = value_references(fmu, "input", "Boolean")
+    return {
+        "real-in": [value_references(fmu, "input", "Real")["external.F"]],
+        "bool-in": [bools["valve1.toExhaust"], bools["valve2.toExhaust"]],
+        "real-out": list(value_references(fmu, "output", "Real").values()),
+        "bool-out": list(value_references(fmu, "output", "Boolean").values()),
+    }
+
+
+def plant_stdin(commands) -> str:
+    """One input line per step from (external.F, valve1.toExhaust, valve2.toExhaust)."""
+    return "".join(f"{bits(force)} {int(v1)} {int(v2)}\n" for force, v1, v2 in commands)
+
+
+CONTROLLER_SIGNALS = ["target.x", "piston.x", "piston.v", "chamber1.p", "chamber2.p"]
+
+
+def controller_lists(fmu: Path) -> dict[str, list[int]]:
+    """The importer's lists for the controller: CONTROLLER_SIGNALS in, every output out."""
+    reals = value_references(fmu, "input", "Real")
+    if set(CONTROLLER_SIGNALS) != set(reals):
+        raise ValueError(f"the controller's real inputs are {sorted(reals)}, not {CONTROLLER_SIGNALS}")
+    return {
+        "real-in": [reals[s] for s in CONTROLLER_SIGNALS],
+        "real-out": list(value_references(fmu, "output", "Real").values()),
+        "int-out": list(value_references(fmu, "output", "Integer").values()),
+        "bool-out": list(value_references(fmu, "output", "Boolean").values()),
+    }
+
+
+def controller_stdin(plant_fmu: Path, plant_output: str, target) -> str:
+    """The controller's input lines from the importer's plant trajectory (``plant_output``,
+    the plant run with :func:`plant_lists`), the target at step k being ``target(k)``."""
+    plant_out = list(value_references(plant_fmu, "output", "Real"))
+    column = {name: i for i, name in enumerate(plant_out)}
+    lines = []
+    for k, line in enumerate(ln for ln in plant_output.splitlines() if ln[0].isdigit()):
+        row = [from_bits(b) for b in line.split()[2:2 + len(plant_out)]]
+        lines.append(" ".join(bits(target(k) if s == "target.x" else row[column[s]]) for s in CONTROLLER_SIGNALS))
+    return "\n".join(lines) + "\n"
 
 
 def arguments(fmu: Path, step_size: float, lists: dict[str, list[int]]) -> list[str]:
