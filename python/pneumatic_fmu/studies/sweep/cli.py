@@ -111,7 +111,11 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         if not args.no_progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=len(points), unit="run", file=sys.stderr, dynamic_ncols=True)
+            # redrawn at every finished batch (at most one per batch, so cheap even for 100k
+            # runs): tqdm's default skips redraws within 0.1 s of the last, and batches of fast
+            # native runs that arrive together would show nothing between 0 and the total
+            bar = tqdm(total=len(points), unit="run", file=sys.stderr, dynamic_ncols=True, mininterval=0,
+                       miniters=1)
 
     def finished(rows: list[dict]) -> None:
         if bar is not None:
