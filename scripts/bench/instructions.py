@@ -69,7 +69,7 @@ def measure(program: Path, workdir: Path, annotate: bool = False) -> dict[str, f
 
 def read_baseline() -> dict[str, float]:
     data = tomllib.loads(BASELINE.read_text())
-    return {name: float(data[name]["instructions_per_step"]) for name in CASES}
+    return {name: float(data[name]["instructions_per_step"]) for name in CASES if name in data}
 
 
 def write_baseline(per_step: dict[str, float]) -> None:
@@ -85,6 +85,28 @@ def write_baseline(per_step: dict[str, float]) -> None:
     BASELINE.write_text("\n".join(lines) + "\n")
 
 
+def check(per_step: dict[str, float], baseline: dict[str, float],
+          tolerance: float = TOLERANCE) -> tuple[bool, list[str]]:
+    """(failed, one line per case): a case fails when it costs more than ``tolerance`` over
+    its baseline, or has no baseline; one more than ``tolerance`` below is reported (so the
+    saving can be locked in with --update) without failing."""
+    failed, lines = False, []
+    for name, value in per_step.items():
+        if name not in baseline:
+            failed = True
+            lines.append(f"{name}: {value:.1f} instructions per step: FAIL: no baseline in {BASELINE.name}")
+            continue
+        ratio = value / baseline[name]
+        verdict = "ok"
+        if ratio > 1 + tolerance:
+            verdict, failed = f"FAIL: more than {tolerance:.0%} over the baseline", True
+        elif ratio < 1 - tolerance:
+            verdict = f"ok, and more than {tolerance:.0%} below the baseline: lock it in with --update"
+        lines.append(f"{name}: {value:.1f} instructions per step, baseline {baseline[name]:.1f} "
+                     f"({(ratio - 1) * 100:+.1f} %): {verdict}")
+    return failed, lines
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--update", action="store_true", help="write the measured counts as the new baseline")
@@ -98,17 +120,8 @@ def main() -> int:
         for name, value in per_step.items():
             print(f"{name}: {value:.1f} instructions per step (written to {BASELINE.name})")
         return 0
-    baseline = read_baseline()
-    failed = False
-    for name, value in per_step.items():
-        ratio = value / baseline[name]
-        verdict = "ok"
-        if ratio > 1 + TOLERANCE:
-            verdict, failed = f"FAIL: more than {TOLERANCE:.0%} over the baseline", True
-        elif ratio < 1 - TOLERANCE:
-            verdict = "ok, and more than 3 % below the baseline: lock it in with --update"
-        print(f"{name}: {value:.1f} instructions per step, baseline {baseline[name]:.1f} "
-              f"({(ratio - 1) * 100:+.1f} %): {verdict}")
+    failed, lines = check(per_step, read_baseline())
+    print("\n".join(lines))
     return 1 if failed else 0
 
 
