@@ -18,7 +18,7 @@ mod common;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use common::{exp12_chatter, exp12_recorded, FmiPlant};
+use common::{exp12_chatter, exp12_recorded, exp24_recorded, FmiPlant, EXP24_BRAKE};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use plant_fmu::model::params::{METHOD_BOGACKI_SHAMPINE, METHOD_DORMAND_PRINCE};
 
@@ -34,6 +34,20 @@ fn replay_with(
     phases: &[(&str, usize, usize)],
     method: Option<(i32, f64)>,
 ) {
+    replay_plant(c, group, cmds, phases, &|| match method {
+        Some((m, tol)) => FmiPlant::with_method(&[("solver.tolerance", tol)], Some(m)),
+        None => FmiPlant::new(None),
+    });
+}
+
+/// As [`replay`] on the plant `make` builds (fresh for every replay).
+fn replay_plant(
+    c: &mut Criterion,
+    group: &str,
+    cmds: &[[bool; 2]],
+    phases: &[(&str, usize, usize)],
+    make: &dyn Fn() -> FmiPlant,
+) {
     let mut g = c.benchmark_group(group);
     g.sample_size(30).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(6));
     for &(name, from, to) in phases {
@@ -42,10 +56,7 @@ fn replay_with(
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
-                    let mut p = match method {
-                        Some((m, tol)) => FmiPlant::with_method(&[("solver.tolerance", tol)], Some(m)),
-                        None => FmiPlant::new(None),
-                    };
+                    let mut p = make();
                     for (k, &cmd) in cmds.iter().enumerate().take(from) {
                         p.step(k, cmd);
                     }
@@ -76,6 +87,16 @@ fn plant_exp12(c: &mut Criterion) {
     replay(c, "plant_exp12_chatter_1kHz", &chat, &[("full_0-3s", 0, 3000), ("chatter_0.6-3s", 600, 3000)]);
 }
 
+/// The brake-on case: EXP24's valve commands on a plant with EXP24's brake (stick/slip
+/// events at every stop and break-away).
+fn plant_exp24(c: &mut Criterion) {
+    let rec = exp24_recorded();
+    assert_eq!(rec.len(), 3000);
+    replay_plant(c, "plant_exp24_recorded", &rec, &[("full_0-3s", 0, 3000)], &|| {
+        FmiPlant::with_parameters(EXP24_BRAKE)
+    });
+}
+
 fn plant_method(c: &mut Criterion) {
     let rec = exp12_recorded();
     let chat = exp12_chatter();
@@ -103,5 +124,5 @@ fn layer(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, plant_exp12, plant_method, layer);
+criterion_group!(benches, plant_exp12, plant_exp24, plant_method, layer);
 criterion_main!(benches);

@@ -6,7 +6,7 @@
 #[path = "../benches/common/mod.rs"]
 mod common;
 
-use common::{exp12_chatter, exp12_recorded, FmiPlant};
+use common::{exp12_chatter, exp12_recorded, exp24_recorded, FmiPlant, EXP24_BRAKE};
 use fmu::ffi::*;
 use plant_fmu::vr;
 
@@ -59,6 +59,22 @@ fn exp12_step_loop_does_not_allocate() {
         x = master_step(&mut p, k, cmd, 0.0);
     }
     assert!((x - 0.130).abs() < 1e-3, "EXP12 arrives: x = {x}");
+}
+
+/// The brake-on case of the benches (EXP24's commands and brake): also the replay whose
+/// instructions per fmi2DoStep callgrind counts for the brake (docs/brake.md).
+#[test]
+fn exp24_step_loop_does_not_allocate() {
+    let mut p = FmiPlant::with_parameters(EXP24_BRAKE);
+    let mut stuck_steps = 0;
+    for (k, &cmd) in exp24_recorded().iter().enumerate() {
+        master_step(&mut p, k, cmd, 0.0);
+        let mut stuck = fmi2False;
+        // SAFETY: a live plant instance; one value reference, one slot.
+        unsafe { plant_fmu::fmi2GetBoolean(p.c, &PISTON_STUCK, 1, &mut stuck) };
+        stuck_steps += (stuck == fmi2True) as usize;
+    }
+    assert!(stuck_steps > 100, "the brake holds the piston for a while: {stuck_steps} stuck steps");
 }
 
 #[test]

@@ -14,8 +14,22 @@ pub const H: f64 = 1e-3;
 /// The valve commands of a coupled EXP12 run (scripts/bench/record_exp12.py): element k is
 /// (valve1.toExhaust, valve2.toExhaust) applied over [k h, (k+1) h); 3000 steps = 3 s.
 pub fn exp12_recorded() -> Vec<[bool; 2]> {
-    include_str!("../data/exp12_valves.txt")
-        .lines()
+    valve_lines(include_str!("../data/exp12_valves.txt"))
+}
+
+/// The valve commands of a coupled EXP24 run (`scripts/bench/record_exp12.py --case
+/// EXP24`, the brake-on case: 300 N friction brake, tau_c 1 ms, K_p 3e-9), in the layout of
+/// [`exp12_recorded`]; replay it with [`EXP24_BRAKE`].
+pub fn exp24_recorded() -> Vec<[bool; 2]> {
+    valve_lines(include_str!("../data/exp24_valves.txt"))
+}
+
+/// The brake of EXP24 (scenarios/table_5_1.toml) as plant parameters.
+pub const EXP24_BRAKE: &[(&str, f64)] = &[("brake.F_C", 300.0), ("brake.F_static", 360.0)];
+
+/// One `[valve1.toExhaust, valve2.toExhaust]` per line that is neither empty nor a comment.
+fn valve_lines(text: &str) -> Vec<[bool; 2]> {
+    text.lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .map(|l| {
             let mut it = l.split_whitespace().map(|s| s == "1");
