@@ -41,8 +41,8 @@ def test_overrides_leave_the_scenarios_own_values():
     o = C.overrides_for(sim5, {**C.DEFAULTS, "valve.firstDelay": 0.02, "friction.F_static": 30.0})
     assert "valve.firstDelay" not in o and o["friction.F_static"] == 30.0
     o = C.overrides_for(scenarios.get("EXP24"), {**C.DEFAULTS, "brakeStaticRatio": 1.1})
-    assert o["brake.F_static"] == pytest.approx(330.0)
-    assert "brake.F_static" not in C.overrides_for(scenarios.get("EXP12"), C.DEFAULTS)
+    assert o["brake.staticRatio"] == 1.1 and o["brake.preslidingLength"] == 0.0  # the rigid brake
+    assert "brake.staticRatio" not in C.overrides_for(scenarios.get("EXP12"), C.DEFAULTS)
     assert C.overrides_for(scenarios.get("EXP12"), C.DEFAULTS)["valve.supplyDelayOffset"] == 0.0
 
 

@@ -83,8 +83,8 @@ fn chatter_with_brake_and_changing_force_does_not_allocate() {
     // every 0.25 s and a tight tolerance (rejected steps).
     let mut p = FmiPlant::with_parameters(&[
         ("brake.F_C", 50.0),
-        ("brake.F_static", 60.0),
-        ("brake.C_V", 20.0),
+        ("brake.staticRatio", 1.2),
+        ("brake.viscousVelocity", 2.5), // 20 N s/m
         ("solver.tolerance", 1e-10),
     ]);
     for (k, &cmd) in exp12_chatter().iter().enumerate() {

@@ -13,6 +13,11 @@
 //! `friction.C_FV_decayRate`, docs/calibration.md) came later still: at their defaults
 //! (0) they change nothing, so both hashes leave their columns out, and every row must
 //! hold exactly 0 in them.
+//!
+//! The brake's material constants (docs/brake.md) replaced the two brake parameters the
+//! hashes were taken with, `brake.F_static` and `brake.C_V` (both 0 by default, in the rows
+//! right after `brake.F_C`): every row must hold the new constants' defaults, and is hashed
+//! as the table then was, with the new columns left out and the two old ones back as 0.
 
 #[path = "../benches/common/mod.rs"]
 mod common;
@@ -37,18 +42,47 @@ fn trajectory_hash(commands: &[[bool; 2]], method: Option<i32>) -> (u64, u64) {
             assert_eq!(row[i], 0.0f64.to_bits(), "row {k}: calibration parameter {i} is not its default 0");
         }
     }
+    let brake_f_c = vr("brake.F_C") as usize;
+    let material: Vec<(usize, f64)> =
+        BRAKE_MATERIAL.iter().map(|&(name, default)| (vr(name) as usize, default)).collect();
+    for (k, row) in trace.0.iter().enumerate() {
+        for &(i, default) in &material {
+            assert_eq!(row[i], default.to_bits(), "row {k}: brake material {i} is not its default {default}");
+        }
+    }
     let without = |left_out: &[usize]| {
         fmu_testing::Trace(
             trace
                 .0
                 .iter()
-                .map(|row| row.iter().enumerate().filter(|(i, _)| !left_out.contains(i)).map(|(_, w)| *w).collect())
+                .map(|row| {
+                    let mut old = Vec::with_capacity(row.len());
+                    for (i, w) in row.iter().enumerate() {
+                        if !left_out.contains(&i) && !material.iter().any(|&(j, _)| j == i) {
+                            old.push(*w);
+                        }
+                        if i == brake_f_c {
+                            old.extend([0.0f64.to_bits(); 2]); // brake.F_static, brake.C_V
+                        }
+                    }
+                    old
+                })
                 .collect(),
         )
     };
     let supply_draw = [vr("supply.mdot") as usize, vr("supply.m") as usize];
     (without(&[supply_draw, calibration].concat()).hash(), without(&calibration).hash())
 }
+
+/// The brake's material constants and their defaults (the brake-off plant ignores them).
+const BRAKE_MATERIAL: [(&str, f64); 6] = [
+    ("brake.staticRatio", 1.0),
+    ("brake.dwellTime", 0.0),
+    ("brake.stribeckVelocity", 0.0),
+    ("brake.viscousVelocity", 0.0),
+    ("brake.preslidingLength", 0.0),
+    ("brake.dampingTime", 0.0),
+];
 
 fn check(what: &str, commands: &[[bool; 2]], method: Option<i32>, expected: u64, expected_full: u64) {
     let (actual, full) = trajectory_hash(commands, method);

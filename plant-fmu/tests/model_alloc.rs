@@ -8,7 +8,7 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn stepping_does_not_allocate() {
-    let params = PlantParams { brake_static: 300.0, brake_coulomb: 250.0, ..PlantParams::default() };
+    let params = PlantParams { brake_coulomb: 250.0, brake_static_ratio: 1.2, ..PlantParams::default() };
     let mut plant = Plant::new(params, 0.0).unwrap();
     let mut sum = 0.0;
     let allocations = allocations_in(|| {

@@ -22,7 +22,7 @@ fn stroke_cost(dt: f64) {
 }
 
 fn relay(brake: f64, tau: f64, kp: f64) {
-    let p = PlantParams { brake_static: brake, brake_coulomb: 0.85 * brake, ..PlantParams::default() };
+    let p = PlantParams { brake_coulomb: 0.85 * brake, brake_static_ratio: 1.0 / 0.85, ..PlantParams::default() };
     let mut plant = Plant::new(p, 0.0).unwrap();
     let t0 = Instant::now();
     let (mut acc, mut ev) = (0, 0);

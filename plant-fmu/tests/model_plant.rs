@@ -277,7 +277,7 @@ fn sim12_reversal_switches_viscous_friction() {
 
 fn braked() -> PlantParams {
     // Pressures balanced (equal chambers at mid stroke, both at supply).
-    PlantParams { brake_static: 300.0, brake_coulomb: 250.0, x0: 0.15, ..PlantParams::default() }
+    PlantParams { brake_coulomb: 250.0, brake_static_ratio: 1.2, x0: 0.15, ..PlantParams::default() }
 }
 
 #[test]

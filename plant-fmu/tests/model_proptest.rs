@@ -1,4 +1,6 @@
-//! Random command sequences and advance intervals never produce NaN/inf or panic.
+//! Random command sequences and advance intervals never produce NaN/inf or panic, with and
+//! without a brake of any structure (stiction growing at rest, Stribeck curve, viscous part,
+//! compliant blocks), and every state they reach passes the checks of a restored state.
 
 use plant_fmu::model::{Plant, PlantParams};
 use proptest::prelude::*;
@@ -30,11 +32,19 @@ proptest! {
         n in 1.0..1.67f64,
         first in 0.0..0.05f64,
         switch in 0.0..0.02f64,
+        material in (1.0..2.0f64, prop_oneof![Just(0.0), 1e-3..2.0f64], prop_oneof![Just(0.0), 1e-3..0.05f64],
+                     prop_oneof![Just(0.0), 0.01..1.0f64], prop_oneof![Just(0.0), 1e-5..0.01f64], 0.0..0.01f64),
     ) {
+        let (static_ratio, dwell, stribeck, viscous, presliding, damping) = material;
         let params = PlantParams {
             x0,
-            brake_static: brake,
-            brake_coulomb: 0.8 * brake,
+            brake_coulomb: brake,
+            brake_static_ratio: static_ratio,
+            brake_dwell_time: dwell,
+            brake_stribeck_velocity: stribeck,
+            brake_viscous_velocity: viscous,
+            brake_presliding_length: presliding,
+            brake_damping_time: damping,
             acceleration_friction: c_fa,
             polytropic_exponent: n,
             first_actuation_delay: first,
@@ -59,6 +69,9 @@ proptest! {
             }
             prop_assert!(o.x >= 0.0 && o.x <= params.stroke);
             prop_assert!(o.p1 >= 0.0 && o.p2 >= 0.0);
+            if let Err(e) = plant.check_restored(plant.time()) {
+                prop_assert!(false, "a reached state fails the restored-state checks: {}", e);
+            }
             for m in plant.chamber_gas_masses().into_iter().chain(plant.integrated_valve_mass()) {
                 prop_assert!(m.is_finite());
             }

@@ -94,8 +94,10 @@ PARAMETERS: tuple[Param, ...] = (
           "which section 3.6.1 averaged the 375 N s/m (a decaying excess averages less than that "
           "over those 0.3 s: 170 N s/m at 0.1 s)"),
     Param("brakeStaticRatio", 1.0, 1.5, 1.2, False, "1",
-          "brake.F_static / brake.F_C of EXP22-24: section 5.7 gives the brake force (50, 100, "
-          "300 N) only; a dry friction brake breaks away at 1.0-1.5 times its sliding force"),
+          "brake.staticRatio of EXP22-24, with the brake rigid and its other material constants off "
+          "(the Coulomb-plus-stiction brake; docs/brake.md studies the others): section 5.7 gives the "
+          "brake force (50, 100, 300 N) only; a dry friction brake breaks away at 1.0-1.5 times its "
+          "sliding force"),
 )
 PARAM_IDS = tuple(p.id for p in PARAMETERS)
 DEFAULTS: dict[str, float] = {p.id: p.default for p in PARAMETERS}
@@ -120,12 +122,18 @@ def plant_values(values: dict[str, float]) -> dict[str, float]:
 
 def overrides_for(scn: scenarios.Scenario, values: dict[str, float]) -> dict[str, float]:
     """The plant overrides of ``values`` for ``scn``: only where the scenario sets none itself,
-    plus the brake's static force from the split for a braked case."""
+    plus, for a braked case, the brake of this study: rigid Coulomb friction with the static
+    ratio of the split, the material constants of docs/brake.md off."""
     out = {k: x for k, x in plant_values(values).items() if k not in scn.plant}
     if "brake.F_C" in scn.plant and scn.plant["brake.F_C"] > 0:
-        ratio = {**DEFAULTS, **values}["brakeStaticRatio"]
-        out["brake.F_static"] = ratio * float(scn.plant["brake.F_C"])
+        out.update(RIGID_BRAKE)
+        out["brake.staticRatio"] = {**DEFAULTS, **values}["brakeStaticRatio"]
     return out
+
+
+# The brake the study was made with (the plant's brake without its later material constants).
+RIGID_BRAKE = {"brake.dwellTime": 0.0, "brake.stribeckVelocity": 0.0, "brake.viscousVelocity": 0.0,
+               "brake.preslidingLength": 0.0, "brake.dampingTime": 0.0}
 
 
 # ---------------------------------------------------------------------- the statements

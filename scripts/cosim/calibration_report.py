@@ -352,7 +352,7 @@ def write(data: Path, doc: Path) -> Path:
     w("|---|---|---|---|---|---|" + ("---|" if adoptable else "") + "---|")
     sets_of = {"V_dead": "`" + "`, `".join(C.DEAD_VOLUMES) + "`", "delayToSupply":
                "`valve.supplyDelayOffset` = this - `valve.switchDelay`", "brakeStaticRatio":
-               "`brake.F_static` = this x `brake.F_C` in EXP22-24"}
+               "`brake.staticRatio` in EXP22-24 (rigid brake)"}
     for p in C.PARAMETERS:
         w(f"| {p.id} | {sets_of.get(p.id, '`' + p.id + '`')} | {p.low:g} - {p.high:g} {p.unit} | "
           f"{'log' if p.log else 'linear'} | {p.default:g} | {best[p.id]:.4g} | "

@@ -53,8 +53,8 @@ SCHEMES = (3, 4)
 VARIANTS: list[tuple[str, dict[str, float]]] = [
     ("17 kg", {"load.m": 17.0}),
     ("47 kg", {"load.m": 47.0}),
-    ("brake 100 N", {"brake.F_C": 100.0, "brake.F_static": 120.0}),
-    ("brake 300 N", {"brake.F_C": 300.0, "brake.F_static": 360.0}),
+    ("brake 100 N", {"brake.F_C": 100.0, "brake.staticRatio": 1.2}),
+    ("brake 300 N", {"brake.F_C": 300.0, "brake.staticRatio": 1.2}),
     # closed mode at the lower supply: both chambers start at it
     ("supply 4.8 bar gauge", {"source.p0": 5.8e5, "initial.p1": 5.8e5, "initial.p2": 5.8e5}),
 ]

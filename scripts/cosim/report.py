@@ -30,7 +30,7 @@ SENSITIVITY = [
      "later-switch solenoid delay; section 4.3.1 bounds it at 10 ms"),
 ]
 SENS_CASES = ("EXP1", "EXP9", "EXP12", "EXP14")
-BRAKE_SPLIT = [1.0, 1.2, 1.5]  # brake.F_static / brake.F_C for EXP23
+BRAKE_SPLIT = [1.0, 1.2, 1.5]  # brake.staticRatio for EXP23
 
 
 def _f(v, spec=".2f"):
@@ -299,12 +299,11 @@ def write_report(master: str = "fmpy", step: float | None = None,
     w("")
     w("Brake split for EXP23 (brake.F_C = 100 N; static/sliding ratio varied):")
     w("")
-    w("| brake.F_static / brake.F_C | final error (mm) | t90 (s) | settle (s) | stuck spells |")
+    w("| brake.staticRatio | final error (mm) | t90 (s) | settle (s) | stuck spells |")
     w("|---|---|---|---|---|")
-    fc = float(allc["EXP23"].plant.get("brake.F_C", 100.0))
     for ratio in BRAKE_SPLIT:
         merged = dict(overrides or {})
-        merged["brake.F_static"] = ratio * fc
+        merged["brake.staticRatio"] = ratio
         m = runner.run(allc["EXP23"], master="fmpy", step=step, overrides=merged, cache=True)[1]
         w(f"| {ratio:g} | {m.final_error_mm:+.2f} | {_f(m.t90_s, '.3f')} | {_f(m.settle_time_s, '.3f')} | "
           f"{m.stationary_spells} |")

@@ -25,7 +25,7 @@ pub fn exp24_recorded() -> Vec<[bool; 2]> {
 }
 
 /// The brake of EXP24 (scenarios/table_5_1.toml) as plant parameters.
-pub const EXP24_BRAKE: &[(&str, f64)] = &[("brake.F_C", 300.0), ("brake.F_static", 360.0)];
+pub const EXP24_BRAKE: &[(&str, f64)] = &[("brake.F_C", 300.0), ("brake.staticRatio", 1.2)];
 
 /// One `[valve1.toExhaust, valve2.toExhaust]` per line that is neither empty nor a comment.
 fn valve_lines(text: &str) -> Vec<[bool; 2]> {

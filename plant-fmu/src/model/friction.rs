@@ -1,4 +1,6 @@
-//! Friction of actuator, load and optional brake.
+//! Friction of actuator and load, and of the optional brake where it acts as rigid Coulomb
+//! friction (its own model, with stiction growth, Stribeck curve and compliance, is
+//! `brake.rs`).
 //!
 //! While sliding in direction s = sign(v) (eq 12, 13 and 16 of sections 3.3.3 and
 //! 3.6.1, plus the brake of section 5.7):
@@ -76,7 +78,14 @@ impl FrictionState {
 impl FrictionCoefficients {
     /// Break-away force magnitude at rest, N.
     pub fn breakaway(&self, dp: f64) -> f64 {
-        self.static_friction.max(self.coulomb) + self.brake_static.max(self.brake_coulomb) + self.pressure * dp.abs()
+        self.breakaway_with(self.brake_static.max(self.brake_coulomb), dp)
+    }
+
+    /// As [`FrictionCoefficients::breakaway`] with the brake's share given (N): its static
+    /// force after the time at rest, or 0 for blocks that hold the rod by their deflection.
+    #[inline]
+    pub fn breakaway_with(&self, brake: f64, dp: f64) -> f64 {
+        self.static_friction.max(self.coulomb) + brake + self.pressure * dp.abs()
     }
 }
 

@@ -4,7 +4,9 @@
 //! * [`valve`]: Sanville orifice flow (eqs 10-11) with a laminar band, and the command delay line.
 //! * [`chamber`]: polytropic chamber pressure dynamics (eqs 1-7).
 //! * [`supply`]: falling supply pressure (section 3.5.1).
-//! * [`friction`]: sliding friction (eqs 13, 16, C_FV switch of 3.6.1), stick state, brake (5.7).
+//! * [`friction`]: sliding friction (eqs 13, 16, C_FV switch of 3.6.1), stick state.
+//! * [`brake`]: the friction brake of section 5.7 (static force growing at rest, Stribeck
+//!   curve, viscous part, pre-sliding deflection of the blocks), all scaled by its force.
 //! * [`load`]: driving force and end stops.
 //! * [`sensor`]: quantisation of Table 3.1.
 //! * [`supply_draw`]: the air drawn from the supply, from the integrated valve masses.
@@ -14,10 +16,11 @@
 //!
 //! The continuous state is x, v, p1, p2 and the integrated valve mass of each chamber;
 //! the discrete state is the motion mode (stuck, or sliding in a direction), the
-//! valve delay lines, the C_FV reversal latch, the external force and the proposed
-//! step size. Everything is plain data, so `Clone` and serde give exact snapshots
+//! valve delay lines, the C_FV reversal latch, the brake's contact (holding where it is
+//! anchored, or slipping), the external force and the proposed step size. Everything is plain data, so `Clone` and serde give exact snapshots
 //! and a restored plant continues bit-identically.
 
+pub mod brake;
 pub mod chamber;
 pub mod friction;
 pub mod integrator;
@@ -33,6 +36,7 @@ pub mod valve;
 pub use integrator::IntegrationError;
 pub use params::{ParamError, PlantParams};
 
+use brake::Contact;
 use friction::FrictionState;
 use integrator::{ExactF64, HybridSystem, SolverSettings, SolverState};
 use model_description::{variables, VariableGroup};
@@ -67,6 +71,8 @@ struct Core {
     motion: Motion,
     valves: ValvePair,
     friction: FrictionState,
+    /// The brake's contact (a constant [`Contact::rested`] without a brake).
+    contact: Contact,
     external_force: f64,
     /// Air drawn from the supply (read at valve switches only, never by the right-hand side).
     supply_draw: SupplyDraw,
@@ -82,6 +88,7 @@ impl Core {
             reversed: self.friction.reversed,
             reversal_time: ExactF64(self.friction.reversal_time),
             external_force: ExactF64(self.external_force),
+            brake: self.contact,
         }
     }
 
@@ -89,21 +96,116 @@ impl Core {
     /// beats the break-away force in a direction not blocked by a stop, else stuck.
     fn resolve_at_rest(&mut self, t: f64, y: &mut [f64; N_STATES]) {
         y[V] = 0.0;
-        let drive = self.model.drive(y, self.external_force);
-        let breakaway = self.model.breakaway(y);
+        let (drive, breakaway) = self.model.at_rest(&self.contact, t, y, self.external_force);
         for dir in [1i8, -1] {
             if load::direction_allowed(y[X], self.model.params.stroke, dir) && f64::from(dir) * drive > breakaway {
                 self.motion = Motion::Sliding { dir };
                 self.friction.start_motion(dir, t);
+                let brake = &self.model.k.brake;
+                if brake.present() && !brake.compliant() {
+                    // The rod breaks away from rigid blocks at the force they held.
+                    self.contact = Contact::Slipping { peak: self.contact.breakaway(brake, t) };
+                }
                 return;
             }
         }
         self.motion = Motion::Stuck;
     }
 
+    /// Margin of compliant blocks holding the rod to their break-away force, N (infinite
+    /// when no such blocks hold it).
+    fn holding_margin(&self, t: f64, y: &[f64; N_STATES]) -> f64 {
+        let brake = &self.model.k.brake;
+        match self.contact {
+            Contact::Holding { anchor, since, held } if brake.compliant() => {
+                brake.breakaway(held, t - since) - brake.spring_force(y[X] - anchor).abs()
+            }
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// The rod stops at `y` (after sliding toward `dir`): blocks that slipped hold it again,
+    /// carrying the force they had at the stop, and their static force grows from there.
+    fn brake_holds(&mut self, t: f64, y: &[f64; N_STATES], dir: i8) {
+        if let Contact::Slipping { peak } = self.contact {
+            let brake = &self.model.k.brake;
+            let held = brake.force_at_stop(peak);
+            self.contact = Contact::Holding { anchor: brake.anchor_for(y[X], f64::from(dir) * held), since: t, held };
+        }
+        // Held blocks never carry more than their break-away force: past it they slip (the
+        // anchor follows) until it is met again.
+        if let (Contact::Holding { anchor, since, held }, true) = (self.contact, self.holding_margin(t, y) < 0.0) {
+            let brake = &self.model.k.brake;
+            let limit = brake.breakaway(held, t - since).copysign(y[X] - anchor);
+            self.contact = Contact::Holding { anchor: brake.anchor_for(y[X], limit), since, held };
+        }
+    }
+
     fn settings(&self) -> SolverSettings {
         let p = &self.model.params;
         SolverSettings { tolerance: p.tolerance, max_step: p.max_step }
+    }
+}
+
+/// The numbers a brake contact holds (a slipping one's padded with zeros).
+fn contact_numbers(c: &Contact) -> [f64; 3] {
+    match *c {
+        Contact::Holding { anchor, since, held } => [anchor, since, held],
+        Contact::Slipping { peak } => [peak, 0.0, 0.0],
+    }
+}
+
+impl Core {
+    /// A restored brake contact (untrusted) against what the plant can produce at `time` with
+    /// the state `y`: none without a brake; holding while the piston is stuck (and, for
+    /// compliant blocks, while it moves elastically), anchored since a time of the run, having
+    /// carried a force between brake.F_C and the static force, deflected no further than its
+    /// break-away force allows; slipping only while the piston slides, from such a force.
+    fn check_contact(&self, start: f64, time: f64, y: &[f64; N_STATES]) -> Result<(), String> {
+        let brake = &self.model.k.brake;
+        let c = self.contact;
+        let refuse = |what: String| Err(format!("its brake contact {c:?}: {what}"));
+        if !brake.present() {
+            return if c == Contact::rested(brake, self.model.params.x0, start) {
+                Ok(())
+            } else {
+                refuse(format!(
+                    "without a brake (brake.F_C = 0) it must be {:?}",
+                    Contact::rested(brake, self.model.params.x0, start)
+                ))
+            };
+        }
+        let forces =
+            format!("[brake.F_C, brake.staticRatio x brake.F_C] = [{}, {}] N", brake.coulomb, brake.static_force);
+        let in_forces = |f: f64| f >= brake.coulomb && f <= brake.static_force;
+        match (c, self.motion) {
+            (Contact::Holding { anchor, since, held }, motion) => {
+                if !(since >= start && since <= time) {
+                    return refuse(format!("its time at rest began at {since} s, outside [{start}, {time}] s"));
+                }
+                if !in_forces(held) {
+                    return refuse(format!("the force it held {held} N is outside {forces}"));
+                }
+                if !brake.compliant() && motion != Motion::Stuck {
+                    return refuse("rigid blocks hold the rod only while the piston is stuck".into());
+                }
+                let limit = brake.breakaway(held, time - since);
+                let spring = brake.spring_force(y[X] - anchor);
+                if !(anchor.is_finite() && spring.abs() <= limit * (1.0 + 1e-12)) {
+                    return refuse(format!(
+                        "anchored at {anchor} m it carries {spring} N at piston.x = {} m, beyond its break-away force {limit} N",
+                        y[X]
+                    ));
+                }
+            }
+            (Contact::Slipping { peak }, Motion::Sliding { .. }) => {
+                if !in_forces(peak) {
+                    return refuse(format!("its break-away force {peak} N is outside {forces}"));
+                }
+            }
+            (Contact::Slipping { .. }, Motion::Stuck) => return refuse("it slips while the piston is stuck".into()),
+        }
+        Ok(())
     }
 }
 
@@ -116,13 +218,12 @@ impl HybridSystem<N_STATES> for Core {
         self.model.evaluate(&self.discrete(), t, y).deriv
     }
 
-    fn guard(&self, _t: f64, y: &[f64; N_STATES]) -> f64 {
+    fn guard(&self, t: f64, y: &[f64; N_STATES]) -> f64 {
         let stroke = self.model.params.stroke;
         match self.motion {
             Motion::Stuck => {
                 // Margin to break-away in the most loaded allowed direction.
-                let drive = self.model.drive(y, self.external_force);
-                let breakaway = self.model.breakaway(y);
+                let (drive, breakaway) = self.model.at_rest(&self.contact, t, y, self.external_force);
                 let mut worst = f64::INFINITY;
                 for dir in [1i8, -1] {
                     if load::direction_allowed(y[X], stroke, dir) {
@@ -132,9 +233,10 @@ impl HybridSystem<N_STATES> for Core {
                 worst
             }
             Motion::Sliding { dir } => {
-                // Velocity must keep its direction and the stop ahead must not be passed.
+                // Velocity must keep its direction and the stop ahead must not be passed, and
+                // blocks that hold the rod must not be loaded past their break-away force.
                 let s = f64::from(dir);
-                (s * y[V]).min(load::gap_ahead(y[X], stroke, dir))
+                (s * y[V]).min(load::gap_ahead(y[X], stroke, dir)).min(self.holding_margin(t, y))
             }
         }
     }
@@ -142,12 +244,20 @@ impl HybridSystem<N_STATES> for Core {
     fn on_event(&mut self, t: f64, y: &mut [f64; N_STATES]) {
         let stroke = self.model.params.stroke;
         if let Motion::Sliding { dir } = self.motion {
-            if load::gap_ahead(y[X], stroke, dir) <= 0.0 {
+            let gap = load::gap_ahead(y[X], stroke, dir);
+            if gap <= 0.0 {
                 // Inelastic impact: no penetration, velocity lost.
                 y[X] = load::stop_ahead(stroke, dir);
+            } else if f64::from(dir) * y[V] > 0.0 && self.holding_margin(t, y) < 0.0 {
+                // Compliant blocks reach their break-away force while the rod moves on: they
+                // slip from that force on, and the piston keeps sliding.
+                self.contact = Contact::Slipping { peak: self.contact.breakaway(&self.model.k.brake, t) };
+                return;
             }
+            // A reversal located right next to a stop may leave x a rounding error beyond it.
+            y[X] = y[X].clamp(0.0, stroke);
+            self.brake_holds(t, y, dir);
         }
-        // A reversal located right next to a stop may leave x a rounding error beyond it.
         y[X] = y[X].clamp(0.0, stroke);
         self.resolve_at_rest(t, y);
     }
@@ -261,11 +371,14 @@ impl Plant {
             return Err(ParamError { name: "startTime", allowed: "finite".into(), value: start_time });
         }
         let state = [params.x0, 0.0, params.p1_initial, params.p2_initial, 0.0, 0.0];
+        let model = Model::new(params, start_time);
+        let contact = Contact::rested(&model.k.brake, model.params.x0, start_time);
         let mut core = Core {
-            model: Model::new(params, start_time),
+            model,
             motion: Motion::Stuck,
             valves: ValvePair::new(),
             friction: FrictionState::default(),
+            contact,
             external_force: 0.0,
             supply_draw: SupplyDraw::new(),
         };
@@ -360,7 +473,8 @@ impl Plant {
         }
         // Integrate in place; on error the discrete state advance() may change (mode,
         // friction latch, consumed valve changes) is restored.
-        let backup = (self.core.motion, self.core.friction, self.core.valves.mark(), self.solver.step);
+        let backup =
+            (self.core.motion, self.core.friction, self.core.valves.mark(), self.solver.step, self.core.contact);
         let supply_draw = self.core.supply_draw;
         // The solver memory is updated in place (copying it costs more than the rest of
         // the bookkeeping); on error its step proposal is restored and its cache dropped.
@@ -397,6 +511,7 @@ impl Plant {
                 self.core.valves.rewind(backup.2);
                 self.core.supply_draw = supply_draw;
                 self.solver.step = backup.3;
+                self.core.contact = backup.4;
                 self.solver.last_stage = None;
                 Err(e)
             }
@@ -502,6 +617,7 @@ impl Plant {
                 self.time
             ));
         }
+        core.check_contact(start, self.time, y)?;
         // The external force came from the external.F input: its declared range.
         let force = PlantInputs { external_force: core.external_force, ..PlantInputs::default() };
         force.check_ranges().map_err(|e| format!("its external force {e}"))?;
@@ -518,7 +634,8 @@ impl Plant {
             let key_fits = match key.motion {
                 Motion::Stuck => true,
                 Motion::Sliding { dir } => dir == 1 || dir == -1,
-            } && key.external_force.0.is_finite();
+            } && key.external_force.0.is_finite()
+                && contact_numbers(&key.brake).iter().all(|v| v.is_finite());
             let all_finite = stage.t.is_finite() && stage.y.iter().chain(&stage.dy).all(|v| v.is_finite());
             let recomputed = model.evaluate(key, stage.t, &stage.y).deriv;
             if !key_fits || !all_finite || recomputed.iter().zip(&stage.dy).any(|(a, b)| a.to_bits() != b.to_bits()) {

@@ -13,7 +13,7 @@
 //! acceleration of 1e23 m/s^2, a dead volume of 1e-300 m^3).
 
 pub use model_description::range::ParamError;
-use model_description::range::{check, Bound};
+use model_description::range::{check, Bound, Range};
 use model_description::{variables, VariableGroup};
 use serde::{Deserialize, Serialize};
 
@@ -107,16 +107,36 @@ variables! {
         /// Values below F_C act as F_C (no chatter at v = 0).
         pub static_friction: f64 = 22.0 => "friction.F_static" .quantity(Force).range(0.0, 1e5),
             "Static (break-away) friction of actuator and load; below F_C it acts as F_C (section 3.6.1 reports no separate stiction: 22 N)";
-        /// Coulomb friction of the optional friction brake (section 5.7), N. Default 0 (no brake, as in
-        /// all tests but EXP22-24).
+        /// Sliding (Coulomb) force of the optional friction brake (section 5.7), N: the clamp force
+        /// times the rubber's sliding coefficient, the "brake force" of section 5.7, and the scale
+        /// of every other brake force (model/brake.rs). Default 0 (no brake, as in all tests but
+        /// EXP22-24); with 0 the other `brake.*` parameters have no effect.
         pub brake_coulomb: f64 = 0.0 => "brake.F_C" .quantity(Force).range(0.0, 1e5),
-            "Coulomb friction of the optional friction brake (section 5.7); 0 = no brake";
-        /// Static friction of the brake, N. Default 0. Values below brake.F_C act as brake.F_C.
-        pub brake_static: f64 = 0.0 => "brake.F_static" .quantity(Force).range(0.0, 1e5),
-            "Static friction of the friction brake (section 5.7); below brake.F_C it acts as brake.F_C";
-        /// Viscous friction of the brake, N s/m. Default 0.
-        pub brake_viscous: f64 = 0.0 => "brake.C_V" .quantity(ViscousDamping).range(0.0, 1e6),
-            "Viscous friction coefficient of the friction brake (section 5.7)";
+            "Sliding force F_C of the optional friction brake (section 5.7), the scale of all its forces; 0 = no brake";
+        /// Static force of the brake after a long rest over its sliding force. Default 1: no
+        /// stiction peak (values below 1 would act as 1).
+        pub brake_static_ratio: f64 = 1.0 => "brake.staticRatio" .quantity(Ratio).range(1.0, 10.0),
+            "Static force of the brake after a long rest over brake.F_C, in [1, 10] (dwell-time stiction grows toward it)";
+        /// Time constant of the growth of the brake's static force at rest, s. Default 0: the full
+        /// static force at once (Karnopp's stick state).
+        pub brake_dwell_time: f64 = 0.0 => "brake.dwellTime" .quantity(Time).range(0.0, 100.0),
+            "Time constant of the growth of the brake's static force with the time at rest, in [0, 100] s; 0 = the full brake.staticRatio at once";
+        /// Stribeck velocity of the brake, m/s. Default 0: the sliding force drops to brake.F_C at
+        /// break-away.
+        pub brake_stribeck_velocity: f64 = 0.0 => "brake.stribeckVelocity" .quantity(Velocity).range(0.0, 10.0),
+            "Stribeck velocity of the brake: its sliding force falls from the break-away force to brake.F_C as exp(-(v/this)^2), in [0, 10] m/s; 0 = at once";
+        /// Sliding speed at which the brake's viscous part adds another brake.F_C, m/s (viscous
+        /// coefficient brake.F_C / this). Default 0: no viscous part.
+        pub brake_viscous_velocity: f64 = 0.0 => "brake.viscousVelocity" .quantity(Velocity).range(0.0, 100.0),
+            "Sliding speed at which the brake's velocity-strengthening part adds another brake.F_C (viscous coefficient brake.F_C / this), in [0, 100] m/s; 0 = none";
+        /// Elastic deflection of the brake blocks at brake.F_C before they slip, m (stiffness
+        /// brake.F_C / this). Default 0: a rigid brake.
+        pub brake_presliding_length: f64 = 0.0 => "brake.preslidingLength" .quantity(Position).range(0.0, 0.05),
+            "Pre-sliding deflection of the brake blocks at brake.F_C (stiffness brake.F_C / this), in [0, 0.05] m; 0 = rigid";
+        /// Relaxation time of the deflected blocks, s: their damping is the stiffness times this.
+        /// Default 0.
+        pub brake_damping_time: f64 = 0.0 => "brake.dampingTime" .quantity(Time).range(0.0, 1.0),
+            "Relaxation time of the deflected brake blocks (damping = stiffness x this), in [0, 1] s";
         /// Polytropic exponent, section 3.5.1 / Table 4.2 (1.27).
         pub polytropic_exponent: f64 = 1.27 => "gas.n" .quantity(Ratio).range(1.0, 1.67),
             "Polytropic exponent n of the chamber processes, in [1, 1.67] (section 3.5.1, Table 4.2: 1.27)";
@@ -214,6 +234,19 @@ impl PlantParams {
             Bound::Closed(-self.switching_delay),
             Bound::Closed(10.0),
         )?;
+        // A brake length or speed of 0 switches its part off; a nonzero one must keep the
+        // forces it divides finite (a stiffness of at most 1e6 brake.F_C per metre, a viscous
+        // coefficient of at most 1e3 brake.F_C per m/s).
+        for (name, value, least) in [
+            (names.brake_presliding_length, self.brake_presliding_length, 1e-6),
+            (names.brake_viscous_velocity, self.brake_viscous_velocity, 1e-3),
+        ] {
+            if value != 0.0 && value < least {
+                let hi = PlantParams::SPECS.iter().find(|s| s.name == name).map_or(Bound::Unbounded, |s| s.range.hi);
+                let allowed = format!("0 (off) or {}", Range { lo: Bound::Closed(least), hi }.text());
+                return Err(ParamError { name, allowed, value });
+            }
+        }
         Ok(())
     }
 }
@@ -264,6 +297,12 @@ mod tests {
         assert_eq!(e.to_string(), "exhaust.p = 0: allowed range (0, 100000000]");
         let e = with("initial.x", 0.301).validate().unwrap_err();
         assert_eq!(e.to_string(), "initial.x = 0.301: allowed range [0, 0.3]");
+        let e = with("brake.preslidingLength", 1e-9).validate().unwrap_err();
+        assert_eq!(e.to_string(), "brake.preslidingLength = 1e-9: allowed 0 (off) or range [1e-6, 0.05]");
+        let e = with("brake.viscousVelocity", 1e-4).validate().unwrap_err();
+        assert_eq!(e.to_string(), "brake.viscousVelocity = 0.0001: allowed 0 (off) or range [0.001, 100]");
+        with("brake.preslidingLength", 0.0).validate().unwrap();
+        with("brake.preslidingLength", 1e-6).validate().unwrap();
     }
 
     #[test]
@@ -291,8 +330,14 @@ mod tests {
             ("friction.C_FP", -1.0),
             ("friction.F_static", -1.0),
             ("brake.F_C", -1.0),
-            ("brake.F_static", -1.0),
-            ("brake.C_V", -1.0),
+            ("brake.staticRatio", 0.99),
+            ("brake.staticRatio", 11.0),
+            ("brake.dwellTime", -1.0),
+            ("brake.stribeckVelocity", -1.0),
+            ("brake.viscousVelocity", -1.0),
+            ("brake.preslidingLength", -1e-3),
+            ("brake.preslidingLength", 0.06),
+            ("brake.dampingTime", -1.0),
             ("gas.n", 0.99),
             ("gas.n", 1.7),
             ("gas.T", 0.0),

@@ -10,6 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::brake::{Brake, BrakeMaterial, Contact};
 use super::friction::{FrictionCoefficients, SlidingFriction};
 use super::integrator::ExactF64;
 use super::valve::{Orifice, OrificeGas};
@@ -27,6 +28,8 @@ pub(super) struct Discrete {
     pub reversal_time: ExactF64,
     /// External force on the load, N, positive toward +x.
     pub external_force: ExactF64,
+    /// The brake's contact: holding (where it is anchored) or slipping (from which peak).
+    pub brake: Contact,
 }
 
 /// The parameters, the start time and the constants computed from them. In an FMU state
@@ -62,8 +65,13 @@ impl From<Model> for ModelSpec {
 /// Parameter-only constants of the right-hand side, computed once.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Constants {
+    /// The actuator's friction with the brake's rigid Coulomb part.
     pub friction: FrictionCoefficients,
+    /// Sliding friction of actuator and slipping brake (its F_C and C_V).
     pub sliding: SlidingFriction,
+    /// Sliding friction of the actuator alone, beside blocks that hold the rod elastically.
+    pub actuator: SlidingFriction,
+    pub brake: Brake,
     pub supply_orifice: Orifice,
     pub exhaust_orifice: Orifice,
     /// n R T, J/kg.
@@ -75,6 +83,17 @@ pub(super) struct Constants {
 
 impl Constants {
     fn new(p: &PlantParams, start_time: f64) -> Self {
+        let brake = Brake::new(
+            p.brake_coulomb,
+            &BrakeMaterial {
+                static_ratio: p.brake_static_ratio,
+                dwell_time: p.brake_dwell_time,
+                stribeck_velocity: p.brake_stribeck_velocity,
+                viscous_velocity: p.brake_viscous_velocity,
+                presliding_length: p.brake_presliding_length,
+                damping_time: p.brake_damping_time,
+            },
+        );
         let friction = FrictionCoefficients {
             coulomb: p.coulomb_friction,
             viscous: p.viscous_friction,
@@ -82,9 +101,9 @@ impl Constants {
             acceleration: p.acceleration_friction,
             pressure: p.pressure_friction,
             static_friction: p.static_friction,
-            brake_coulomb: p.brake_coulomb,
-            brake_static: p.brake_static,
-            brake_viscous: p.brake_viscous,
+            brake_coulomb: brake.coulomb,
+            brake_static: brake.static_force,
+            brake_viscous: brake.viscous,
             viscous_decay_rate: p.viscous_decay_rate,
         };
         let gas = OrificeGas {
@@ -99,9 +118,13 @@ impl Constants {
         let p_ref = p.supply_pressure.max(p.p1_initial).max(p.p2_initial).max(p.exhaust_pressure);
         let v_total = p.dead_volume1 + p.dead_volume2 + p.piston_area * p.stroke;
         let m_ref = chamber::gas_mass(p_ref, v_total, p.gas_constant, p.temperature);
+        let actuator_alone =
+            FrictionCoefficients { brake_coulomb: 0.0, brake_static: 0.0, brake_viscous: 0.0, ..friction };
         Constants {
             friction,
             sliding: SlidingFriction::new(&friction, p.mass),
+            actuator: SlidingFriction::new(&actuator_alone, p.mass),
+            brake,
             supply_orifice: Orifice::new(p.supply_orifice_area, &gas),
             exhaust_orifice: Orifice::new(p.exhaust_orifice_area, &gas),
             n_rt: p.polytropic_exponent * p.gas_constant * p.temperature,
@@ -138,9 +161,20 @@ impl Model {
         load::drive_force(self.params.piston_area, y[P1].max(0.0), y[P2].max(0.0), external_force)
     }
 
-    /// Break-away force at `y` (friction of actuator, load and brake at rest).
-    pub fn breakaway(&self, y: &[f64; N_STATES]) -> f64 {
-        self.k.friction.breakaway(y[P1].max(0.0) - y[P2].max(0.0))
+    /// At rest at (t, `y`) with the brake's contact `contact`: the drive the static friction
+    /// must hold (less the force of blocks that hold the rod elastically) and the break-away
+    /// force (actuator and load, and a rigid brake's static force after its time at rest).
+    pub fn at_rest(&self, contact: &Contact, t: f64, y: &[f64; N_STATES], external_force: f64) -> (f64, f64) {
+        let drive = self.drive(y, external_force);
+        let dp = y[P1].max(0.0) - y[P2].max(0.0);
+        let (brake, friction) = (&self.k.brake, &self.k.friction);
+        match *contact {
+            Contact::Holding { anchor, .. } if brake.compliant() => {
+                (drive - brake.spring_force(y[X] - anchor), friction.breakaway_with(0.0, dp))
+            }
+            _ if brake.ages() => (drive, friction.breakaway_with(contact.breakaway(brake, t), dp)),
+            _ => (drive, friction.breakaway(dp)),
+        }
     }
 
     /// Velocity, acceleration and friction force at (t, `y`) in the mode of `d`.
@@ -155,16 +189,47 @@ impl Model {
                 (0.0, 0.0, if into_stop { 0.0 } else { drive })
             }
             Motion::Sliding { dir } => {
-                let (p1, p2) = (y[P1].max(0.0), y[P2].max(0.0));
-                let sliding = &self.k.sliding;
-                let (a, fr) = if sliding.decays() {
-                    let viscous = sliding.relaxed_viscous(d.reversed, t - d.reversal_time.0);
-                    sliding.sliding_with_viscous(viscous, drive, dir, y[V], p1 - p2)
-                } else {
-                    sliding.sliding(d.reversed, drive, dir, y[V], p1 - p2)
+                let (v, dp) = (y[V], y[P1].max(0.0) - y[P2].max(0.0));
+                let brake = &self.k.brake;
+                // A brake force beside the actuator's friction is taken off the drive, so the
+                // closed form of the acceleration friction (friction.rs) holds as it is.
+                let (a, fr) = match d.brake {
+                    Contact::Holding { anchor, .. } if brake.compliant() => {
+                        let f_b = brake.elastic_force(y[X] - anchor, v);
+                        let (a, fr) = self.sliding(&self.k.actuator, d, t, drive - f_b, dir, v, dp);
+                        (a, fr + f_b)
+                    }
+                    Contact::Slipping { peak } if brake.stribeck() => {
+                        let f_b = f64::from(dir) * brake.stribeck_excess(peak, v.abs());
+                        let (a, fr) = self.sliding(&self.k.sliding, d, t, drive - f_b, dir, v, dp);
+                        (a, fr + f_b)
+                    }
+                    _ => self.sliding(&self.k.sliding, d, t, drive, dir, v, dp),
                 };
-                (y[V], a, fr)
+                (v, a, fr)
             }
+        }
+    }
+
+    /// Acceleration and friction while sliding with the friction `sliding` (eq 16, the C_FV
+    /// latch or its relaxation).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn sliding(
+        &self,
+        sliding: &SlidingFriction,
+        d: &Discrete,
+        t: f64,
+        drive: f64,
+        dir: i8,
+        v: f64,
+        dp: f64,
+    ) -> (f64, f64) {
+        if sliding.decays() {
+            let viscous = sliding.relaxed_viscous(d.reversed, t - d.reversal_time.0);
+            sliding.sliding_with_viscous(viscous, drive, dir, v, dp)
+        } else {
+            sliding.sliding(d.reversed, drive, dir, v, dp)
         }
     }
 
