@@ -75,11 +75,12 @@ fn trajectory_hash(commands: &[[bool; 2]], method: Option<i32>) -> (u64, u64) {
 }
 
 /// The brake's material constants and their defaults (the brake-off plant ignores them).
-const BRAKE_MATERIAL: [(&str, f64); 6] = [
+const BRAKE_MATERIAL: [(&str, f64); 7] = [
     ("brake.staticRatio", 1.0),
     ("brake.dwellTime", 0.0),
     ("brake.stribeckVelocity", 0.0),
     ("brake.viscousVelocity", 0.0),
+    ("brake.strengtheningVelocity", 0.0),
     ("brake.preslidingLength", 0.0),
     ("brake.dampingTime", 0.0),
 ];

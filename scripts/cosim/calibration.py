@@ -132,7 +132,7 @@ def overrides_for(scn: scenarios.Scenario, values: dict[str, float]) -> dict[str
 
 
 # The brake the study was made with (the plant's brake without its later material constants).
-RIGID_BRAKE = {"brake.dwellTime": 0.0, "brake.stribeckVelocity": 0.0, "brake.viscousVelocity": 0.0,
+RIGID_BRAKE = {"brake.dwellTime": 0.0, "brake.stribeckVelocity": 0.0, "brake.viscousVelocity": 0.0, "brake.strengtheningVelocity": 0.0,
                "brake.preslidingLength": 0.0, "brake.dampingTime": 0.0}
 
 

@@ -9,6 +9,9 @@ closed loop
     ``pp_greater_than = ID``      p-p (last 1 s) > that case's
     ``final_error_max_mm``        |final error| <= value
     ``final_error_not_less_than = ID``  |final error| >= that case's
+    ``final_error_less_than = ID``  |final error| < that case's
+    ``at_rest_at_end = true``     the piston does not move over the last 0.3 s of the record
+                                  (p-p exactly 0: stuck, or against a stop)
     ``overshoot_max_mm``          overshoot <= value
     ``overshoot_pct = [lo, hi]``  lo <= overshoot % of step <= hi
     ``settle_time_s = [lo, hi]``  settle time (+-1 mm) within, and it must settle
@@ -35,6 +38,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import metrics as M
 from .metrics import Metrics
 from .results import Result
 from .scenarios import Scenario
@@ -93,6 +97,14 @@ def check(scn: Scenario, res: Result, m: Metrics,
             om = other(val)[1]
             add(key, abs(m.final_error_mm) >= abs(om.final_error_mm),
                 f"|final error| {abs(m.final_error_mm):.3f} mm >= {val}'s {abs(om.final_error_mm):.3f} mm")
+        elif key == "final_error_less_than":
+            om = other(val)[1]
+            add(key, abs(m.final_error_mm) < abs(om.final_error_mm),
+                f"|final error| {abs(m.final_error_mm):.3f} mm < {val}'s {abs(om.final_error_mm):.3f} mm")
+        elif key == "at_rest_at_end":
+            at_rest = m.tail_pp_mm == 0.0
+            add(key, at_rest == bool(val), f"p-p over the last {M.TAIL:g} s {m.tail_pp_mm:.3f} mm "
+                f"({'at rest' if at_rest else 'moving'}; expected {'at rest' if val else 'moving'})")
         elif key == "overshoot_max_mm":
             add(key, m.overshoot_mm <= val, f"overshoot {m.overshoot_mm:.3f} mm <= {val} mm")
         elif key == "overshoot_pct":

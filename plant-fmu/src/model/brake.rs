@@ -16,8 +16,11 @@
 //! * **Stribeck weakening** (Stribeck 1902; the Gaussian form of Armstrong-Helouvry et al.
 //!   1994): while slipping, F = F_C + (F_peak - F_C) exp(-(v / v_S)^2) + C_V v, F_peak the
 //!   break-away force of this slip, v_S the Stribeck velocity. v_S = 0: straight to F_C.
-//! * **Viscous strengthening**: C_V = F_C / v_V, v_V the sliding speed at which the viscous
-//!   part adds another F_C (0: none).
+//! * **Velocity strengthening**: C_V = F_C / v_V, v_V the sliding speed at which the
+//!   viscous part adds another F_C (0: none); with a strengthening velocity v_L > 0 the part
+//!   grows with the logarithm of the speed above v_L, F_C (v_L / v_V) ln(1 + v / v_L) (the
+//!   log-velocity rise of rubber friction, Grosch 1963; the direct effect a ln v of
+//!   rate-and-state friction, Dieterich 1979, Ruina 1983), linear below it.
 //! * **Pre-sliding compliance** (Dahl 1968; the elasto-plastic limit of the LuGre model,
 //!   Canudas de Wit et al. 1995, Dupont et al. 2002): while the contact holds, the blocks
 //!   are a spring and a damper between the rod and the anchor point where they last
@@ -43,6 +46,8 @@ pub struct BrakeMaterial {
     pub stribeck_velocity: f64,
     /// v_V, m/s: C_V = F_C / v_V (0: no viscous part).
     pub viscous_velocity: f64,
+    /// v_L, m/s: the viscous part turns logarithmic above it (0: linear throughout).
+    pub strengthening_velocity: f64,
     /// z_C, m: deflection of the blocks at F_C, k = F_C / z_C (0: rigid).
     pub presliding_length: f64,
     /// tau_b, s: damping of the deflection, c = k tau_b.
@@ -56,8 +61,10 @@ pub struct Brake {
     pub coulomb: f64,
     /// Static force after a long rest F_s = max(static_ratio F_C, F_C), N.
     pub static_force: f64,
-    /// Viscous coefficient C_V, N s/m.
+    /// Viscous coefficient C_V of a linear viscous part, N s/m (0 if it is logarithmic).
     pub viscous: f64,
+    /// F_C v_L / v_V, N, and 1 / v_L, s/m, of a logarithmic one (0, 0 if linear).
+    log_strengthening: [f64; 2],
     dwell_time: f64,
     /// 1 / v_S, s/m (0: no Stribeck curve).
     inv_stribeck_velocity: f64,
@@ -74,10 +81,17 @@ impl Brake {
         let present = coulomb > 0.0;
         let per = |scale: f64, v: f64| if present && v > 0.0 { scale / v } else { 0.0 };
         let stiffness = per(coulomb, m.presliding_length);
+        let c_v = per(coulomb, m.viscous_velocity);
+        let saturates = c_v > 0.0 && m.strengthening_velocity > 0.0;
         Brake {
             coulomb,
             static_force: (m.static_ratio * coulomb).max(coulomb),
-            viscous: per(coulomb, m.viscous_velocity),
+            viscous: if saturates { 0.0 } else { c_v },
+            log_strengthening: if saturates {
+                [c_v * m.strengthening_velocity, 1.0 / m.strengthening_velocity]
+            } else {
+                [0.0; 2]
+            },
             dwell_time: if present { m.dwell_time } else { 0.0 },
             inv_stribeck_velocity: per(1.0, m.stribeck_velocity),
             stiffness,
@@ -101,6 +115,22 @@ impl Brake {
     #[inline(always)]
     pub fn stribeck(&self) -> bool {
         self.inv_stribeck_velocity > 0.0
+    }
+
+    /// Is the velocity strengthening logarithmic (not folded into a viscous coefficient)?
+    #[inline(always)]
+    pub fn log_strengthens(&self) -> bool {
+        self.log_strengthening[1] > 0.0
+    }
+
+    /// What the sliding force exceeds F_C by at `speed` (m/s, >= 0) in a slip that broke
+    /// away at `peak` (N), beyond the linear viscous part: the Stribeck part and a
+    /// logarithmic strengthening.
+    #[inline]
+    pub fn sliding_excess(&self, peak: f64, speed: f64) -> f64 {
+        let [gain, inv_v] = self.log_strengthening;
+        let log_part = if self.log_strengthens() { gain * (speed * inv_v).ln_1p() } else { 0.0 };
+        self.stribeck_excess(peak, speed) + log_part
     }
 
     /// Does the static force grow with the time at rest?
@@ -161,41 +191,46 @@ impl Brake {
     }
 }
 
-/// The state of the contact between blocks and rod.
+/// The state of the contact between blocks and rod, as the sliding equations read it.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub enum Contact {
-    /// The blocks hold the rod (deflected by x - `anchor` if compliant) since `since` (s),
-    /// having carried `held` (N) when it came to rest.
-    Holding { anchor: f64, since: f64, held: f64 },
+    /// The blocks hold the rod (deflected by x - `anchor` if compliant).
+    Holding { anchor: f64 },
     /// The rod slides through the blocks; `peak` (N) is the force at which it broke away.
     Slipping { peak: f64 },
 }
 
 /// Bitwise equality: the contact is part of the key of the integrator's derivative cache.
 impl PartialEq for Contact {
+    #[inline]
     fn eq(&self, other: &Self) -> bool {
-        let bits = |c: &Contact| match *c {
-            Contact::Holding { anchor, since, held } => (0u8, [anchor.to_bits(), since.to_bits(), held.to_bits()]),
-            Contact::Slipping { peak } => (1u8, [peak.to_bits(), 0, 0]),
-        };
-        bits(self) == bits(other)
+        match (*self, *other) {
+            (Contact::Holding { anchor: a }, Contact::Holding { anchor: b }) => a.to_bits() == b.to_bits(),
+            (Contact::Slipping { peak: a }, Contact::Slipping { peak: b }) => a.to_bits() == b.to_bits(),
+            _ => false,
+        }
     }
 }
 
-impl Contact {
-    /// The contact of a brake that has rested long at `x` since `since`: the full static
-    /// force (the rig stood still before each test).
-    pub fn rested(brake: &Brake, x: f64, since: f64) -> Contact {
-        Contact::Holding { anchor: x, since, held: brake.static_force }
+/// When the blocks last came to hold the rod, s, and the force they carried then, N: the
+/// static force grows from it with the time at rest (only the break-away test reads it).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Rest {
+    pub since: f64,
+    pub held: f64,
+}
+
+impl Rest {
+    /// Blocks that have held the rod long, from `since` on: the full static force (the rig
+    /// stood still before each test).
+    pub fn long(brake: &Brake, since: f64) -> Rest {
+        Rest { since, held: brake.static_force }
     }
 
-    /// Break-away force now (t, s) of a holding contact; the peak of a slipping one.
+    /// Break-away force of the holding blocks at `t`, N.
     #[inline]
     pub fn breakaway(&self, brake: &Brake, t: f64) -> f64 {
-        match *self {
-            Contact::Holding { since, held, .. } => brake.breakaway(held, t - since),
-            Contact::Slipping { peak } => peak,
-        }
+        brake.breakaway(self.held, t - self.since)
     }
 }
 
@@ -209,6 +244,7 @@ mod tests {
             dwell_time: 0.5,
             stribeck_velocity: 0.01,
             viscous_velocity: 0.1,
+            strengthening_velocity: 0.0,
             presliding_length: 0.002,
             damping_time: 0.004,
         }
@@ -264,15 +300,29 @@ mod tests {
     }
 
     #[test]
+    fn the_strengthening_is_linear_then_logarithmic() {
+        let linear = Brake::new(300.0, &material());
+        assert!(!linear.log_strengthens());
+        assert_eq!(linear.sliding_excess(300.0, 0.2), linear.stribeck_excess(300.0, 0.2));
+        let log =
+            Brake::new(300.0, &BrakeMaterial { strengthening_velocity: 0.01, stribeck_velocity: 0.0, ..material() });
+        assert!(log.log_strengthens() && log.viscous == 0.0);
+        // slope F_C / v_V at low speed, F_C (v_L / v_V) ln(1 + v / v_L) above
+        assert!((log.sliding_excess(300.0, 1e-6) / 1e-6 - 3000.0).abs() < 1.0);
+        assert!((log.sliding_excess(300.0, 0.2) - 30.0 * 21f64.ln()).abs() < 1e-9);
+        assert_eq!(log.sliding_excess(300.0, 0.0), 0.0);
+    }
+
+    #[test]
     fn the_anchor_carries_the_force_at_the_stop() {
         let b = Brake::new(300.0, &material());
         let anchor = b.anchor_for(0.12, -310.0);
         assert!((b.spring_force(0.12 - anchor) + 310.0).abs() < 1e-9);
         assert_eq!(b.elastic_force(0.0, 0.01), 6.0);
-        let c = Contact::Holding { anchor, since: 1.0, held: 310.0 };
-        assert_eq!(c.breakaway(&b, 1.0), 310.0);
-        assert_eq!(Contact::Slipping { peak: 333.0 }.breakaway(&b, 9.0), 333.0);
-        assert_eq!(Contact::rested(&b, 0.03, 0.0).breakaway(&b, 0.0), 360.0);
+        assert_eq!(Rest { since: 1.0, held: 310.0 }.breakaway(&b, 1.0), 310.0);
+        assert_eq!(Rest::long(&b, 0.0).breakaway(&b, 0.0), 360.0);
         assert_ne!(Contact::Slipping { peak: 0.0 }, Contact::Slipping { peak: -0.0 });
+        assert_ne!(Contact::Slipping { peak: 1.0 }, Contact::Holding { anchor: 1.0 });
+        assert_eq!(Contact::Holding { anchor: 0.25 }, Contact::Holding { anchor: 0.25 });
     }
 }

@@ -36,7 +36,7 @@ pub mod valve;
 pub use integrator::IntegrationError;
 pub use params::{ParamError, PlantParams};
 
-use brake::Contact;
+use brake::{Contact, Rest};
 use friction::FrictionState;
 use integrator::{ExactF64, HybridSystem, SolverSettings, SolverState};
 use model_description::{variables, VariableGroup};
@@ -71,8 +71,10 @@ struct Core {
     motion: Motion,
     valves: ValvePair,
     friction: FrictionState,
-    /// The brake's contact (a constant [`Contact::rested`] without a brake).
+    /// The brake's contact (holding at the start position throughout without a brake) and
+    /// when it last came to hold the rod.
     contact: Contact,
+    rest: Rest,
     external_force: f64,
     /// Air drawn from the supply (read at valve switches only, never by the right-hand side).
     supply_draw: SupplyDraw,
@@ -96,7 +98,7 @@ impl Core {
     /// beats the break-away force in a direction not blocked by a stop, else stuck.
     fn resolve_at_rest(&mut self, t: f64, y: &mut [f64; N_STATES]) {
         y[V] = 0.0;
-        let (drive, breakaway) = self.model.at_rest(&self.contact, t, y, self.external_force);
+        let (drive, breakaway) = self.model.at_rest(&self.contact, &self.rest, t, y, self.external_force);
         for dir in [1i8, -1] {
             if load::direction_allowed(y[X], self.model.params.stroke, dir) && f64::from(dir) * drive > breakaway {
                 self.motion = Motion::Sliding { dir };
@@ -104,7 +106,7 @@ impl Core {
                 let brake = &self.model.k.brake;
                 if brake.present() && !brake.compliant() {
                     // The rod breaks away from rigid blocks at the force they held.
-                    self.contact = Contact::Slipping { peak: self.contact.breakaway(brake, t) };
+                    self.contact = Contact::Slipping { peak: self.rest.breakaway(brake, t) };
                 }
                 return;
             }
@@ -114,11 +116,12 @@ impl Core {
 
     /// Margin of compliant blocks holding the rod to their break-away force, N (infinite
     /// when no such blocks hold it).
+    #[inline(always)]
     fn holding_margin(&self, t: f64, y: &[f64; N_STATES]) -> f64 {
         let brake = &self.model.k.brake;
         match self.contact {
-            Contact::Holding { anchor, since, held } if brake.compliant() => {
-                brake.breakaway(held, t - since) - brake.spring_force(y[X] - anchor).abs()
+            Contact::Holding { anchor } if brake.compliant() => {
+                self.rest.breakaway(brake, t) - brake.spring_force(y[X] - anchor).abs()
             }
             _ => f64::INFINITY,
         }
@@ -130,14 +133,15 @@ impl Core {
         if let Contact::Slipping { peak } = self.contact {
             let brake = &self.model.k.brake;
             let held = brake.force_at_stop(peak);
-            self.contact = Contact::Holding { anchor: brake.anchor_for(y[X], f64::from(dir) * held), since: t, held };
+            self.contact = Contact::Holding { anchor: brake.anchor_for(y[X], f64::from(dir) * held) };
+            self.rest = Rest { since: t, held };
         }
         // Held blocks never carry more than their break-away force: past it they slip (the
         // anchor follows) until it is met again.
-        if let (Contact::Holding { anchor, since, held }, true) = (self.contact, self.holding_margin(t, y) < 0.0) {
+        if let (Contact::Holding { anchor }, true) = (self.contact, self.holding_margin(t, y) < 0.0) {
             let brake = &self.model.k.brake;
-            let limit = brake.breakaway(held, t - since).copysign(y[X] - anchor);
-            self.contact = Contact::Holding { anchor: brake.anchor_for(y[X], limit), since, held };
+            let limit = self.rest.breakaway(brake, t).copysign(y[X] - anchor);
+            self.contact = Contact::Holding { anchor: brake.anchor_for(y[X], limit) };
         }
     }
 
@@ -147,49 +151,48 @@ impl Core {
     }
 }
 
-/// The numbers a brake contact holds (a slipping one's padded with zeros).
-fn contact_numbers(c: &Contact) -> [f64; 3] {
+/// The number a brake contact holds.
+fn contact_number(c: &Contact) -> f64 {
     match *c {
-        Contact::Holding { anchor, since, held } => [anchor, since, held],
-        Contact::Slipping { peak } => [peak, 0.0, 0.0],
+        Contact::Holding { anchor } => anchor,
+        Contact::Slipping { peak } => peak,
     }
 }
 
 impl Core {
     /// A restored brake contact (untrusted) against what the plant can produce at `time` with
     /// the state `y`: none without a brake; holding while the piston is stuck (and, for
-    /// compliant blocks, while it moves elastically), anchored since a time of the run, having
-    /// carried a force between brake.F_C and the static force, deflected no further than its
-    /// break-away force allows; slipping only while the piston slides, from such a force.
+    /// compliant blocks, while it moves elastically), deflected no further than its break-away
+    /// force allows; slipping only while the piston slides, from a force between brake.F_C and
+    /// the static force; at rest since a time of the run, having carried such a force.
     fn check_contact(&self, start: f64, time: f64, y: &[f64; N_STATES]) -> Result<(), String> {
         let brake = &self.model.k.brake;
-        let c = self.contact;
-        let refuse = |what: String| Err(format!("its brake contact {c:?}: {what}"));
+        let (c, rest) = (self.contact, self.rest);
+        let refuse = |what: String| Err(format!("its brake contact {c:?} ({rest:?}): {what}"));
         if !brake.present() {
-            return if c == Contact::rested(brake, self.model.params.x0, start) {
+            let (none, none_rest) = (Contact::Holding { anchor: self.model.params.x0 }, Rest::long(brake, start));
+            return if c == none && rest == none_rest {
                 Ok(())
             } else {
-                refuse(format!(
-                    "without a brake (brake.F_C = 0) it must be {:?}",
-                    Contact::rested(brake, self.model.params.x0, start)
-                ))
+                refuse(format!("without a brake (brake.F_C = 0) it must be {none:?} ({none_rest:?})"))
             };
         }
         let forces =
             format!("[brake.F_C, brake.staticRatio x brake.F_C] = [{}, {}] N", brake.coulomb, brake.static_force);
         let in_forces = |f: f64| f >= brake.coulomb && f <= brake.static_force;
+        let Rest { since, held } = rest;
+        if !(since >= start && since <= time) {
+            return refuse(format!("its time at rest began at {since} s, outside [{start}, {time}] s"));
+        }
+        if !in_forces(held) {
+            return refuse(format!("the force it held {held} N is outside {forces}"));
+        }
         match (c, self.motion) {
-            (Contact::Holding { anchor, since, held }, motion) => {
-                if !(since >= start && since <= time) {
-                    return refuse(format!("its time at rest began at {since} s, outside [{start}, {time}] s"));
-                }
-                if !in_forces(held) {
-                    return refuse(format!("the force it held {held} N is outside {forces}"));
-                }
+            (Contact::Holding { anchor }, motion) => {
                 if !brake.compliant() && motion != Motion::Stuck {
                     return refuse("rigid blocks hold the rod only while the piston is stuck".into());
                 }
-                let limit = brake.breakaway(held, time - since);
+                let limit = rest.breakaway(brake, time);
                 let spring = brake.spring_force(y[X] - anchor);
                 if !(anchor.is_finite() && spring.abs() <= limit * (1.0 + 1e-12)) {
                     return refuse(format!(
@@ -218,12 +221,13 @@ impl HybridSystem<N_STATES> for Core {
         self.model.evaluate(&self.discrete(), t, y).deriv
     }
 
+    #[inline(always)]
     fn guard(&self, t: f64, y: &[f64; N_STATES]) -> f64 {
         let stroke = self.model.params.stroke;
         match self.motion {
             Motion::Stuck => {
                 // Margin to break-away in the most loaded allowed direction.
-                let (drive, breakaway) = self.model.at_rest(&self.contact, t, y, self.external_force);
+                let (drive, breakaway) = self.model.at_rest(&self.contact, &self.rest, t, y, self.external_force);
                 let mut worst = f64::INFINITY;
                 for dir in [1i8, -1] {
                     if load::direction_allowed(y[X], stroke, dir) {
@@ -251,7 +255,7 @@ impl HybridSystem<N_STATES> for Core {
             } else if f64::from(dir) * y[V] > 0.0 && self.holding_margin(t, y) < 0.0 {
                 // Compliant blocks reach their break-away force while the rod moves on: they
                 // slip from that force on, and the piston keeps sliding.
-                self.contact = Contact::Slipping { peak: self.contact.breakaway(&self.model.k.brake, t) };
+                self.contact = Contact::Slipping { peak: self.rest.breakaway(&self.model.k.brake, t) };
                 return;
             }
             // A reversal located right next to a stop may leave x a rounding error beyond it.
@@ -372,13 +376,14 @@ impl Plant {
         }
         let state = [params.x0, 0.0, params.p1_initial, params.p2_initial, 0.0, 0.0];
         let model = Model::new(params, start_time);
-        let contact = Contact::rested(&model.k.brake, model.params.x0, start_time);
+        let (contact, rest) = (Contact::Holding { anchor: model.params.x0 }, Rest::long(&model.k.brake, start_time));
         let mut core = Core {
             model,
             motion: Motion::Stuck,
             valves: ValvePair::new(),
             friction: FrictionState::default(),
             contact,
+            rest,
             external_force: 0.0,
             supply_draw: SupplyDraw::new(),
         };
@@ -473,8 +478,8 @@ impl Plant {
         }
         // Integrate in place; on error the discrete state advance() may change (mode,
         // friction latch, consumed valve changes) is restored.
-        let backup =
-            (self.core.motion, self.core.friction, self.core.valves.mark(), self.solver.step, self.core.contact);
+        let brake_state = (self.core.contact, self.core.rest);
+        let backup = (self.core.motion, self.core.friction, self.core.valves.mark(), self.solver.step, brake_state);
         let supply_draw = self.core.supply_draw;
         // The solver memory is updated in place (copying it costs more than the rest of
         // the bookkeeping); on error its step proposal is restored and its cache dropped.
@@ -511,7 +516,7 @@ impl Plant {
                 self.core.valves.rewind(backup.2);
                 self.core.supply_draw = supply_draw;
                 self.solver.step = backup.3;
-                self.core.contact = backup.4;
+                (self.core.contact, self.core.rest) = backup.4;
                 self.solver.last_stage = None;
                 Err(e)
             }
@@ -635,7 +640,7 @@ impl Plant {
                 Motion::Stuck => true,
                 Motion::Sliding { dir } => dir == 1 || dir == -1,
             } && key.external_force.0.is_finite()
-                && contact_numbers(&key.brake).iter().all(|v| v.is_finite());
+                && contact_number(&key.brake).is_finite();
             let all_finite = stage.t.is_finite() && stage.y.iter().chain(&stage.dy).all(|v| v.is_finite());
             let recomputed = model.evaluate(key, stage.t, &stage.y).deriv;
             if !key_fits || !all_finite || recomputed.iter().zip(&stage.dy).any(|(a, b)| a.to_bits() != b.to_bits()) {

@@ -129,6 +129,11 @@ variables! {
         /// coefficient brake.F_C / this). Default 0: no viscous part.
         pub brake_viscous_velocity: f64 = 0.0 => "brake.viscousVelocity" .quantity(Velocity).range(0.0, 100.0),
             "Sliding speed at which the brake's velocity-strengthening part adds another brake.F_C (viscous coefficient brake.F_C / this), in [0, 100] m/s; 0 = none";
+        /// Sliding speed above which the brake's velocity strengthening grows with the logarithm
+        /// of the speed instead of linearly, m/s: F_C (this / brake.viscousVelocity) ln(1 + v /
+        /// this). Default 0: linear throughout.
+        pub brake_strengthening_velocity: f64 = 0.0 => "brake.strengtheningVelocity" .quantity(Velocity).range(0.0, 10.0),
+            "Sliding speed above which the brake's velocity strengthening grows with the logarithm of the speed (brake.F_C (this / brake.viscousVelocity) ln(1 + v/this)), in [0, 10] m/s; 0 = linear throughout";
         /// Elastic deflection of the brake blocks at brake.F_C before they slip, m (stiffness
         /// brake.F_C / this). Default 0: a rigid brake.
         pub brake_presliding_length: f64 = 0.0 => "brake.preslidingLength" .quantity(Position).range(0.0, 0.05),

@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::brake::{Brake, BrakeMaterial, Contact};
+use super::brake::{Brake, BrakeMaterial, Contact, Rest};
 use super::friction::{FrictionCoefficients, SlidingFriction};
 use super::integrator::ExactF64;
 use super::valve::{Orifice, OrificeGas};
@@ -72,6 +72,9 @@ pub(super) struct Constants {
     /// Sliding friction of the actuator alone, beside blocks that hold the rod elastically.
     pub actuator: SlidingFriction,
     pub brake: Brake,
+    /// Does the brake slide other than as rigid Coulomb friction in the actuator's equation
+    /// (compliant blocks, a Stribeck curve or a logarithmic strengthening)?
+    pub brake_structured: bool,
     pub supply_orifice: Orifice,
     pub exhaust_orifice: Orifice,
     /// n R T, J/kg.
@@ -90,6 +93,7 @@ impl Constants {
                 dwell_time: p.brake_dwell_time,
                 stribeck_velocity: p.brake_stribeck_velocity,
                 viscous_velocity: p.brake_viscous_velocity,
+                strengthening_velocity: p.brake_strengthening_velocity,
                 presliding_length: p.brake_presliding_length,
                 damping_time: p.brake_damping_time,
             },
@@ -124,6 +128,7 @@ impl Constants {
             friction,
             sliding: SlidingFriction::new(&friction, p.mass),
             actuator: SlidingFriction::new(&actuator_alone, p.mass),
+            brake_structured: brake.compliant() || brake.stribeck() || brake.log_strengthens(),
             brake,
             supply_orifice: Orifice::new(p.supply_orifice_area, &gas),
             exhaust_orifice: Orifice::new(p.exhaust_orifice_area, &gas),
@@ -161,24 +166,33 @@ impl Model {
         load::drive_force(self.params.piston_area, y[P1].max(0.0), y[P2].max(0.0), external_force)
     }
 
-    /// At rest at (t, `y`) with the brake's contact `contact`: the drive the static friction
-    /// must hold (less the force of blocks that hold the rod elastically) and the break-away
-    /// force (actuator and load, and a rigid brake's static force after its time at rest).
-    pub fn at_rest(&self, contact: &Contact, t: f64, y: &[f64; N_STATES], external_force: f64) -> (f64, f64) {
+    /// At rest at (t, `y`) with the brake's contact `contact`, held since `rest`: the drive
+    /// the static friction must hold (less the force of blocks that hold the rod elastically)
+    /// and the break-away force (actuator and load, and a rigid brake's static force after
+    /// its time at rest).
+    #[inline(always)]
+    pub fn at_rest(
+        &self,
+        contact: &Contact,
+        rest: &Rest,
+        t: f64,
+        y: &[f64; N_STATES],
+        external_force: f64,
+    ) -> (f64, f64) {
         let drive = self.drive(y, external_force);
         let dp = y[P1].max(0.0) - y[P2].max(0.0);
         let (brake, friction) = (&self.k.brake, &self.k.friction);
         match *contact {
-            Contact::Holding { anchor, .. } if brake.compliant() => {
+            Contact::Holding { anchor } if brake.compliant() => {
                 (drive - brake.spring_force(y[X] - anchor), friction.breakaway_with(0.0, dp))
             }
-            _ if brake.ages() => (drive, friction.breakaway_with(contact.breakaway(brake, t), dp)),
+            _ if brake.ages() => (drive, friction.breakaway_with(rest.breakaway(brake, t), dp)),
             _ => (drive, friction.breakaway(dp)),
         }
     }
 
     /// Velocity, acceleration and friction force at (t, `y`) in the mode of `d`.
-    #[inline]
+    #[inline(always)]
     pub fn mechanics(&self, d: &Discrete, t: f64, y: &[f64; N_STATES]) -> (f64, f64, f64) {
         let drive = self.drive(y, d.external_force.0);
         match d.motion {
@@ -190,25 +204,41 @@ impl Model {
             }
             Motion::Sliding { dir } => {
                 let (v, dp) = (y[V], y[P1].max(0.0) - y[P2].max(0.0));
-                let brake = &self.k.brake;
-                // A brake force beside the actuator's friction is taken off the drive, so the
-                // closed form of the acceleration friction (friction.rs) holds as it is.
-                let (a, fr) = match d.brake {
-                    Contact::Holding { anchor, .. } if brake.compliant() => {
-                        let f_b = brake.elastic_force(y[X] - anchor, v);
-                        let (a, fr) = self.sliding(&self.k.actuator, d, t, drive - f_b, dir, v, dp);
-                        (a, fr + f_b)
-                    }
-                    Contact::Slipping { peak } if brake.stribeck() => {
-                        let f_b = f64::from(dir) * brake.stribeck_excess(peak, v.abs());
-                        let (a, fr) = self.sliding(&self.k.sliding, d, t, drive - f_b, dir, v, dp);
-                        (a, fr + f_b)
-                    }
-                    _ => self.sliding(&self.k.sliding, d, t, drive, dir, v, dp),
+                let (a, fr) = if self.k.brake_structured {
+                    self.structured_brake_sliding(d, t, y, drive, dir, dp)
+                } else {
+                    self.sliding(&self.k.sliding, d, t, drive, dir, v, dp)
                 };
                 (v, a, fr)
             }
         }
+    }
+
+    /// [`Model::mechanics`] while sliding beside a brake that is more than rigid Coulomb
+    /// friction. Its force is taken off the drive, so the closed form of the acceleration
+    /// friction (friction.rs) holds as it is. Out of line: the common cases stay short.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn structured_brake_sliding(
+        &self,
+        d: &Discrete,
+        t: f64,
+        y: &[f64; N_STATES],
+        drive: f64,
+        dir: i8,
+        dp: f64,
+    ) -> (f64, f64) {
+        let (brake, v) = (&self.k.brake, y[V]);
+        let (sliding, f_b) = match d.brake {
+            Contact::Holding { anchor } if brake.compliant() => {
+                (&self.k.actuator, brake.elastic_force(y[X] - anchor, v))
+            }
+            Contact::Slipping { peak } => (&self.k.sliding, f64::from(dir) * brake.sliding_excess(peak, v.abs())),
+            // rigid blocks hold the rod only while the piston is stuck
+            Contact::Holding { .. } => (&self.k.sliding, 0.0),
+        };
+        let (a, fr) = self.sliding(sliding, d, t, drive - f_b, dir, v, dp);
+        (a, fr + f_b)
     }
 
     /// Acceleration and friction while sliding with the friction `sliding` (eq 16, the C_FV

@@ -1,0 +1,88 @@
+"""Command line of ``scripts/brake``: the brake study of docs/brake.md.
+
+    scripts/brake [--seed S] [--workers W] [--samples N] [--data DIR] [--doc FILE]
+    scripts/brake --report-only [--no-figures] [--data DIR] [--doc FILE]
+
+Runs today's brake and every candidate's Sobol points (:data:`cosim.brake_study.CANDIDATES`;
+``--samples N`` gives every candidate N points instead of its own count) on EXP22, EXP23,
+EXP24 and EXP24T on a LocalCluster of ``W`` workers through ``cosim.sweep.run_points``,
+writes the records (``DIR/samples.parquet``, ``DIR/run.json``) and the generated document
+with its figures. ``--report-only`` rewrites the document (and, unless ``--no-figures``,
+its figures, from a few live runs of the sets it shows) from the records. Defaults: the
+recorded study (seed 24, 2 workers, docs/brake/ and docs/brake.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from . import brake_study as B
+from . import paths
+
+
+def _write_records(records: list[dict], data: Path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    first = ("candidate", "phase", *B.OFF, "sliding_ratio", "misses", "met", "error")
+    cols = list(first) + sorted({k for r in records for k in r} - set(first))
+    pq.write_table(pa.table({c: [r.get(c) for r in records] for c in cols}), data / "samples.parquet")
+
+
+def run_study(args) -> dict:
+    from .sweep import dask_client
+
+    data = Path(args.data)
+    data.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    info: dict = {"seed": args.seed, "workers": args.workers, "cases": list(B.CASES), "candidates": {}}
+    records: list[dict] = []
+    with dask_client(workers=args.workers, dashboard_address=None) as client:
+        ref = B.reference_metrics(client)
+        records += B.run_sets([dict(B.TODAY)], client, ref, "-", "today")
+        for cand in B.CANDIDATES:
+            if args.samples:
+                cand = B.Candidate(cand.id, cand.title, cand.literature, cand.params, args.samples)
+            sets = B.sobol_sets(cand, args.seed)
+            recs, secs = B.timed(B.run_sets, sets, client, ref, cand.id, "sobol")
+            records += recs
+            info["candidates"][cand.id] = {"sets": len(sets), "runs": len(sets) * len(B.CASES), "s": round(secs, 1)}
+            print(f"candidate {cand.id}: {len(sets)} sets in {secs:.0f} s, best misses "
+                  f"{min(r['misses'] for r in recs if not r['error'])}", flush=True)
+            _write_records(records, data)
+    info["runs"] = len(records) * len(B.CASES) + 1
+    info["failed"] = sum(1 for r in records if r["error"])
+    info["wall_s"] = round(time.perf_counter() - t0, 1)
+    (data / "run.json").write_text(json.dumps(info, indent=1) + "\n")
+    _write_records(records, data)
+    return info
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seed", type=int, default=24)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--samples", type=int, default=0, help="Sobol points per candidate (default: its own)")
+    ap.add_argument("--data", default=str(paths.REPO / "docs" / "brake"))
+    ap.add_argument("--doc", default=str(paths.REPO / "docs" / "brake.md"))
+    ap.add_argument("--report-only", action="store_true", help="only rewrite the document from the records")
+    ap.add_argument("--no-figures", action="store_true", help="with --report-only: leave the figures")
+    args = ap.parse_args(argv)
+    if args.workers < 1 or args.samples < 0 or (args.samples and args.samples & (args.samples - 1)):
+        ap.error("--workers must be >= 1 and --samples 0 or a power of 2")
+    from . import brake_report
+
+    if not args.report_only:
+        info = run_study(args)
+        print(f"{info['runs']} runs in {info['wall_s']:.0f} s", flush=True)
+    out = brake_report.write(Path(args.data), Path(args.doc), figures=not args.no_figures)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
