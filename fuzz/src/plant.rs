@@ -32,11 +32,29 @@ fn drive(i: &Instance, k: usize, drive: u8) {
 
 fmu_targets!(plant_fmu);
 
+/// The script of [`script`] with a friction brake of every part (docs/brake.md): the
+/// blocks deflect, slip, hold again and age, so the seeds hold each state of the contact.
+fn braked_script() -> Script<'static> {
+    let brake = [
+        ("brake.F_C", 100.0),
+        ("brake.staticRatio", 1.3),
+        ("brake.dwellTime", 0.05),
+        ("brake.stribeckVelocity", 0.01),
+        ("brake.viscousVelocity", 0.05),
+        ("brake.strengtheningVelocity", 0.01),
+        ("brake.preslidingLength", 0.002),
+        ("brake.dampingTime", 0.005),
+    ];
+    Script { parameters: brake.iter().map(|&(n, v)| (vr(n), Value::Real(v))).collect(), ..script() }
+}
+
 /// Rewrites the seed corpus of `state_plant`: states at rest before the first actuation,
 /// with a valve change pending, sliding, braking, stuck and reversing, and before and
-/// after initialization (`cargo test --features plant -- --ignored`).
+/// after initialization, without and with a brake (`cargo test --features plant -- --ignored`).
 #[test]
 #[ignore]
 fn write_state_seeds() {
-    crate::write_corpus("state_plant", &state_target().seeds(&script(), &[0, 15, 45, 62, 100, 140, 170]));
+    let target = state_target();
+    let seeds = [target.seeds(&script(), &[0, 15, 45, 62, 100, 140, 170]), target.seeds(&braked_script(), &[50, 90, 130, 170])];
+    crate::write_corpus("state_plant", &seeds.concat());
 }
