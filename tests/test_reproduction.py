@@ -18,7 +18,7 @@ from cosim.paths import REPO
 ALL = scenarios.load_all()
 CLOSED = [c for c, s in ALL.items() if s.kind == "closed_loop"]
 OPEN = [c for c, s in ALL.items() if s.kind == "open_loop"]
-CHECKED_CLOSED = [f"EXP{i}" for i in range(8, 25)] + [f"SIM{i}" for i in range(13, 20)]
+CHECKED_CLOSED = [f"EXP{i}" for i in range(8, 25)] + ["EXP24T"] + [f"SIM{i}" for i in range(13, 20)]
 
 # Cases where the model misses the thesis. They stay asserted (strict xfail: they fail CI
 # the day they start passing, so the list cannot go stale) and docs/reproduction.md shows
@@ -27,6 +27,9 @@ KNOWN_MISSES = {
     "SIM18": "model is unstable (about 27 mm p-p) where section 4.4 reports a less damped but "
              "settling response; in the calibration study (docs/calibration.md) none of the 499 "
              "sets that make it settle keeps EXP9's 4 mm or EXP10's 7 mm limit cycle",
+    "EXP24": "model keeps a 33 mm stick-slip cycle where section 5.7 reports a stable, stationary "
+             "end near the target; in the brake study (docs/brake.md) no set of any candidate "
+             "structure ends EXP24 both without a sustained cycle and at rest",
 }
 
 

@@ -44,6 +44,20 @@ def test_brake_values_recorded(all_scenarios):
     assert all_scenarios["EXP24"].controller["Kp"] == pytest.approx(3e-9)
 
 
+def test_the_braked_cases_differ_in_the_brake_force_alone(all_scenarios):
+    """One brake material for EXP22, EXP23, EXP24 and its companion EXP24T (docs/brake.md):
+    their plant values differ in brake.F_C only; EXP24T is EXP24 with section 5.6's gains."""
+    braked = {c: all_scenarios[c] for c in ("EXP22", "EXP23", "EXP24", "EXP24T")}
+    material = [{k: v for k, v in s.plant.items() if k != "brake.F_C"} for s in braked.values()]
+    assert all(m == material[0] for m in material), material
+    assert all(k.startswith("brake.") for k in material[0])
+    e24, e24t = braked["EXP24"], braked["EXP24T"]
+    assert e24t.plant == e24.plant and (e24t.start, e24t.target, e24t.duration) == (e24.start, e24.target, e24.duration)
+    assert e24t.controller["tau_c"] == pytest.approx(0.032) and e24t.controller["Kp"] == pytest.approx(92e-9)
+    assert {k: v for k, v in e24t.controller.items() if k not in ("tau_c", "Kp")} == \
+        {k: v for k, v in e24.controller.items() if k not in ("tau_c", "Kp")}
+
+
 def _res(t, x, target=0.13):
     v = np.gradient(x, t)
     return Result("T", {"time": t, "piston.x": x, "piston.v": v, "target.x": np.full_like(t, target)})

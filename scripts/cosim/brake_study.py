@@ -128,6 +128,12 @@ CANDIDATES = (
 CANDIDATE_IDS = tuple(c.id for c in CANDIDATES)
 
 
+def scenario_material() -> dict[str, float]:
+    """The brake material the scenarios give EXP22-EXP24 and EXP24T (one material: a test
+    checks that they agree)."""
+    return material(scenarios.get("EXP24").plant)
+
+
 def candidate(cid: str) -> Candidate:
     return next(c for c in CANDIDATES if c.id == cid)
 
@@ -194,9 +200,41 @@ def statements(ms: dict[str, Metrics], values: dict[str, float]) -> list[Outcome
     return out
 
 
+# EXP24's two statements of stability: no sustained cycle, and at rest at the end
+STABILITY = ("EXP24 classification", "EXP24 at_rest_at_end")
+
+
+def _distance(sid: str, rec: dict[str, Any]) -> float:
+    """How far a missed statement is off (0 at its bound), for ranking sets that miss alike."""
+    g = lambda k: rec[f"EXP24.{k}"]  # noqa: E731
+    if sid == "EXP24 classification":
+        return math.log(max(g("window_pp_mm"), 1.0) / 1.0)
+    if sid == "EXP24 at_rest_at_end":
+        return math.log1p(g("tail_pp_mm") / 0.1)
+    if sid == "EXP24 stationary_spells_min":
+        return (2 - min(g("stationary_spells") or 0, 2)) / 2
+    if sid == "EXP24 final_error_less_than":
+        return math.log((abs(g("final_error_mm")) + 0.01) / (abs(rec["EXP24T.final_error_mm"]) + 0.01))
+    if sid == "brake force about F_C while sliding":
+        return math.log(rec["sliding_ratio"] / GROUNDING_RATIO) * 5
+    return 1.0
+
+
+def closeness(rec: dict[str, Any], outcomes: list[Outcome]) -> float:
+    """Misses, each plus how far it is off: 0.5 x the distance (capped at 4) for EXP24's two
+    statements of stability, the issue's target, 0.1 x (capped at 2) for the others. The
+    objective of the refinement."""
+    total = 0.0
+    for o in outcomes:
+        if not o.ok:
+            d = max(0.0, _distance(o.id, rec))
+            total += 1.0 + (0.5 * min(4.0, d) if o.id in STABILITY else 0.1 * min(2.0, d))
+    return total
+
+
 def rank(rec: dict[str, Any]) -> tuple[float, float]:
-    """Fewest misses first, then the smallest EXP24 p-p (the cycle the issue is about)."""
-    return (rec["misses"], math.log(rec["EXP24.window_pp_mm"] + 0.01))
+    """EXP24's stability first (fewest of its two statements missed), then :func:`closeness`."""
+    return (sum(not o.ok for o in rec["outcomes"] if o.id in STABILITY), closeness(rec, rec["outcomes"]))
 
 
 # ------------------------------------------------------------------ running
@@ -247,9 +285,82 @@ def run_sets(sets: list[dict[str, float]], client, reference: Metrics, cand: str
     return score(sets, rows_by_case, reference, cand, phase)
 
 
-def record_metrics(rec: dict[str, Any]) -> dict[str, Metrics]:
-    return {cid: metrics_from_row(cid, {k[len(cid) + 1:]: v for k, v in rec.items() if k.startswith(cid + ".")})
-            for cid in CASES}
+def record_metrics(rec: dict[str, Any], reference: Metrics) -> dict[str, Metrics]:
+    """The metrics of a record's cases, and EXP12's (the run's ``reference``)."""
+    ms = {cid: metrics_from_row(cid, {k[len(cid) + 1:]: v for k, v in rec.items() if k.startswith(cid + ".")})
+          for cid in CASES}
+    return {**ms, REFERENCE: reference}
+
+
+def reference_record(m: Metrics) -> dict[str, Any]:
+    """EXP12's metrics as run.json keeps them."""
+    return {k: getattr(m, k) for k in KEPT}
+
+
+def reference_from_record(rec: dict[str, Any]) -> Metrics:
+    return metrics_from_row(REFERENCE, rec)
+
+
+def with_outcomes(records: list[dict[str, Any]], reference: dict[str, Any]) -> list[dict[str, Any]]:
+    """``records`` with every verdict (``outcomes``) and ``misses`` recomputed from their recorded
+    metrics by today's statements."""
+    ref = reference_from_record(reference)
+    for r in records:
+        if not r.get("error"):
+            r["outcomes"] = statements(record_metrics(r, ref), r)
+            r["misses"] = sum(not o.ok for o in r["outcomes"])
+    return records
+
+
+def refine_task(plant, controller, cand_id: str, start: dict[str, float], max_evals: int,
+                reference: dict[str, Any]) -> list[dict[str, Any]]:
+    """A Dask task: Nelder-Mead (scipy) in the unit box of candidate ``cand_id`` from
+    ``start``, minimising :func:`closeness`; every evaluation's record."""
+    import numpy as np
+    from scipy.optimize import minimize
+
+    from .sweep import RunSettings, WorkerRunner, _worker_dir
+
+    cand = candidate(cand_id)
+    ref = reference_from_record(reference)
+    runners = {c: WorkerRunner(plant, controller, RunSettings(scenarios.get(c)), _worker_dir()) for c in CASES}
+    records: list[dict[str, Any]] = []
+
+    def to_unit(p: Param, v: float) -> float:
+        return math.log(v / p.low) / math.log(p.high / p.low) if p.log else (v - p.low) / (p.high - p.low)
+
+    def f(u):
+        u = np.clip(u, 0.0, 1.0)
+        values = cand.values(u)
+        rows = {c: [r.run(0, case_point(c, values))] for c, r in runners.items()}
+        rec = score([values], rows, ref, cand_id, "refine")[0]
+        records.append(rec)
+        if rec["error"]:
+            return 1e3
+        return closeness(rec, statements(record_metrics(rec, ref), values))
+
+    u0 = np.array([min(1.0, max(0.0, to_unit(p, start[p.name]))) for p in cand.params])
+    simplex = [u0] + [np.where(np.arange(len(u0)) == i, u0 + (0.1 if u0[i] < 0.9 else -0.1), u0)
+                      for i in range(len(u0))]
+    try:
+        minimize(f, u0, method="Nelder-Mead",
+                 options={"maxfev": max_evals, "initial_simplex": np.array(simplex), "xatol": 1e-3, "fatol": 1e-3})
+    finally:
+        for r in runners.values():
+            r.close()
+    return records
+
+
+def refine(client, starts: list[tuple[str, dict[str, float]]], max_evals: int,
+           reference: dict[str, Any]) -> list[list[dict[str, Any]]]:
+    """One refinement task per (candidate, start) on the cluster; their records in order."""
+    from . import paths
+    from .sweep import FmuFile
+
+    pf, cf = client.scatter([FmuFile.read(paths.plant_fmu()), FmuFile.read(paths.controller_fmu())],
+                            broadcast=True, hash=False)
+    futures = [client.submit(refine_task, pf, cf, c, s, max_evals, reference, pure=False) for c, s in starts]
+    return [f.result() for f in futures]
 
 
 def best(records: list[dict[str, Any]], cand: str | None = None, grounded_only: bool = False) -> dict | None:

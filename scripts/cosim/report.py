@@ -212,12 +212,13 @@ def write_report(master: str = "fmpy", step: float | None = None,
           f"{_f(m1.stroke_time_s, '.2f')} s against the thesis's 'around one second' (section 3.4.3; "
           "the thesis's own EXP7 needs 1.1 s for 190 mm, section 3.6.1). The mass, pressure and "
           "start-position trends are right but small, as that limit predicts.")
-    m24 = results["EXP24"][1]
-    if m24.classification != "settled":
-        w(f"* EXP24: its expectation (stationary spells near the target, far worse than EXP12) "
-          f"holds, but the model's response is a sustained stick-slip oscillation "
-          f"({m24.window_pp_mm:.0f} mm peak to peak, classified {m24.classification}) with the "
-          "stuck spells at its extremes, whereas section 5.7 calls the high-friction system stable.")
+    m24, m24t = results["EXP24"][1], results["EXP24T"][1]
+    w(f"* EXP22-EXP24 (the friction brake, section 5.7): EXP24 ends {m24.classification} "
+      f"({m24.window_pp_mm:.2f} mm peak to peak over the last 1 s, final error {m24.final_error_mm:+.2f} mm, "
+      f"{m24.stationary_spells} stationary spells) where the thesis calls it stable; EXP24T, the same 300 N "
+      f"brake with section 5.6's best gains, settles {m24t.final_error_mm:+.2f} mm off. Which brake structure "
+      "(stiction growing at rest, Stribeck curve, velocity strengthening, compliant blocks) could reproduce "
+      "section 5.7, and why none of them does here: [brake.md](brake.md).")
     bad_cls = [c for c in failed if c.name == "classification"]
     for c in bad_cls:
         w(f"* {c.case}: {c.detail}; see the switching-delay table below.")
@@ -315,9 +316,10 @@ def write_report(master: str = "fmpy", step: float | None = None,
     for cid, s in allc.items():
         if s.notes:
             w(f"* **{cid}**: {_md_escape(s.notes)}")
-    w("* **EXP22-EXP24 brake**: EXP22 50 N, EXP23 100 N, EXP24 300 N sliding (`brake.F_C`), "
-      "static 1.2 x sliding, no viscous term; section 5.7 gives only 'about 300 N' for EXP24 and "
-      "no calibration for EXP22/23 (reasons in `scenarios/table_5_1.toml`).")
+    w("* **EXP22-EXP24 brake**: EXP22 50 N, EXP23 100 N, EXP24 and EXP24T 300 N sliding (`brake.F_C`), "
+      "one brake material for all (its other `brake.*` values, shared); section 5.7 gives only 'about 300 N' "
+      "for EXP24 and no calibration for EXP22/23 (reasons in `scenarios/table_5_1.toml`; the structures "
+      "studied in [brake.md](brake.md)).")
     w("")
     w(f"_Report generated in {_time.perf_counter() - t0:.0f} s._")
     w("")
