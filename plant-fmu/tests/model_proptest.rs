@@ -2,6 +2,8 @@
 //! without a brake of any structure (stiction growing at rest, Stribeck curve, viscous part,
 //! compliant blocks), and every state they reach passes the checks of a restored state.
 
+use plant_fmu::model::chamber::GasParams;
+use plant_fmu::model::valve::ValveParams;
 use plant_fmu::model::{Plant, PlantParams};
 use proptest::prelude::*;
 
@@ -46,9 +48,8 @@ proptest! {
             brake_presliding_length: presliding,
             brake_damping_time: damping,
             acceleration_friction: c_fa,
-            polytropic_exponent: n,
-            first_actuation_delay: first,
-            switching_delay: switch,
+            gas: GasParams { polytropic: n, ..GasParams::default() },
+            valve: ValveParams { first_delay: first, switch_delay: switch, ..ValveParams::default() },
             ..PlantParams::default()
         };
         let mut plant = Plant::new(params.clone(), 1.5).unwrap();
