@@ -12,7 +12,9 @@ from pneumatic_fmu.studies.reproduction import checks
 
 
 def test_all_thesis_cases_present(all_scenarios):
-    expected = {f"EXP{i}" for i in range(1, 25)} | {f"SIM{i}" for i in range(1, 20)}
+    """Every case of the thesis, and EXP24T: EXP24's brake with section 5.6's best gains, the
+    comparison section 5.7 judges EXP24's accuracy against (not a thesis experiment)."""
+    expected = {f"EXP{i}" for i in range(1, 25)} | {f"SIM{i}" for i in range(1, 20)} | {"EXP24T"}
     assert set(all_scenarios) == expected
 
 
