@@ -393,7 +393,7 @@ def write(data: Path, doc: Path) -> Path:
           f"fewest of the statements today's defaults meet, each lost one adding {study.KEEP_PENALTY:g} to the "
           f"objective: {n_keep} evaluations x {len(study.SEARCH_CASES)} cases = {n_keep * len(study.SEARCH_CASES)} runs in "
           f"{info['refine_keep_s'] / 60:.1f} min.")
-    w(f"* Verification: {len(ver)} sets on all {len(vd['checks']) and len(scenarios.load_all())} scenarios "
+    w(f"* Verification: {len(ver)} sets on all {info['verify_runs'] // len(ver)} scenarios "
       f"({info['verify_runs']} runs, {info['verify_s']:.0f} s). Total wall time {info['wall_s'] / 60:.1f} min; "
       f"{n_sets} sets evaluated without error ({len(records) - n_sets} failed).")
     w("")

@@ -22,6 +22,7 @@ own (SIM1-SIM12 keep their Table 3.2-3.4 dead times and friction).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -142,6 +143,10 @@ RIGID_BRAKE = {"brake.dwellTime": 0.0, "brake.stribeckVelocity": 0.0, "brake.vis
 # pass today and could break (each runs 0.1-0.4 s)
 SEARCH_CASES = ("EXP1", "EXP9", "EXP10", "EXP11", "EXP12", "EXP14", "EXP22", "EXP23", "EXP24",
                 "SIM14", "SIM15", "SIM16", "SIM18", "SIM19")
+# EXP24's expectations added after this study was recorded (issue 24, docs/brake.md): its
+# records hold neither the tail p-p nor EXP24T, so the study judges EXP24 by the statements it
+# was recorded with (its TARGETS keep "no sustained cycle" and "more accurate than EXP23").
+NOT_RECORDED = {"EXP24": ("classification", "at_rest_at_end", "final_error_less_than")}
 # metric columns kept per case in the recorded data
 KEPT = ("classification", "window_pp_mm", "reversals", "final_error_mm", "overshoot_mm",
         "overshoot_pct", "settle_time_s", "t90_s", "stationary_spells", "stroke_time_s", "iae_mm_s",
@@ -304,6 +309,8 @@ def evaluate(ms: dict[str, Metrics], cases: Iterable[str] = SEARCH_CASES) -> lis
     all_s = _scenarios()
     for cid in cases:
         scn = all_s[cid]
+        if cid in NOT_RECORDED:
+            scn = dataclasses.replace(scn, expect={k: v for k, v in scn.expect.items() if k not in NOT_RECORDED[cid]})
         m = ms[cid]
         for c in checks.check(scn, None, m, lambda o: (None, ms[o])):
             key = c.name.split(" ")[0]
