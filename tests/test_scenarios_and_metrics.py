@@ -12,7 +12,9 @@ from pneumatic_fmu.studies.reproduction import checks
 
 
 def test_all_thesis_cases_present(all_scenarios):
-    expected = {f"EXP{i}" for i in range(1, 25)} | {f"SIM{i}" for i in range(1, 20)}
+    """Every case of the thesis, and EXP24T: EXP24's brake with section 5.6's best gains, the
+    comparison section 5.7 judges EXP24's accuracy against (not a thesis experiment)."""
+    expected = {f"EXP{i}" for i in range(1, 25)} | {f"SIM{i}" for i in range(1, 20)} | {"EXP24T"}
     assert set(all_scenarios) == expected
 
 
@@ -43,6 +45,20 @@ def test_brake_values_recorded(all_scenarios):
     assert f[0] < f[1] < f[2] and f[2] == pytest.approx(300.0)
     assert all_scenarios["EXP24"].controller["tau_c"] == pytest.approx(1e-3)
     assert all_scenarios["EXP24"].controller["Kp"] == pytest.approx(3e-9)
+
+
+def test_the_braked_cases_differ_in_the_brake_force_alone(all_scenarios):
+    """One brake material for EXP22, EXP23, EXP24 and its companion EXP24T (docs/brake.md):
+    their plant values differ in brake.F_C only; EXP24T is EXP24 with section 5.6's gains."""
+    braked = {c: all_scenarios[c] for c in ("EXP22", "EXP23", "EXP24", "EXP24T")}
+    material = [{k: v for k, v in s.plant.items() if k != "brake.F_C"} for s in braked.values()]
+    assert all(m == material[0] for m in material), material
+    assert all(k.startswith("brake.") for k in material[0])
+    e24, e24t = braked["EXP24"], braked["EXP24T"]
+    assert e24t.plant == e24.plant and (e24t.start, e24t.target, e24t.duration) == (e24.start, e24.target, e24.duration)
+    assert e24t.controller["tau_c"] == pytest.approx(0.032) and e24t.controller["Kp"] == pytest.approx(92e-9)
+    assert {k: v for k, v in e24t.controller.items() if k not in ("tau_c", "Kp")} == \
+        {k: v for k, v in e24.controller.items() if k not in ("tau_c", "Kp")}
 
 
 def _res(t, x, target=0.13):

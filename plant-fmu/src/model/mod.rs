@@ -4,7 +4,9 @@
 //! * [`valve`]: Sanville orifice flow (eqs 10-11) with a laminar band, and the command delay line.
 //! * [`chamber`]: polytropic chamber pressure dynamics (eqs 1-7).
 //! * [`supply`]: falling supply pressure (section 3.5.1).
-//! * [`friction`]: sliding friction (eqs 13, 16, C_FV switch of 3.6.1), stick state, brake (5.7).
+//! * [`friction`]: sliding friction (eqs 13, 16, C_FV switch of 3.6.1), stick state.
+//! * [`brake`]: the friction brake of section 5.7 (static force growing at rest, Stribeck
+//!   curve, viscous part, pre-sliding deflection of the blocks), all scaled by its force.
 //! * [`load`]: driving force and end stops.
 //! * [`sensor`]: quantisation of Table 3.1.
 //! * [`supply_draw`]: the air drawn from the supply, from the integrated valve masses.
@@ -14,10 +16,11 @@
 //!
 //! The continuous state is x, v, p1, p2 and the integrated valve mass of each chamber;
 //! the discrete state is the motion mode (stuck, or sliding in a direction), the
-//! valve delay lines, the C_FV reversal latch, the external force and the proposed
-//! step size. Everything is plain data, so `Clone` and serde give exact snapshots
+//! valve delay lines, the C_FV reversal latch, the brake's contact (holding where it is
+//! anchored, or slipping), the external force and the proposed step size. Everything is plain data, so `Clone` and serde give exact snapshots
 //! and a restored plant continues bit-identically.
 
+pub mod brake;
 pub mod chamber;
 pub mod friction;
 pub mod integrator;
@@ -33,6 +36,7 @@ pub mod valve;
 pub use integrator::IntegrationError;
 pub use params::{ParamError, PlantParams};
 
+use brake::{Contact, Rest};
 use friction::FrictionState;
 use integrator::{ExactF64, HybridSystem, SolverSettings, SolverState};
 use model_description::{variables, VariableGroup};
@@ -67,6 +71,10 @@ struct Core {
     motion: Motion,
     valves: ValvePair,
     friction: FrictionState,
+    /// The brake's contact (holding at the start position throughout without a brake) and
+    /// when it last came to hold the rod.
+    contact: Contact,
+    rest: Rest,
     external_force: f64,
     /// Air drawn from the supply (read at valve switches only, never by the right-hand side).
     supply_draw: SupplyDraw,
@@ -82,6 +90,7 @@ impl Core {
             reversed: self.friction.reversed,
             reversal_time: ExactF64(self.friction.reversal_time),
             external_force: ExactF64(self.external_force),
+            brake: self.contact,
         }
     }
 
@@ -89,21 +98,117 @@ impl Core {
     /// beats the break-away force in a direction not blocked by a stop, else stuck.
     fn resolve_at_rest(&mut self, t: f64, y: &mut [f64; N_STATES]) {
         y[V] = 0.0;
-        let drive = self.model.drive(y, self.external_force);
-        let breakaway = self.model.breakaway(y);
+        let (drive, breakaway) = self.model.at_rest(&self.contact, &self.rest, t, y, self.external_force);
         for dir in [1i8, -1] {
             if load::direction_allowed(y[X], self.model.params.stroke, dir) && f64::from(dir) * drive > breakaway {
                 self.motion = Motion::Sliding { dir };
                 self.friction.start_motion(dir, t);
+                let brake = &self.model.k.brake;
+                if brake.present() && !brake.compliant() {
+                    // The rod breaks away from rigid blocks at the force they held.
+                    self.contact = Contact::Slipping { peak: self.rest.breakaway(brake, t) };
+                }
                 return;
             }
         }
         self.motion = Motion::Stuck;
     }
 
+    /// Margin of compliant blocks holding the rod to their break-away force, N (infinite
+    /// when no such blocks hold it).
+    #[inline(always)]
+    fn holding_margin(&self, t: f64, y: &[f64; N_STATES]) -> f64 {
+        let brake = &self.model.k.brake;
+        match self.contact {
+            Contact::Holding { anchor } if brake.compliant() => {
+                self.rest.breakaway(brake, t) - brake.spring_force(y[X] - anchor).abs()
+            }
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// The rod stops at `y` (after sliding toward `dir`): blocks that slipped hold it again,
+    /// carrying the force they had at the stop, and their static force grows from there.
+    fn brake_holds(&mut self, t: f64, y: &[f64; N_STATES], dir: i8) {
+        if let Contact::Slipping { peak } = self.contact {
+            let brake = &self.model.k.brake;
+            let held = brake.force_at_stop(peak);
+            self.contact = Contact::Holding { anchor: brake.anchor_for(y[X], f64::from(dir) * held) };
+            self.rest = Rest { since: t, held };
+        }
+        // Held blocks never carry more than their break-away force: past it they slip (the
+        // anchor follows) until it is met again.
+        if let (Contact::Holding { anchor }, true) = (self.contact, self.holding_margin(t, y) < 0.0) {
+            let brake = &self.model.k.brake;
+            let limit = self.rest.breakaway(brake, t).copysign(y[X] - anchor);
+            self.contact = Contact::Holding { anchor: brake.anchor_for(y[X], limit) };
+        }
+    }
+
     fn settings(&self) -> SolverSettings {
         let p = &self.model.params;
         SolverSettings { tolerance: p.tolerance, max_step: p.max_step }
+    }
+}
+
+/// The number a brake contact holds.
+fn contact_number(c: &Contact) -> f64 {
+    match *c {
+        Contact::Holding { anchor } => anchor,
+        Contact::Slipping { peak } => peak,
+    }
+}
+
+impl Core {
+    /// A restored brake contact (untrusted) against what the plant can produce at `time` with
+    /// the state `y`: none without a brake; holding while the piston is stuck (and, for
+    /// compliant blocks, while it moves elastically), deflected no further than its break-away
+    /// force allows; slipping only while the piston slides, from a force between brake.F_C and
+    /// the static force; at rest since a time of the run, having carried such a force.
+    fn check_contact(&self, start: f64, time: f64, y: &[f64; N_STATES]) -> Result<(), String> {
+        let brake = &self.model.k.brake;
+        let (c, rest) = (self.contact, self.rest);
+        let refuse = |what: String| Err(format!("its brake contact {c:?} ({rest:?}): {what}"));
+        if !brake.present() {
+            let (none, none_rest) = (Contact::Holding { anchor: self.model.params.x0 }, Rest::long(brake, start));
+            return if c == none && rest == none_rest {
+                Ok(())
+            } else {
+                refuse(format!("without a brake (brake.F_C = 0) it must be {none:?} ({none_rest:?})"))
+            };
+        }
+        let forces =
+            format!("[brake.F_C, brake.staticRatio x brake.F_C] = [{}, {}] N", brake.coulomb, brake.static_force);
+        let in_forces = |f: f64| f >= brake.coulomb && f <= brake.static_force;
+        let Rest { since, held } = rest;
+        if !(since >= start && since <= time) {
+            return refuse(format!("its time at rest began at {since} s, outside [{start}, {time}] s"));
+        }
+        if !in_forces(held) {
+            return refuse(format!("the force it held {held} N is outside {forces}"));
+        }
+        match (c, self.motion) {
+            (Contact::Holding { anchor }, motion) => {
+                if !brake.compliant() && motion != Motion::Stuck {
+                    return refuse("rigid blocks hold the rod only while the piston is stuck".into());
+                }
+                let limit = rest.breakaway(brake, time);
+                let spring = brake.spring_force(y[X] - anchor);
+                if !(anchor.is_finite() && spring.abs() <= limit * (1.0 + 1e-12)) {
+                    return refuse(format!(
+                        "anchored at {anchor} m it carries {spring} N at piston.x = {} m, beyond its break-away force {limit} N",
+                        y[X]
+                    ));
+                }
+            }
+            (Contact::Slipping { peak }, Motion::Sliding { .. }) => {
+                if !in_forces(peak) {
+                    return refuse(format!("its break-away force {peak} N is outside {forces}"));
+                }
+            }
+            (Contact::Slipping { .. }, Motion::Stuck) => return refuse("it slips while the piston is stuck".into()),
+        }
+        Ok(())
     }
 }
 
@@ -116,13 +221,13 @@ impl HybridSystem<N_STATES> for Core {
         self.model.evaluate(&self.discrete(), t, y).deriv
     }
 
-    fn guard(&self, _t: f64, y: &[f64; N_STATES]) -> f64 {
+    #[inline(always)]
+    fn guard(&self, t: f64, y: &[f64; N_STATES]) -> f64 {
         let stroke = self.model.params.stroke;
         match self.motion {
             Motion::Stuck => {
                 // Margin to break-away in the most loaded allowed direction.
-                let drive = self.model.drive(y, self.external_force);
-                let breakaway = self.model.breakaway(y);
+                let (drive, breakaway) = self.model.at_rest(&self.contact, &self.rest, t, y, self.external_force);
                 let mut worst = f64::INFINITY;
                 for dir in [1i8, -1] {
                     if load::direction_allowed(y[X], stroke, dir) {
@@ -132,9 +237,10 @@ impl HybridSystem<N_STATES> for Core {
                 worst
             }
             Motion::Sliding { dir } => {
-                // Velocity must keep its direction and the stop ahead must not be passed.
+                // Velocity must keep its direction and the stop ahead must not be passed, and
+                // blocks that hold the rod must not be loaded past their break-away force.
                 let s = f64::from(dir);
-                (s * y[V]).min(load::gap_ahead(y[X], stroke, dir))
+                (s * y[V]).min(load::gap_ahead(y[X], stroke, dir)).min(self.holding_margin(t, y))
             }
         }
     }
@@ -142,12 +248,20 @@ impl HybridSystem<N_STATES> for Core {
     fn on_event(&mut self, t: f64, y: &mut [f64; N_STATES]) {
         let stroke = self.model.params.stroke;
         if let Motion::Sliding { dir } = self.motion {
-            if load::gap_ahead(y[X], stroke, dir) <= 0.0 {
+            let gap = load::gap_ahead(y[X], stroke, dir);
+            if gap <= 0.0 {
                 // Inelastic impact: no penetration, velocity lost.
                 y[X] = load::stop_ahead(stroke, dir);
+            } else if f64::from(dir) * y[V] > 0.0 && self.holding_margin(t, y) < 0.0 {
+                // Compliant blocks reach their break-away force while the rod moves on: they
+                // slip from that force on, and the piston keeps sliding.
+                self.contact = Contact::Slipping { peak: self.rest.breakaway(&self.model.k.brake, t) };
+                return;
             }
+            // A reversal located right next to a stop may leave x a rounding error beyond it.
+            y[X] = y[X].clamp(0.0, stroke);
+            self.brake_holds(t, y, dir);
         }
-        // A reversal located right next to a stop may leave x a rounding error beyond it.
         y[X] = y[X].clamp(0.0, stroke);
         self.resolve_at_rest(t, y);
     }
@@ -264,11 +378,15 @@ impl Plant {
             return Err(ParamError { name: "startTime", allowed: "finite".into(), value: start_time });
         }
         let state = [params.x0, 0.0, params.p1_initial, params.p2_initial, 0.0, 0.0];
+        let model = Model::new(params, start_time);
+        let (contact, rest) = (Contact::Holding { anchor: model.params.x0 }, Rest::long(&model.k.brake, start_time));
         let mut core = Core {
-            model: Model::new(params, start_time),
+            model,
             motion: Motion::Stuck,
             valves: ValvePair::new(),
             friction: FrictionState::default(),
+            contact,
+            rest,
             external_force: 0.0,
             supply_draw: SupplyDraw::new(),
         };
@@ -358,7 +476,8 @@ impl Plant {
         }
         // Integrate in place; on error the discrete state advance() may change (mode,
         // friction latch, consumed valve changes) is restored.
-        let backup = (self.core.motion, self.core.friction, self.core.valves.mark(), self.solver.step);
+        let brake_state = (self.core.contact, self.core.rest);
+        let backup = (self.core.motion, self.core.friction, self.core.valves.mark(), self.solver.step, brake_state);
         let supply_draw = self.core.supply_draw;
         // The solver memory is updated in place (copying it costs more than the rest of
         // the bookkeeping); on error its step proposal is restored and its cache dropped.
@@ -395,6 +514,7 @@ impl Plant {
                 self.core.valves.rewind(backup.2);
                 self.core.supply_draw = supply_draw;
                 self.solver.step = backup.3;
+                (self.core.contact, self.core.rest) = backup.4;
                 self.solver.last_stage = None;
                 Err(e)
             }
@@ -500,6 +620,7 @@ impl Plant {
                 self.time
             ));
         }
+        core.check_contact(start, self.time, y)?;
         // The external force came from the external.F input: its declared range.
         let force = PlantInputs { external_force: core.external_force, ..PlantInputs::default() };
         force.check_ranges().map_err(|e| format!("its external force {e}"))?;
@@ -516,7 +637,8 @@ impl Plant {
             let key_fits = match key.motion {
                 Motion::Stuck => true,
                 Motion::Sliding { dir } => dir == 1 || dir == -1,
-            } && key.external_force.0.is_finite();
+            } && key.external_force.0.is_finite()
+                && contact_number(&key.brake).is_finite();
             let all_finite = stage.t.is_finite() && stage.y.iter().chain(&stage.dy).all(|v| v.is_finite());
             let recomputed = model.evaluate(key, stage.t, &stage.y).deriv;
             if !key_fits || !all_finite || recomputed.iter().zip(&stage.dy).any(|(a, b)| a.to_bits() != b.to_bits()) {
