@@ -371,23 +371,15 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
+    /// Inlined into every get and set (a lookup per value reference); the refusal is
+    /// formatted out of line.
+    #[inline(always)]
     fn variable(&self, vr: fmi2ValueReference, expected: ValueType) -> Result<&'static Variable, Failure> {
         let description: &'static Description = self.description;
-        let Some(variable) = description.info.variables.get(vr as usize) else {
-            return refused(format!(
-                "unknown value reference {vr} (this FMU has 0..{})",
-                description.info.variables.len().saturating_sub(1)
-            ));
-        };
-        if variable.value_type != expected {
-            return refused(format!(
-                "value reference {vr} is {} of type {}, not {}",
-                variable.name,
-                type_name(variable.value_type),
-                type_name(expected)
-            ));
+        match description.info.variables.get(vr as usize) {
+            Some(variable) if variable.value_type == expected => Ok(variable),
+            found => Err(variable_refusal(description, vr, found, expected)),
         }
-        Ok(variable)
     }
 
     fn check_settable(&self, variable: &Variable) -> Result<(), Failure> {
@@ -407,29 +399,19 @@ impl<M: FmuModel> Instance<M> {
 
     /// Refuses what the XML excludes: non-finite Reals and numbers outside `[min, max]`.
     /// An open end of a parameter's range is refused by the model at initialisation.
+    /// Inlined (a check per value set); the refusal is formatted out of line.
+    #[inline(always)]
     fn check_value(&self, variable: &Variable, value: &Value) -> Result<(), Failure> {
-        let number = match value {
-            Value::Real(x) => {
-                if !x.is_finite() {
-                    return refused(format!(
-                        "{} = {x} is not a finite number; allowed range {}",
-                        variable.name,
-                        variable.range_text()
-                    ));
-                }
-                *x
-            }
-            Value::Integer(i) => *i as f64,
+        let (number, finite) = match value {
+            Value::Real(x) => (*x, x.is_finite()),
+            Value::Integer(i) => (*i as f64, true),
             _ => return Ok(()),
         };
-        if !variable.range.within_declared(number) {
-            return refused(format!(
-                "{} = {number} is outside the allowed range {}",
-                variable.name,
-                variable.range_text()
-            ));
+        if finite && variable.range.within_declared(number) {
+            Ok(())
+        } else {
+            Err(value_refusal(variable, number, finite))
         }
-        Ok(())
     }
 
     /// Checks the whole batch first so a refused call changes nothing.
@@ -603,6 +585,41 @@ impl<M: FmuModel> Instance<M> {
         self.stop_time = None;
         self.outputs_fresh = false;
     }
+}
+
+/// Why `vr` is refused for a get or set of type `expected`: unknown, or (`found`) of
+/// another type.
+#[cold]
+#[inline(never)]
+fn variable_refusal(
+    description: &Description,
+    vr: fmi2ValueReference,
+    found: Option<&Variable>,
+    expected: ValueType,
+) -> Failure {
+    Failure::Refused(match found {
+        None => format!(
+            "unknown value reference {vr} (this FMU has 0..{})",
+            description.info.variables.len().saturating_sub(1)
+        ),
+        Some(variable) => format!(
+            "value reference {vr} is {} of type {}, not {}",
+            variable.name,
+            type_name(variable.value_type),
+            type_name(expected)
+        ),
+    })
+}
+
+/// Why `number` is refused for `variable`: not finite, or outside its declared range.
+#[cold]
+#[inline(never)]
+fn value_refusal(variable: &Variable, number: f64, finite: bool) -> Failure {
+    Failure::Refused(if finite {
+        format!("{} = {number} is outside the allowed range {}", variable.name, variable.range_text())
+    } else {
+        format!("{} = {number} is not a finite number; allowed range {}", variable.name, variable.range_text())
+    })
 }
 
 /// The model's outputs, if every one is within its declared range (finite); else the
