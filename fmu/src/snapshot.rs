@@ -20,8 +20,9 @@ const MAGIC: &[u8; 4] = b"PNFS";
 /// warned about a communication step longer than its largest safe one. 4: the plant's
 /// friction state and derivative-cache key hold the time of the latest reversal (the
 /// relaxing C_FV). 5: the controller's scheme-4 planner holds its state by phase
-/// (tracking, identification, landing, corrections, balancer).
-pub const FORMAT_VERSION: u16 = 5;
+/// (tracking, identification, landing, corrections, balancer). 6: the planner holds its
+/// measured command latency (estimate, readings, expected kinks).
+pub const FORMAT_VERSION: u16 = 6;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Snapshot<M> {

@@ -295,7 +295,7 @@ impl Controller {
         let mut samples: u32 = 0;
         while self.clock.due_before(end) {
             let tk = self.clock.next_instant();
-            self.sample(tk, inputs);
+            self.sample(tk, t, end, inputs);
             samples = samples.saturating_add(1);
             // No float progress, or more instants than counted above: neither can happen
             // after the check, but the loop must end whatever the state says.
@@ -305,7 +305,7 @@ impl Controller {
         }
         if let Some(s4) = self.scheme4.as_deref_mut() {
             // the valves see the command from the end of this call on
-            s4.commit(end);
+            s4.commit(end, h);
         }
         Ok(StepReport { samples })
     }
@@ -385,8 +385,8 @@ impl Controller {
         Ok(())
     }
 
-    /// One sample instant `tk`.
-    fn sample(&mut self, tk: f64, u: &ControllerInputs) {
+    /// One sample instant `tk` of the call from `start` to `end`.
+    fn sample(&mut self, tk: f64, start: f64, end: f64, u: &ControllerInputs) {
         let p = &self.params;
         self.samples_processed = self.samples_processed.saturating_add(1);
 
@@ -418,7 +418,7 @@ impl Controller {
         }
         if let Some(s4) = self.scheme4.as_deref_mut() {
             let period = p.mode2_period();
-            let d = s4.sample(tk, period, self.target, x, u.v, u.p1, u.p2, new_move);
+            let d = s4.sample(tk, start, end, period, self.target, x, u.v, u.p1, u.p2, new_move);
             self.mode = match d.phase {
                 scheme4::Phase::Transport => Mode::TimeOptimal,
                 scheme4::Phase::Settling => Mode::Feedback,

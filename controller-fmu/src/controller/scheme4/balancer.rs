@@ -58,7 +58,7 @@ impl Balancer {
 
     /// A balancing pulse `plan` was sent: it acts until its end reaches the valves.
     pub fn pulse_sent(&mut self, cx: &Context, t: f64, plan: &Plan) {
-        self.pulse_until = plan.last_time().unwrap_or(t) + cx.period + cx.params.switch_delay;
+        self.pulse_until = plan.last_time().unwrap_or(t) + cx.lag + cx.params.switch_delay;
     }
 
     /// Asymmetry of the vent flows accrued over the last sample (Pa): what the balancer
@@ -83,14 +83,14 @@ impl Balancer {
     /// model ([`Self::rest_pulse`]).
     pub fn plan(&self, cx: &Context, t: f64, s0: ModelState, commanded: Valves) -> Option<Plan> {
         let (period, switch_delay) = (cx.period, cx.params.switch_delay);
-        if commanded != VENT || t < self.from - switch_delay - period - 1e-9 {
+        if commanded != VENT || t < self.from - switch_delay - cx.lag - 1e-9 {
             return None;
         }
         if self.landed {
             return self.rest_pulse(cx, t, s0);
         }
         let (x, p1, p2) = (cx.track.position(), s0.p1, s0.p2);
-        let te = t + period + switch_delay;
+        let te = t + cx.lag + switch_delay;
         let supply = cx.supply_at(t);
         // Moving: the accrued flow asymmetry carried to the effect time.
         let imbalance = {
@@ -146,7 +146,7 @@ impl Balancer {
         let (model, valves, period) = (cx.model, cx.valves, cx.period);
         let band = model.holding_band();
         let supply = cx.supply_at(t);
-        let delay = period + cx.params.switch_delay;
+        let delay = cx.lag + cx.params.switch_delay;
         let te = t + delay;
         // the free trajectory until a command sent at the next sample could act
         let sched = valves.schedule(t);
@@ -180,7 +180,7 @@ impl Balancer {
         let side = if fire { next.signum() } else { drift_side };
         let pulse = if side > 0.0 { (true, false) } else { (false, true) };
         let mut with_pulse = *valves;
-        with_pulse.command(t + period, pulse);
+        with_pulse.command(t + cx.lag, pulse);
         let on = with_pulse.schedule(te);
         // The pulse's states sample by sample, until the difference would leave the band
         // the free vent is checked against on the other side.

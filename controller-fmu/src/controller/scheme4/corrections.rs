@@ -71,7 +71,7 @@ impl Corrections {
 
     /// A correction's pulses are all sent at `t`: no next one before its effect is seen.
     pub fn pulse_sent(&mut self, cx: &Context, t: f64) {
-        self.lock = t + cx.period + cx.params.switch_delay;
+        self.lock = t + cx.lag + cx.params.switch_delay;
     }
 
     /// The outcome of the last correction, once it is at rest: counts a futile one and

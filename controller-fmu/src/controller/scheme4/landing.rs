@@ -317,7 +317,15 @@ mod tests {
             let (t, x) = (0.5 + k as f64 * period, 0.05 + k as f64 * period * v);
             let mut track = Tracker::new(&params.model);
             track.track(&params.model, t, x, v, 4.0e5, 2.5e5);
-            let cx = Context { params: &params, model: &model, valves: &valves, track: &track, dir: 1.0, period };
+            let cx = Context {
+                params: &params,
+                model: &model,
+                valves: &valves,
+                track: &track,
+                dir: 1.0,
+                period,
+                lag: period,
+            };
             let s0 = track.state(&model, v, 4.0e5, 2.5e5);
             landing.transport(&cx, t, target, s0).map(|b| (x, b))
         });

@@ -31,13 +31,16 @@
 //!
 //! The predictions ([`plan`]) run the model from the tracked state through the commands in
 //! flight; what they assume of the plant is all in [`model`] (the reduced physics and its
-//! integration) and [`valves`] (the delays, a command reaching the valves one sample after
-//! it was decided).
+//! integration) and [`valves`] (the delays). When a decision reaches the valves is the
+//! master's part: the end of the communication step that decided it, plus the latency
+//! [`latency`] measures from the commands' kinks in the chamber pressures (Jacobi coupling:
+//! none; a master that steps the controller first: minus one communication step).
 
 pub mod balancer;
 pub mod corrections;
 pub mod ident;
 pub mod landing;
+pub mod latency;
 pub mod model;
 pub mod plan;
 pub mod tracking;
@@ -50,11 +53,12 @@ use self::balancer::Balancer;
 use self::corrections::{AtRest, Corrections};
 use self::ident::LoadIdentifier;
 use self::landing::{LandingPlanner, LandingStep};
+use self::latency::Latency;
 use self::model::{thrust, ActuatorModel, ModelParams, ModelState, Valves, VENT};
 use self::plan::{Plan, Predictor};
 use self::tracking::Tracker;
 pub use self::tuning::Scheme4Params;
-use self::tuning::{MAX_COAST, SETTLE_WINDOW};
+use self::tuning::{LATENCY_MAX, MAX_COAST, SETTLE_WINDOW};
 use self::valves::ValveTimeline;
 
 /// Phase of a scheme-4 move, reported as the controller's `mode` output.
@@ -82,7 +86,8 @@ pub struct Decision {
 }
 
 /// What the phases plan with at one sample, read-only: the tuning, the actuator model,
-/// the commands in flight, the tracked readings, the move's direction and the period.
+/// the commands in flight, the tracked readings, the move's direction, the period and the
+/// lag of a decision's receipt by the valves on its sample.
 pub struct Context<'a> {
     pub params: &'a Scheme4Params,
     pub model: &'a ActuatorModel,
@@ -90,6 +95,9 @@ pub struct Context<'a> {
     pub track: &'a Tracker,
     pub dir: f64,
     pub period: f64,
+    /// A decision at a sample reaches the valves this long after it, s (Jacobi at the
+    /// controller's own period: one period).
+    pub lag: f64,
 }
 
 impl<'a> Context<'a> {
@@ -104,6 +112,7 @@ impl<'a> Context<'a> {
             model: self.model,
             valves: self.valves,
             period: self.period,
+            lag: self.lag,
             supply: self.supply_at(t),
             settle_window: SETTLE_WINDOW,
             max_coast: MAX_COAST,
@@ -111,10 +120,11 @@ impl<'a> Context<'a> {
     }
 }
 
-/// The [`Context`] of `$s` (a `Scheme4`) at sample period `$period`, borrowing only the
-/// fields it reads, so that a phase's own state can be borrowed mutably beside it.
+/// The [`Context`] of `$s` (a `Scheme4`) at sample period `$period` and lag `$lag`,
+/// borrowing only the fields it reads, so that a phase's own state can be borrowed mutably
+/// beside it.
 macro_rules! context {
-    ($s:expr, $period:expr) => {
+    ($s:expr, $period:expr, $lag:expr) => {
         Context {
             params: &$s.params,
             model: &$s.model,
@@ -122,6 +132,7 @@ macro_rules! context {
             track: &$s.track,
             dir: $s.dir,
             period: $period,
+            lag: $lag,
         }
     };
 }
@@ -152,6 +163,10 @@ pub struct Scheme4 {
     landing: LandingPlanner,
     corrections: Corrections,
     balancer: Balancer,
+    /// The measured command latency.
+    latency: Latency,
+    /// End of the communication step of the last decision (-inf before the first).
+    step_end: f64,
 }
 
 impl Scheme4 {
@@ -170,6 +185,8 @@ impl Scheme4 {
             landing: LandingPlanner::default(),
             corrections: Corrections::default(),
             balancer: Balancer::default(),
+            latency: Latency::default(),
+            step_end: f64::NEG_INFINITY,
             params,
         }
     }
@@ -183,12 +200,16 @@ impl Scheme4 {
         self.track.position()
     }
 
-    /// One sample at `t` (period `period`) with the readings `x, v, p1, p2` and the target.
-    /// `new_move`: the target changed (or this is the first sample).
+    /// One sample at `t` (period `period`) with the readings `x, v, p1, p2` and the target,
+    /// in the communication step from `start` to `end` (the readings are those of `start`;
+    /// the decision is an output from `end` on). `new_move`: the target changed (or this is
+    /// the first sample).
     #[allow(clippy::too_many_arguments)]
     pub fn sample(
         &mut self,
         t: f64,
+        start: f64,
+        end: f64,
         period: f64,
         target: f64,
         x: f64,
@@ -197,7 +218,18 @@ impl Scheme4 {
         p2: f64,
         new_move: bool,
     ) -> Decision {
+        if end <= self.step_end && !new_move {
+            // A later sample of a communication step longer than the period: the readings
+            // are those the step's first sample decided on, and only the decision at the
+            // end of the step reaches the valves. The first sample's decision stands.
+            return Decision { valves: self.commanded, phase: self.phase, error: target - self.position() };
+        }
+        self.step_end = end;
+        // One decision per communication step: the plans' commands lie on its grid.
+        let period = period.max(end - start);
         self.track.track(&self.params.model, t, x, v, p1, p2);
+        self.latency.reading(start, p1, p2);
+        let lag = (end + self.latency.offset(end - start) - t).max(0.0);
         if !Tracker::plausible(&self.params.model, x, v, p1, p2) {
             // Readings no actuator of this model can produce: no prediction is meaningful.
             // Vent (no force on the piston) and start afresh once they make sense again.
@@ -214,7 +246,7 @@ impl Scheme4 {
             let near = (target - self.position()).abs() <= self.params.new_move_band;
             self.start_move(target);
             if near {
-                self.enter_settling(t, period);
+                self.enter_settling(t, lag);
             }
         }
         self.valves.fold(t);
@@ -229,30 +261,35 @@ impl Scheme4 {
                         self.model = ActuatorModel::new(p);
                     }
                 }
-                if let Some(brake) = self.landing.transport(&context!(self, period), t, target, s0) {
+                if let Some(brake) = self.landing.transport(&context!(self, period, lag), t, target, s0) {
                     self.phase = Phase::Landing;
                     want = brake;
                 }
             }
-            Phase::Landing => match self.landing.land(&context!(self, period), t, target, s0) {
+            Phase::Landing => match self.landing.land(&context!(self, period, lag), t, target, s0) {
                 LandingStep::Hold(valves) => want = valves,
-                LandingStep::Vent => self.enter_settling(t, period),
+                LandingStep::Vent => self.enter_settling(t, lag),
             },
             Phase::Settling | Phase::Holding | Phase::Correcting => {}
         }
         if matches!(self.phase, Phase::Settling | Phase::Holding | Phase::Correcting) {
-            want = self.settle(t, period, target, s0);
+            want = self.settle(t, period, lag, target, s0);
         }
         self.commanded = want;
         Decision { valves: want, phase: self.phase, error: target - self.position() }
     }
 
-    /// The valves receive the last decided state at `t` (the end of the communication
-    /// step: where a master passes the output on). Only what reaches the valves enters the
-    /// account of commands in flight.
-    pub fn commit(&mut self, t: f64) {
-        if self.valves.commanded() != self.commanded {
-            self.valves.command(t, self.commanded);
+    /// The last decided state is an output from `t` on (the end of the communication
+    /// step): the valves receive it then plus the measured latency. Only what reaches the
+    /// valves enters the account of commands in flight, and each change is expected back
+    /// in the pressures at its effect time.
+    pub fn commit(&mut self, t: f64, step: f64) {
+        let before = self.valves.commanded();
+        if before != self.commanded {
+            let offset = self.latency.offset(step);
+            self.valves.command(t + offset, self.commanded);
+            let changed = [before.0 != self.commanded.0, before.1 != self.commanded.1];
+            self.latency.expect(self.valves.last_change() - offset, changed);
         }
     }
 
@@ -267,14 +304,14 @@ impl Scheme4 {
         self.corrections.new_move();
     }
 
-    fn enter_settling(&mut self, t: f64, period: f64) {
+    fn enter_settling(&mut self, t: f64, lag: f64) {
         self.phase = Phase::Settling;
-        self.balancer.start(t + period + self.params.switch_delay);
+        self.balancer.start(t + lag + self.params.switch_delay);
     }
 
     /// Settling, holding and corrections: returns the valve state to command.
-    fn settle(&mut self, t: f64, period: f64, target: f64, s0: ModelState) -> Valves {
-        let cx = context!(self, period);
+    fn settle(&mut self, t: f64, period: f64, lag: f64, target: f64, s0: ModelState) -> Valves {
+        let cx = context!(self, period, lag);
         self.balancer.accrue(&cx, t, s0.p1, s0.p2);
         // A plan in progress (correction or balancing pulse)
         if let Some(due) = self.plan.take_due(t) {
@@ -298,7 +335,7 @@ impl Scheme4 {
                 self.model = ActuatorModel::new(p);
             }
             let holding = self.phase == Phase::Holding;
-            match self.corrections.decide(&context!(self, period), t, target, s0, holding) {
+            match self.corrections.decide(&context!(self, period, lag), t, target, s0, holding) {
                 AtRest::NewMove => {
                     self.start_move(target);
                     return thrust(self.dir);
@@ -307,7 +344,7 @@ impl Scheme4 {
                     self.plan = c.plan;
                     self.plan_is_balance = false;
                     self.phase = Phase::Correcting;
-                    let plan_end = c.plan.last_time().unwrap_or(t) + period + self.params.switch_delay;
+                    let plan_end = c.plan.last_time().unwrap_or(t) + lag + self.params.switch_delay;
                     self.balancer.start(if c.neutral.is_finite() { c.neutral.max(plan_end) } else { plan_end });
                     return self.plan.take_due(t).unwrap_or(VENT);
                 }
@@ -315,7 +352,7 @@ impl Scheme4 {
                 AtRest::Hold | AtRest::Wait => {}
             }
         }
-        let cx = context!(self, period);
+        let cx = context!(self, period, lag);
         if let Some(plan) = self.balancer.plan(&cx, t, s0, self.commanded) {
             self.balancer.pulse_sent(&cx, t, &plan);
             self.plan = plan;
@@ -340,7 +377,8 @@ impl Scheme4 {
             );
         }
         self.check_restored_model()?;
-        self.valves.check_restored(params.first_delay, params.switch_delay, period, time)?;
+        // a change reaches the valves at most a period and the largest latency ahead
+        self.valves.check_restored(params.first_delay, params.switch_delay, period + LATENCY_MAX, time)?;
         self.plan.check_restored()?;
         self.ident.check_restored()?;
         if self.track.started() && self.phase as i32 != mode {
@@ -354,7 +392,15 @@ impl Scheme4 {
         }
         self.track.check_restored(&params.model, time)?;
         self.balancer.check_restored()?;
-        self.corrections.check_restored()
+        self.corrections.check_restored()?;
+        self.latency.check_restored(time)?;
+        if self.step_end.is_nan() || self.step_end > time + 1e-9 {
+            return Err(format!(
+                "its last decision's communication step ends at {} s, not a time up to {time} s",
+                self.step_end
+            ));
+        }
+        Ok(())
     }
 
     /// The actuator model of a restored planner: identification refines the mass and the
@@ -394,8 +440,8 @@ mod tests {
             let u = (t / 0.12).min(1.0);
             let x = 0.03 + 0.1 * (3.0 * u * u - 2.0 * u * u * u);
             let v = if u < 1.0 { 0.1 * 6.0 * u * (1.0 - u) / 0.12 } else { 0.0 };
-            s.sample(t, h, 0.13, x, v, 5.0e5 - 1e6 * t, 3.0e5 + 1e6 * t, k == 0);
-            s.commit(t + h);
+            s.sample(t, t, t + h, h, 0.13, x, v, 5.0e5 - 1e6 * t, 3.0e5 + 1e6 * t, k == 0);
+            s.commit(t + h, h);
         }
         (s, 150.0 * h)
     }

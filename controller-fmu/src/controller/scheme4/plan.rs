@@ -96,8 +96,10 @@ pub struct Landing {
 pub struct Predictor<'a> {
     pub model: &'a ActuatorModel,
     pub valves: &'a ValveTimeline,
-    /// Sample period: a command decided at t reaches the valves at t + period.
+    /// Sample period: the plan's commands are decided at sample instants this far apart.
     pub period: f64,
+    /// A command decided at t reaches the valves at t + lag.
+    pub lag: f64,
     /// Supply pressure now, Pa.
     pub supply: f64,
     /// How long the piston must stay put after the last command took effect.
@@ -115,12 +117,12 @@ impl Predictor<'_> {
     pub fn land(&self, t: f64, s0: ModelState, plan: &Plan, auto_neutral: Option<f64>, horizon: f64) -> Landing {
         let mut valves = *self.valves;
         for (tc, v) in plan.iter() {
-            valves.command(tc + self.period, v);
+            valves.command(tc + self.lag, v);
         }
         let mut sched = valves.schedule(t);
         let t_plan_effect = if plan.is_empty() { t } else { valves.last_change() };
         let t_last_cmd = plan.last_time().unwrap_or(t);
-        let delay = self.period + self.valves.switch_delay();
+        let delay = self.lag + self.valves.switch_delay();
         let mut neutral_at = if auto_neutral.is_none() { t_plan_effect } else { f64::INFINITY };
         // Snapshots of the last samples, to restart from the vent's effect time.
         const BACK: usize = 64;
@@ -165,7 +167,7 @@ impl Predictor<'_> {
                         let _ = ts;
                     }
                     let before = valves.commanded();
-                    valves.command(t_cmd + self.period, VENT);
+                    valves.command(t_cmd + self.lag, VENT);
                     sched = valves.schedule(t + k as f64 * self.period);
                     // already vented (a landing whose counter stage is the vent): the
                     // balancer takes over when a command then would take effect
@@ -242,7 +244,7 @@ impl Predictor<'_> {
     /// Pressure difference at the effect time of a command sent at `t`, and one sample
     /// later, with the scheduled valve states held.
     pub fn dp_at_effect(&self, t: f64, s: ModelState, sched: &super::model::Schedule) -> (f64, f64) {
-        let te = t + self.period + self.valves.switch_delay();
+        let te = t + self.lag + self.valves.switch_delay();
         let mut a = s;
         self.model.simulate(&mut a, sched, t, te, self.supply, f64::INFINITY);
         let mut b = a;

@@ -2,7 +2,7 @@
 //! phase, in the order of a move. The defaults are used unchanged for every case of
 //! `docs/precision.md`; what the planner assumes about the plant beyond them (the reduced
 //! model, its integration step) is in [`super::model`], what it assumes about the valves
-//! (delays, the command reaching them one sample later) in [`super::valves`].
+//! (delays) in [`super::valves`]; when a command reaches them it measures ([`super::latency`]).
 
 use model_description::range::{FmtValue, ParamError};
 use model_description::variables;
@@ -77,6 +77,24 @@ pub const POSITION_RESOLUTION: f64 = 80e-6;
 /// A supply pressure read at the first sample is taken only below this multiple of
 /// `scheme4.model.p_supply` (and above the exhaust pressure).
 pub const SUPPLY_READING_MAX: f64 = 4.0;
+
+// ---- command latency ([`super::latency`])
+
+/// Readings fitted by each line on either side of a pressure kink.
+pub const LATENCY_FIT: usize = 3;
+/// The lines are fitted outside this interval around the kink's expected time, s (the
+/// largest error of the expected time at the first measurement: one communication step
+/// of 2 ms, plus a margin); a kink found outside it is not taken.
+pub const LATENCY_GUARD: f64 = 3e-3;
+/// The refined lines are fitted outside this interval around the first estimate, s.
+pub const LATENCY_REFINE: f64 = 1.2e-3;
+/// Command changes taking effect closer together than this are not measured, s (the
+/// guard and three readings at 2 ms on either side, and the guard again).
+pub const LATENCY_ISOLATION: f64 = 12e-3;
+/// Smallest change of a chamber's pressure rate taken as a kink, Pa/s.
+pub const LATENCY_MIN_KINK: f64 = 2e5;
+/// Largest latency the estimate takes, either way, s.
+pub const LATENCY_MAX: f64 = 5e-3;
 
 // ---- identification ([`super::ident`])
 
