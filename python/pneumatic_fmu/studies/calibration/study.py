@@ -22,6 +22,7 @@ own (SIM1-SIM12 keep their Table 3.2-3.4 dead times and friction).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -95,8 +96,10 @@ PARAMETERS: tuple[Param, ...] = (
           "which section 3.6.1 averaged the 375 N s/m (a decaying excess averages less than that "
           "over those 0.3 s: 170 N s/m at 0.1 s)"),
     Param("brakeStaticRatio", 1.0, 1.5, 1.2, False, "1",
-          "brake.F_static / brake.F_C of EXP22-24: section 5.7 gives the brake force (50, 100, "
-          "300 N) only; a dry friction brake breaks away at 1.0-1.5 times its sliding force"),
+          "brake.staticRatio of EXP22-24, with the brake rigid and its other material constants off "
+          "(the Coulomb-plus-stiction brake; docs/brake.md studies the others): section 5.7 gives the "
+          "brake force (50, 100, 300 N) only; a dry friction brake breaks away at 1.0-1.5 times its "
+          "sliding force"),
 )
 PARAM_IDS = tuple(p.id for p in PARAMETERS)
 DEFAULTS: dict[str, float] = {p.id: p.default for p in PARAMETERS}
@@ -121,12 +124,18 @@ def plant_values(values: dict[str, float]) -> dict[str, float]:
 
 def overrides_for(scn: scenarios.Scenario, values: dict[str, float]) -> dict[str, float]:
     """The plant overrides of ``values`` for ``scn``: only where the scenario sets none itself,
-    plus the brake's static force from the split for a braked case."""
+    plus, for a braked case, the brake of this study: rigid Coulomb friction with the static
+    ratio of the split, the material constants of docs/brake.md off."""
     out = {k: x for k, x in plant_values(values).items() if k not in scn.plant}
     if "brake.F_C" in scn.plant and scn.plant["brake.F_C"] > 0:
-        ratio = {**DEFAULTS, **values}["brakeStaticRatio"]
-        out["brake.F_static"] = ratio * float(scn.plant["brake.F_C"])
+        out.update(RIGID_BRAKE)
+        out["brake.staticRatio"] = {**DEFAULTS, **values}["brakeStaticRatio"]
     return out
+
+
+# The brake the study was made with (the plant's brake without its later material constants).
+RIGID_BRAKE = {"brake.dwellTime": 0.0, "brake.stribeckVelocity": 0.0, "brake.viscousVelocity": 0.0, "brake.strengtheningVelocity": 0.0,
+               "brake.preslidingLength": 0.0, "brake.dampingTime": 0.0}
 
 
 # ---------------------------------------------------------------------- the statements
@@ -134,6 +143,10 @@ def overrides_for(scn: scenarios.Scenario, values: dict[str, float]) -> dict[str
 # pass today and could break (each runs 0.1-0.4 s)
 SEARCH_CASES = ("EXP1", "EXP9", "EXP10", "EXP11", "EXP12", "EXP14", "EXP22", "EXP23", "EXP24",
                 "SIM14", "SIM15", "SIM16", "SIM18", "SIM19")
+# EXP24's expectations added after this study was recorded (issue 24, docs/brake.md): its
+# records hold neither the tail p-p nor EXP24T, so the study judges EXP24 by the statements it
+# was recorded with (its TARGETS keep "no sustained cycle" and "more accurate than EXP23").
+NOT_RECORDED = {"EXP24": ("classification", "at_rest_at_end", "final_error_less_than")}
 # metric columns kept per case in the recorded data
 KEPT = ("classification", "window_pp_mm", "reversals", "final_error_mm", "overshoot_mm",
         "overshoot_pct", "settle_time_s", "t90_s", "stationary_spells", "stroke_time_s", "iae_mm_s",
@@ -296,6 +309,8 @@ def evaluate(ms: dict[str, Metrics], cases: Iterable[str] = SEARCH_CASES) -> lis
     all_s = _scenarios()
     for cid in cases:
         scn = all_s[cid]
+        if cid in NOT_RECORDED:
+            scn = dataclasses.replace(scn, expect={k: v for k, v in scn.expect.items() if k not in NOT_RECORDED[cid]})
         m = ms[cid]
         for c in checks.check(scn, None, m, lambda o: (None, ms[o])):
             key = c.name.split(" ")[0]
