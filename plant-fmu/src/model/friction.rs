@@ -1,4 +1,5 @@
-//! Friction of actuator, load and optional brake.
+//! Friction of actuator, load and optional brake. The sliding force and the break-away
+//! force without the brake and the acceleration term are [`pneumatics::friction`]'s.
 //!
 //! While sliding in direction s = sign(v) (eq 12, 13 and 16 of sections 3.3.3 and
 //! 3.6.1, plus the brake of section 5.7):
@@ -33,6 +34,7 @@
 //! at v = 0 can never exceed the break-away force (which would chatter), and the
 //! pressure-dependent seal friction applies at rest as in motion.
 
+use pneumatics::friction;
 use serde::{Deserialize, Serialize};
 
 /// Friction coefficients, copied from the plant parameters.
@@ -76,7 +78,9 @@ impl FrictionState {
 impl FrictionCoefficients {
     /// Break-away force magnitude at rest, N.
     pub fn breakaway(&self, dp: f64) -> f64 {
-        self.static_friction.max(self.coulomb) + self.brake_static.max(self.brake_coulomb) + self.pressure * dp.abs()
+        let held = friction::static_part(self.static_friction, self.coulomb)
+            + friction::static_part(self.brake_static, self.brake_coulomb);
+        friction::breakaway(held, self.pressure, dp)
     }
 }
 
@@ -140,7 +144,7 @@ impl SlidingFriction {
     #[inline(always)]
     pub fn sliding_with_viscous(&self, viscous: f64, drive: f64, dir: i8, v: f64, dp: f64) -> (f64, f64) {
         let s = f64::from(dir);
-        let f0 = s * (self.base + self.pressure * dp.abs()) + viscous * v;
+        let f0 = friction::sliding(s, self.base, self.pressure, viscous, v, dp);
         let g = drive - f0;
         // m + s C_FA sign(g): the + case when s and g have the same sign.
         let a = if g == 0.0 { 0.0 } else { g * self.inv_mass[((s > 0.0) != (g > 0.0)) as usize] };

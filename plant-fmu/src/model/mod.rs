@@ -1,9 +1,11 @@
 //! Plant physics of the on-off valve pneumatic actuator (thesis chapter 3), no FMI.
 //!
 //! * [`params`]: parameters, defaults (Table 4.2) and validation.
-//! * [`valve`]: Sanville orifice flow (eqs 10-11) with a laminar band, and the command delay line.
-//! * [`chamber`]: polytropic chamber pressure dynamics (eqs 1-7).
-//! * [`supply`]: falling supply pressure (section 3.5.1).
+//! * [`valve`]: the valve parameters and the delay rule of the pair.
+//! * [`chamber`]: the gas parameters.
+//! * the equations themselves (orifice flow, chamber pressure rates, friction and
+//!   break-away, the supply line of section 3.5.1, the delay line) are written once, in the
+//!   `pneumatics` crate, for the plant and scheme 4's model.
 //! * [`friction`]: sliding friction (eqs 13, 16, C_FV switch of 3.6.1), stick state, brake (5.7).
 //! * [`load`]: driving force and end stops.
 //! * [`sensor`]: quantisation of Table 3.1.
@@ -26,7 +28,6 @@ pub mod params;
 pub mod reference;
 mod rhs;
 pub mod sensor;
-pub mod supply;
 pub mod supply_draw;
 pub mod valve;
 

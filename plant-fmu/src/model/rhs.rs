@@ -12,8 +12,9 @@ use serde::{Deserialize, Serialize};
 
 use super::friction::{FrictionCoefficients, SlidingFriction};
 use super::integrator::ExactF64;
-use super::valve::Orifice;
-use super::{chamber, load, supply, Motion, PlantParams, N_STATES, P1, P2, V, X};
+use super::{chamber, load, Motion, PlantParams, N_STATES, P1, P2, V, X};
+use pneumatics::orifice::Orifice;
+use pneumatics::supply;
 
 /// Every discrete quantity the right-hand side reads.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
