@@ -144,8 +144,8 @@ fn crafted_values_and_parameters_are_refused() {
     assert_eq!(n, 1, "the model's parameters occur once in the payload");
 }
 
-/// Scheme 4's planner inside a controller state: its actuator model (mass, friction and
-/// the constants derived from them), its account of the valve commands in flight and its
+/// Scheme 4's planner inside a controller state: its actuator model (mass and friction;
+/// the constants derived from them are not in the state), its account of the valve commands in flight and its
 /// move direction, edited in place (offsets after the planner's copy of its parameters,
 /// checked against the values they must hold first). Each is refused naming the field
 /// and the allowed range.
@@ -169,13 +169,14 @@ fn crafted_scheme4_planners_are_refused() {
     let prefix = [&[1u8][..], &encoded(&s4)].concat();
     let payload = hostile::payload(&bytes);
     let at = payload.windows(prefix.len()).position(|w| w == prefix).expect("the planner's parameters") + prefix.len();
-    // The planner's model parameters (17 numbers, f64 each in the order of ModelParams),
-    // its 4 derived constants, then per valve: base (1 byte), 32 change times, 32 values,
-    // the count (1 byte); then the two delays and the last change; phase, direction.
+    // The planner's model parameters (18 numbers, f64 each in the order of ModelParams),
+    // then per valve its delay line: the effective position (1 byte), 32 changes (time,
+    // position: 9 bytes), the ring's head and length (1 byte each); then the two delays and
+    // the last change; phase, direction.
     let model = &s4.model;
     let field = |skip: usize| f64::from_le_bytes(payload[at + skip..at + skip + 8].try_into().unwrap());
     let (mass, coulomb, static_friction, first_delay, direction) =
-        (0, 13 * 8, 17 * 8, 22 * 8 + 2 * 290, 22 * 8 + 2 * 290 + 3 * 8 + 1);
+        (0, 13 * 8, 17 * 8, 18 * 8 + 2 * 291, 18 * 8 + 2 * 291 + 3 * 8 + 1);
     assert_eq!(field(coulomb), model.coulomb, "layout: the model's Coulomb friction");
     assert_eq!(field(first_delay), s4.first_delay, "layout: the valve first-actuation delay");
     assert_eq!(field(direction), 1.0, "layout: the move direction");
@@ -195,17 +196,16 @@ fn crafted_scheme4_planners_are_refused() {
         case("NaN mass", mass, f64::NAN, vec![names.mass, "allowed range"]),
         case("NaN Coulomb friction", coulomb, f64::NAN, vec![names.coulomb, "allowed range [0, 10000) N"]),
         case("negative static friction", static_friction, -1.0, vec![names.static_friction, "allowed range ["]),
-        case("a derived constant", 18 * 8, 1.0, vec!["derived constants", "allowed"]),
         case("a delay of 0", first_delay, 0.0, vec![Scheme4Params::NAMES.first_delay, "allowed: equal"]),
         case("direction 0", direction, 0.0, vec!["direction 0", "allowed -1, +1"]),
         (
             "33 changes in flight at valve 1".to_string(),
             {
-                let count = 22 * 8 + 1 + 32 * 8 + 32;
+                let count = 18 * 8 + 1 + 32 * 9 + 1;
                 assert!(payload[at + count] as usize <= 32, "layout: valve 1's change count");
                 patch_after(&bytes, &prefix, count, &[33])
             },
-            vec!["valve 1 account: 33 changes", "allowed range [0, 32]"],
+            vec!["valve 1 account", "length 33) lies outside its 32 slots"],
         ),
     ];
     assert_states_refused(&i, &cases);

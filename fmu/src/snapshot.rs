@@ -20,8 +20,10 @@ const MAGIC: &[u8; 4] = b"PNFS";
 /// warned about a communication step longer than its largest safe one. 4: the plant's
 /// friction state and derivative-cache key hold the time of the latest reversal (the
 /// relaxing C_FV). 5: the controller's scheme-4 planner holds its state by phase
-/// (tracking, identification, landing, corrections, balancer).
-pub const FORMAT_VERSION: u16 = 5;
+/// (tracking, identification, landing, corrections, balancer). 6: scheme 4's actuator model
+/// is stored as its parameters (no derived constants) and its valve account as the
+/// plant's delay lines (the `pneumatics` crate).
+pub const FORMAT_VERSION: u16 = 6;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Snapshot<M> {

@@ -329,8 +329,8 @@ impl Scheme4 {
     /// [`Scheme4::new`] and [`Scheme4::sample`] can leave at `time` with `params` (the
     /// controller's scheme4.* parameters), the controller's `mode` and sample `period`: the
     /// same parameters; an actuator model whose parameters are the nominal ones but for what
-    /// load identification and break-away learning refine, and whose derived constants are
-    /// those of its parameters; the phase the controller reports, a direction that is a
+    /// load identification and break-away learning refine (its derived constants are not in
+    /// the state: they are derived again from these); the phase the controller reports, a direction that is a
     /// sign; then each phase's own state by its own check. The error names the field and
     /// what it may be.
     pub fn check_restored(&self, params: &Scheme4Params, mode: i32, period: f64, time: f64) -> Result<(), String> {
@@ -359,8 +359,7 @@ impl Scheme4 {
 
     /// The actuator model of a restored planner: identification refines the mass and the
     /// Coulomb friction ([`LoadIdentifier::check_identified`]), break-away learning the
-    /// static friction (checked with the corrections); nothing else changes, and the
-    /// derived constants are those of the parameters.
+    /// static friction (checked with the corrections); nothing else changes.
     fn check_restored_model(&self) -> Result<(), String> {
         let (p, nominal) = (&self.model.p, &self.params.model);
         LoadIdentifier::check_identified(p, nominal)?;
@@ -372,9 +371,6 @@ impl Scheme4 {
                 "its model's parameters other than {}, {} and {} differ from the scheme4.model.* parameters (allowed: equal to them)",
                 names.mass, names.coulomb, names.static_friction
             ));
-        }
-        if self.model != ActuatorModel::new(*p) {
-            return Err("its model's derived constants are not those of its parameters (allowed: exactly those)".into());
         }
         Ok(())
     }

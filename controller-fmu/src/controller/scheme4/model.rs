@@ -5,7 +5,10 @@
 //! milliseconds needs: two chambers with polytropic pressure dynamics (eqs 1-7), Sanville
 //! orifice flow with a linear band next to equal pressures (eqs 10-11), a rigid load with
 //! Coulomb, velocity and pressure-difference friction (eq 16) and a stick state, and a
-//! supply pressure falling along a straight line (section 3.5.1). It is integrated with a
+//! supply pressure falling along a straight line (section 3.5.1). The chamber, orifice,
+//! friction and supply equations are the plant's own (the `pneumatics` crate); what is
+//! reduced here is the rest: the air constants (R = 287 J/(kg K), a laminar band of 1e-3),
+//! friction without a brake, acceleration term or relaxing C_FV, and the integration. It is integrated with a
 //! fixed-step Heun (second-order Runge-Kutta) rule at [`MODEL_STEP`], which is well inside
 //! the stability limit of the fastest chamber time constant near equal pressures and
 //! accurate to a few micrometres over a braking manoeuvre.
@@ -13,6 +16,8 @@
 //! Everything is plain `Copy` data: a prediction never allocates.
 
 use model_description::variables;
+use pneumatics::orifice::Orifice;
+use pneumatics::{chamber, friction, supply};
 use serde::{Deserialize, Serialize};
 
 /// Integration step of the predictions, s.
@@ -84,8 +89,6 @@ variables! {
 
 /// Specific gas constant of air, J/(kg K).
 const GAS_CONSTANT: f64 = 287.0;
-/// Ratio of specific heats used in the orifice flow constant.
-const GAMMA: f64 = 1.4;
 /// Width (in pressure ratio) of the linear flow band next to equal pressures.
 const LINEAR_BAND: f64 = 1e-3;
 
@@ -150,65 +153,64 @@ impl Schedule {
 /// Times closer than this are the same instant (well below any sample period).
 pub const TIME_EPS: f64 = 1e-9;
 
-/// Constants derived once from [`ModelParams`].
+/// Constants derived once from [`ModelParams`]. An FMU state holds the parameters only
+/// (the constants are derived again on restoring it, so they cannot disagree with them).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(from = "ModelParams", into = "ModelParams")]
 pub struct ActuatorModel {
     pub p: ModelParams,
     /// n R T, J/kg.
     n_rt: f64,
-    /// Mass flow per upstream pascal through each path when choked, kg/(s Pa).
-    supply_gain: f64,
-    exhaust_gain: f64,
-    /// Value of the flow function at the edge of the linear band, divided by the band.
-    linear_slope: f64,
+    /// The supply and the exhaust path of each valve.
+    supply_orifice: Orifice,
+    exhaust_orifice: Orifice,
+}
+
+impl From<ModelParams> for ActuatorModel {
+    fn from(p: ModelParams) -> Self {
+        ActuatorModel::new(p)
+    }
+}
+
+impl From<ActuatorModel> for ModelParams {
+    fn from(model: ActuatorModel) -> Self {
+        model.p
+    }
 }
 
 impl ActuatorModel {
     pub fn new(p: ModelParams) -> Self {
-        let k = (GAMMA / GAS_CONSTANT * (2.0 / (GAMMA + 1.0)).powf((GAMMA + 1.0) / (GAMMA - 1.0))).sqrt()
-            / p.temperature.sqrt();
-        let edge = ellipse(1.0 - LINEAR_BAND, p.critical_ratio);
+        let orifice = |area| Orifice::new(area, p.critical_ratio, LINEAR_BAND, GAS_CONSTANT, p.temperature);
         ActuatorModel {
             p,
             n_rt: p.polytropic * GAS_CONSTANT * p.temperature,
-            supply_gain: k * p.supply_area,
-            exhaust_gain: k * p.exhaust_area,
-            linear_slope: edge / LINEAR_BAND,
+            supply_orifice: orifice(p.supply_area),
+            exhaust_orifice: orifice(p.exhaust_area),
         }
     }
 
-    /// Chamber volumes at `x`, m^3 (never below a tenth of the dead volume).
+    /// Chamber volumes at `x`, m^3 (eqs 1-2, [`pneumatics::chamber::volumes`]).
     pub fn volumes(&self, x: f64) -> [f64; 2] {
         let p = &self.p;
-        [
-            (p.dead_volume1 + p.area * x).max(0.1 * p.dead_volume1),
-            (p.dead_volume2 + p.area * (p.stroke - x)).max(0.1 * p.dead_volume2),
-        ]
+        chamber::volumes(x, p.area, p.stroke, p.dead_volume1, p.dead_volume2)
     }
 
-    /// Mass flow into a chamber at `p_chamber` from a port at `p_port` with `gain`, kg/s.
-    fn flow(&self, gain: f64, p_port: f64, p_chamber: f64) -> f64 {
-        let (up, down, sign) = if p_port >= p_chamber { (p_port, p_chamber, 1.0) } else { (p_chamber, p_port, -1.0) };
-        if up <= 0.0 {
-            return 0.0;
-        }
-        let r = down / up;
-        let f = if r <= self.p.critical_ratio {
-            1.0
-        } else if r < 1.0 - LINEAR_BAND {
-            ellipse(r, self.p.critical_ratio)
-        } else {
-            self.linear_slope * (1.0 - r)
-        };
-        sign * gain * up * f
+    /// The supply pressure `elapsed` after it was `supply0` (section 3.5.1).
+    pub fn supply_after(&self, supply0: f64, elapsed: f64) -> f64 {
+        supply::supply_pressure(supply0, self.p.supply_rate, self.p.exhaust_pressure, elapsed)
     }
 
     /// Mass flows into both chambers through their valves, kg/s.
     pub fn mass_flows(&self, p1: f64, p2: f64, valves: Valves, supply: f64) -> [f64; 2] {
         let pe = self.p.exhaust_pressure;
-        let m1 = if valves.0 { self.flow(self.exhaust_gain, pe, p1) } else { self.flow(self.supply_gain, supply, p1) };
-        let m2 = if valves.1 { self.flow(self.exhaust_gain, pe, p2) } else { self.flow(self.supply_gain, supply, p2) };
-        [m1, m2]
+        let flow = |to_exhaust: bool, p: f64| {
+            if to_exhaust {
+                self.exhaust_orifice.mass_flow_into_chamber(pe, p)
+            } else {
+                self.supply_orifice.mass_flow_into_chamber(supply, p)
+            }
+        };
+        [flow(valves.0, p1), flow(valves.1, p2)]
     }
 
     /// Pressure rates of both chambers due to the valve flows alone (piston at rest), Pa/s.
@@ -220,14 +222,14 @@ impl ActuatorModel {
 
     /// Break-away force at pressure difference `dp`, N.
     pub fn breakaway(&self, dp: f64) -> f64 {
-        self.p.static_friction.max(self.p.coulomb) + self.p.pressure_friction * dp.abs()
+        friction::breakaway(friction::static_part(self.p.static_friction, self.p.coulomb), self.p.pressure_friction, dp)
     }
 
     /// Largest |p1 - p2| a piston at rest withstands, Pa.
     pub fn holding_band(&self) -> f64 {
         let net = self.p.area - self.p.pressure_friction;
         if net > 0.0 {
-            self.p.static_friction.max(self.p.coulomb) / net
+            friction::static_part(self.p.static_friction, self.p.coulomb) / net
         } else {
             f64::INFINITY
         }
@@ -245,24 +247,24 @@ impl ActuatorModel {
     /// ideal of scheme 4's vent balancer (the flows no longer change p1 - p2).
     fn derivative(&self, s: &ModelState, valves: Valves, supply: f64, balanced: bool) -> [f64; 4] {
         let vol = self.volumes(s.x);
-        let m = self.mass_flows(s.p1, s.p2, valves, supply);
-        let mut r = [self.n_rt * m[0] / vol[0], self.n_rt * m[1] / vol[1]];
+        let mut m = self.mass_flows(s.p1, s.p2, valves, supply);
         if balanced && valves == VENT {
-            let mean = 0.5 * (r[0] + r[1]);
-            r = [mean, mean];
+            // the flows that give both chambers the mean of their flow pressure rates
+            let mean = 0.5 * (m[0] / vol[0] + m[1] / vol[1]);
+            m = [mean * vol[0], mean * vol[1]];
         }
         let v = if s.stuck { 0.0 } else { s.v };
         let n = self.p.polytropic;
-        let dp1 = r[0] - n * s.p1 * self.p.area * v / vol[0];
-        let dp2 = r[1] + n * s.p2 * self.p.area * v / vol[1];
+        let dv_dt = chamber::volume_rates(v, self.p.area);
+        let [dp1, dp2] = chamber::pressure_rates(n, self.n_rt, vol, [s.p1, s.p2], m, dv_dt);
         let a = if s.stuck {
             0.0
         } else {
             let dp = s.p1 - s.p2;
             let dir = if s.v != 0.0 { s.v.signum() } else { dp.signum() };
             let viscous = if s.reversed { self.p.viscous } else { self.p.viscous_first };
-            let friction = dir * (self.p.coulomb + self.p.pressure_friction * dp.abs()) + viscous * s.v;
-            (self.p.area * dp - friction) / self.p.mass
+            let force = friction::sliding(dir, self.p.coulomb, self.p.pressure_friction, viscous, s.v, dp);
+            (self.p.area * dp - force) / self.p.mass
         };
         [v, a, dp1, dp2]
     }
@@ -338,17 +340,11 @@ impl ActuatorModel {
         while t < t1 - TIME_EPS {
             let next = schedule.next_change_after(t).min(t1);
             let h = MODEL_STEP.min(next - t);
-            let supply = supply0 - self.p.supply_rate * (t - t0);
+            let supply = self.supply_after(supply0, t - t0);
             self.step(s, schedule.at(t), supply, h, t >= balanced_from - TIME_EPS);
             t += h;
         }
     }
-}
-
-/// Sanville's ellipse f(r) for b < r < 1.
-fn ellipse(r: f64, b: f64) -> f64 {
-    let z = (r - b) / (1.0 - b);
-    (1.0 - z * z).max(0.0).sqrt()
 }
 
 #[cfg(test)]

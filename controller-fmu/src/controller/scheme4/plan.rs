@@ -138,7 +138,7 @@ impl Predictor<'_> {
             let tt = t + k as f64 * self.period;
             snaps[k % BACK] = (tt, s);
             let t1 = tt + self.period;
-            let supply = self.supply - self.model.p.supply_rate * (tt - t);
+            let supply = self.model.supply_after(self.supply, tt - t);
             self.model.simulate(&mut s, &sched, tt, t1, supply, neutral_at);
             k += 1;
             if let (Some(d), true) = (auto_neutral, neutral_at.is_infinite()) {
@@ -246,7 +246,7 @@ impl Predictor<'_> {
         let mut a = s;
         self.model.simulate(&mut a, sched, t, te, self.supply, f64::INFINITY);
         let mut b = a;
-        let supply_te = self.supply - self.model.p.supply_rate * (te - t);
+        let supply_te = self.model.supply_after(self.supply, te - t);
         self.model.simulate(&mut b, sched, te, te + self.period, supply_te, f64::INFINITY);
         (a.p1 - a.p2, b.p1 - b.p2)
     }

@@ -4,6 +4,7 @@
 //! the first sample, if the chambers show it).
 
 use model_description::range::FmtValue;
+use pneumatics::supply;
 use serde::{Deserialize, Serialize};
 
 use super::model::{ActuatorModel, ModelParams, ModelState};
@@ -56,7 +57,7 @@ impl Tracker {
     /// The supply pressure expected at `t`: the estimate falling at `scheme4.model.k_supply`,
     /// never below the exhaust pressure.
     pub fn supply_at(&self, model: &ModelParams, t: f64) -> f64 {
-        (self.supply0 - model.supply_rate * (t - self.t_supply0)).max(model.exhaust_pressure)
+        supply::supply_pressure(self.supply0, model.supply_rate, model.exhaust_pressure, t - self.t_supply0)
     }
 
     /// The model state of the readings `v, p1, p2` at the estimate; stuck if at rest and

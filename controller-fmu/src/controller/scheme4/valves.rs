@@ -8,96 +8,20 @@
 //! switching delay, and a valve never applies its changes out of order. A command the
 //! controller decides at sample `t` reaches the valves at the next communication point,
 //! one sample period later.
+//!
+//! Each valve's account is the plant's own delay line ([`pneumatics::delay::DelayLine`]);
+//! what is scheme 4's is the delay rule above and the tolerance [`TIME_EPS`]: a change is
+//! in effect at `t` if it is due at `t + TIME_EPS`.
 
+use pneumatics::delay::DelayLine;
 use serde::{Deserialize, Serialize};
 
 use super::model::{Schedule, Valves, TIME_EPS};
 
-/// Changes remembered per valve. A valve with a 10 ms delay switched at every 1 ms sample
-/// has 10 changes in flight; more than this many are never pending.
-const CAPACITY: usize = 32;
-
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-struct Line {
-    /// Position before the first remembered change (true = exhaust).
-    base: bool,
-    /// Remembered changes (effect time, new position), in time order.
-    times: [f64; CAPACITY],
-    values: [bool; CAPACITY],
-    len: usize,
-}
-
-impl Line {
-    fn new() -> Self {
-        Line { base: false, times: [0.0; CAPACITY], values: [false; CAPACITY], len: 0 }
-    }
-
-    fn at(&self, t: f64) -> bool {
-        let mut v = self.base;
-        for i in 0..self.len {
-            if self.times[i] <= t + TIME_EPS {
-                v = self.values[i];
-            }
-        }
-        v
-    }
-
-    fn commanded(&self) -> bool {
-        if self.len > 0 {
-            self.values[self.len - 1]
-        } else {
-            self.base
-        }
-    }
-
-    fn pending_after(&self, t: f64) -> bool {
-        self.len > 0 && self.times[self.len - 1] > t + TIME_EPS
-    }
-
-    fn push(&mut self, time: f64, value: bool) {
-        if self.len == CAPACITY {
-            // Full (cannot happen with the delays and sample rates accepted): forget the
-            // oldest change, which is long in effect.
-            self.fold(self.times[0]);
-        }
-        let earliest = if self.len > 0 { self.times[self.len - 1] } else { f64::NEG_INFINITY };
-        self.times[self.len] = time.max(earliest);
-        self.values[self.len] = value;
-        self.len += 1;
-    }
-
-    /// Checks a line restored from an FMU state: at most [`CAPACITY`] changes, at finite
-    /// times in order and no later than `latest`.
-    fn check_restored(&self, latest: f64) -> Result<(), String> {
-        if self.len > CAPACITY {
-            return Err(format!("{} changes in flight, outside the allowed range [0, {CAPACITY}]", self.len));
-        }
-        let times = &self.times[..self.len];
-        if times.iter().any(|t| !(t.is_finite() && *t <= latest)) || times.windows(2).any(|w| w[0] > w[1]) {
-            return Err(format!("changes at {times:?} s, not finite times in order up to {latest} s (allowed: ascending, at most a sample period and the longer delay after the time)"));
-        }
-        Ok(())
-    }
-
-    /// Forget the changes in effect at `t` (fold them into the base).
-    fn fold(&mut self, t: f64) {
-        let mut n = 0;
-        while n < self.len && self.times[n] <= t + TIME_EPS {
-            self.base = self.values[n];
-            n += 1;
-        }
-        if n > 0 {
-            self.times.copy_within(n..self.len, 0);
-            self.values.copy_within(n..self.len, 0);
-            self.len -= n;
-        }
-    }
-}
-
 /// Both valves' commands in flight.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ValveTimeline {
-    lines: [Line; 2],
+    lines: [DelayLine; 2],
     first_delay: f64,
     switch_delay: f64,
     /// Effect time of the last change ever scheduled.
@@ -107,7 +31,12 @@ pub struct ValveTimeline {
 impl ValveTimeline {
     /// Both valves at supply, nothing pending (the closed mode of section 3.2).
     pub fn new(first_delay: f64, switch_delay: f64) -> Self {
-        ValveTimeline { lines: [Line::new(), Line::new()], first_delay, switch_delay, last_change: f64::NEG_INFINITY }
+        ValveTimeline {
+            lines: [DelayLine::new(false), DelayLine::new(false)],
+            first_delay,
+            switch_delay,
+            last_change: f64::NEG_INFINITY,
+        }
     }
 
     pub fn switch_delay(&self) -> f64 {
@@ -116,7 +45,8 @@ impl ValveTimeline {
 
     /// State in effect at `t`.
     pub fn at(&self, t: f64) -> Valves {
-        (self.lines[0].at(t), self.lines[1].at(t))
+        let due = t + TIME_EPS;
+        (self.lines[0].at(due), self.lines[1].at(due))
     }
 
     /// The latest commanded state.
@@ -126,7 +56,7 @@ impl ValveTimeline {
 
     /// Does any change take effect after `t`?
     pub fn pending_after(&self, t: f64) -> bool {
-        self.lines.iter().any(|l| l.pending_after(t))
+        self.lines.iter().any(|l| l.last_time().is_some_and(|last| last > t + TIME_EPS))
     }
 
     /// Effect time of the last change scheduled so far (-inf before any).
@@ -145,9 +75,10 @@ impl ValveTimeline {
                 self.first_delay, self.switch_delay
             ));
         }
-        let latest = time + period + first_delay.max(switch_delay) + TIME_EPS;
+        let ahead = period + first_delay.max(switch_delay) + TIME_EPS;
+        let latest = time + ahead;
         for (k, line) in self.lines.iter().enumerate() {
-            line.check_restored(latest).map_err(|e| format!("its valve {} account: {e}", k + 1))?;
+            line.check_restored(time, ahead).map_err(|e| format!("its valve {} account: {e}", k + 1))?;
         }
         if self.last_change.is_nan() || self.last_change > latest {
             return Err(format!(
@@ -166,8 +97,8 @@ impl ValveTimeline {
         let wanted = [state.0, state.1];
         for (line, &want) in self.lines.iter_mut().zip(wanted.iter()) {
             if want != line.commanded() {
-                line.push(t + delay, want);
-                self.last_change = self.last_change.max(line.times[line.len - 1]);
+                line.command(t, want, delay);
+                self.last_change = self.last_change.max(line.last_time().unwrap_or(f64::NEG_INFINITY));
             }
         }
     }
@@ -175,7 +106,7 @@ impl ValveTimeline {
     /// Forget what is in effect at `t` (keeps the account small).
     pub fn fold(&mut self, t: f64) {
         for l in &mut self.lines {
-            l.fold(t);
+            l.apply_due(t + TIME_EPS);
         }
     }
 
@@ -185,16 +116,20 @@ impl ValveTimeline {
         let (mut i, mut j) = (0, 0);
         let (a, b) = (&self.lines[0], &self.lines[1]);
         let mut cur = s.base;
-        while i < a.len || j < b.len {
-            let ta = if i < a.len { a.times[i] } else { f64::INFINITY };
-            let tb = if j < b.len { b.times[j] } else { f64::INFINITY };
+        loop {
+            let (ca, cb) = (a.pending(i), b.pending(j));
+            if ca.is_none() && cb.is_none() {
+                break;
+            }
+            let ta = ca.map_or(f64::INFINITY, |c| c.time);
+            let tb = cb.map_or(f64::INFINITY, |c| c.time);
             let tc = ta.min(tb);
-            if ta <= tc {
-                cur.0 = a.values[i];
+            if let Some(c) = ca.filter(|_| ta <= tc) {
+                cur.0 = c.to_exhaust;
                 i += 1;
             }
-            if tb <= tc {
-                cur.1 = b.values[j];
+            if let Some(c) = cb.filter(|_| tb <= tc) {
+                cur.1 = c.to_exhaust;
                 j += 1;
             }
             if tc > t + TIME_EPS {
@@ -243,15 +178,13 @@ mod tests {
         v.command(0.040, (true, false));
         let (time, period) = (0.040, 1e-3);
         v.check_restored(0.030, 0.010, period, time).expect("a timeline command made");
+        // (a line's own restored-state check is the delay line's: pneumatics::delay)
         type Edit = fn(&mut ValveTimeline);
-        let edits: [(Edit, &str); 6] = [
+        let edits: [(Edit, &str); 3] = [
             (
-                |v| v.lines[0].len = CAPACITY + 1,
-                "valve 1 account: 33 changes in flight, outside the allowed range [0, 32]",
+                |v| v.lines[1].command(1.0, true, 0.010),
+                "valve 2 account: a pending change at t = 1.01 s is not a finite time in order",
             ),
-            (|v| v.lines[1].times[0] = f64::NAN, "valve 2 account: changes at [NaN"),
-            (|v| v.lines[1].times[1] = 0.0, "not finite times in order"),
-            (|v| v.lines[1].times[1] = 1.0, "up to 0.0"),
             (|v| v.last_change = f64::NAN, "last valve change at NaN s is not a time in the allowed range"),
             (|v| v.first_delay = 0.0, "scheme4.valve.firstDelay = 0.03 s"),
         ];
