@@ -31,15 +31,17 @@ fn load(import: &Fmi2Import) -> Lib {
     let lib = import.archive_path().join(import.shared_lib_path(id).unwrap());
     // SAFETY: the FMU's own shared library, loaded once per test.
     let binding = unsafe { Fmi2Binding::new(&lib) }.expect("dlopen");
-    use conformance::fmi::fmi2::schema::ScalarVariableElement as E;
+    use conformance::fmi::fmi2::schema::ScalarVariableElement;
     let vars = &md.model_variables.variables;
-    let reals = vars.iter().filter(|v| matches!(v.elem, E::Real(_))).map(|v| v.value_reference).collect();
-    let first_of = |f: &dyn Fn(&E) -> bool| vars.iter().find(|v| f(&v.elem)).map_or(0, |v| v.value_reference);
+    let reals =
+        vars.iter().filter(|v| matches!(v.elem, ScalarVariableElement::Real(_))).map(|v| v.value_reference).collect();
+    let first_of =
+        |f: &dyn Fn(&ScalarVariableElement) -> bool| vars.iter().find(|v| f(&v.elem)).map_or(0, |v| v.value_reference);
     let first = [
-        first_of(&|e| matches!(e, E::Real(_))),
-        first_of(&|e| matches!(e, E::Integer(_))),
-        first_of(&|e| matches!(e, E::Boolean(_))),
-        first_of(&|e| matches!(e, E::String)),
+        first_of(&|e| matches!(e, ScalarVariableElement::Real(_))),
+        first_of(&|e| matches!(e, ScalarVariableElement::Integer(_))),
+        first_of(&|e| matches!(e, ScalarVariableElement::Boolean(_))),
+        first_of(&|e| matches!(e, ScalarVariableElement::String)),
     ];
     Lib { binding, guid: CString::new(md.guid.as_str()).unwrap(), reals, first }
 }

@@ -2,6 +2,7 @@
 //! documentation page written from the same table, and `.fmu` packaging.
 
 pub mod declare;
+pub mod field;
 pub mod html;
 pub mod naming;
 pub mod package;
@@ -12,7 +13,7 @@ pub mod units;
 pub mod variable;
 pub mod xml;
 
-pub use declare::{FieldType, Spec, ValueSink, ValueSource, ValueVec, VariableGroup};
+pub use field::{FieldType, Spec, ValueSink, ValueSource, ValueVec, VariableGroup};
 pub use publisher::PROJECT;
 pub use range::{Bound, ParamError, Range};
 pub use units::Quantity;
