@@ -10,6 +10,7 @@
 //! changes only by the valve flow (the mass-balance test relies on that).
 
 /// Chamber volumes [V1, V2] (m^3) at piston position `x`.
+#[inline]
 pub fn volumes(x: f64, area: f64, stroke: f64, dead1: f64, dead2: f64) -> [f64; 2] {
     // A trial integration stage may look slightly past an end stop; never let a volume
     // drop below a small fraction of its dead volume (a positive volume keeps the
@@ -20,6 +21,7 @@ pub fn volumes(x: f64, area: f64, stroke: f64, dead1: f64, dead2: f64) -> [f64; 
 }
 
 /// Volume rates [dV1/dt, dV2/dt] (m^3/s) for piston velocity `v`.
+#[inline]
 pub fn volume_rates(v: f64, area: f64) -> [f64; 2] {
     [area * v, -area * v]
 }
@@ -43,6 +45,7 @@ pub fn pressure_rates(n: f64, n_rt: f64, volume: [f64; 2], p: [f64; 2], mdot: [f
 }
 
 /// Gas mass in a chamber, p V / (R T) (eq 5).
+#[inline]
 pub fn gas_mass(p: f64, volume: f64, r_gas: f64, temp: f64) -> f64 {
     p * volume / (r_gas * temp)
 }

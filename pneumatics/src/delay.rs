@@ -41,41 +41,49 @@ pub struct DelayLine {
 
 impl DelayLine {
     /// A valve at rest in the given position.
+    #[inline]
     pub fn new(to_exhaust: bool) -> Self {
         DelayLine { effective: to_exhaust, pending: [PendingChange::default(); DELAY_CAPACITY], head: 0, len: 0 }
     }
 
     /// Position now in effect (true = exhaust).
+    #[inline]
     pub fn effective(&self) -> bool {
         self.effective
     }
 
     /// Number of pending changes.
+    #[inline]
     pub fn pending_len(&self) -> usize {
         self.len
     }
 
     /// Pending change number `i` (0 = next to take effect).
+    #[inline]
     pub fn pending(&self, i: usize) -> Option<PendingChange> {
         (i < self.len).then(|| self.pending[(self.head + i) % DELAY_CAPACITY])
     }
 
+    #[inline]
     fn last(&self) -> Option<PendingChange> {
         self.len.checked_sub(1).and_then(|i| self.pending(i))
     }
 
     /// Latest commanded position: the last pending change, or the effective position.
+    #[inline]
     pub fn commanded(&self) -> bool {
         self.last().map_or(self.effective, |c| c.to_exhaust)
     }
 
     /// Time of the next pending change, if any.
+    #[inline]
     pub fn next_time(&self) -> Option<f64> {
         self.pending(0).map(|c| c.time)
     }
 
     /// Schedule a change to `to_exhaust` requested at `now` with `delay`. A request equal
     /// to the latest commanded position is ignored.
+    #[inline]
     pub fn command(&mut self, now: f64, to_exhaust: bool, delay: f64) {
         if to_exhaust == self.commanded() {
             return;
@@ -122,6 +130,7 @@ impl DelayLine {
     }
 
     /// The position in effect at `t` given the changes pending now (true = exhaust).
+    #[inline]
     pub fn at(&self, t: f64) -> bool {
         let mut position = self.effective;
         for change in (0..self.len).filter_map(|i| self.pending(i)) {
@@ -134,22 +143,26 @@ impl DelayLine {
     }
 
     /// Time of the last pending change, if any.
+    #[inline]
     pub fn last_time(&self) -> Option<f64> {
         self.last().map(|c| c.time)
     }
 
     /// The part of the state [`DelayLine::apply_due`] changes (it only consumes pending
     /// changes, never overwrites them), to undo it with [`DelayLine::rewind`].
+    #[inline]
     pub fn mark(&self) -> DelayMark {
         DelayMark { effective: self.effective, head: self.head, len: self.len }
     }
 
     /// Undo the `apply_due` calls made since `mark` was taken (no `command` in between).
+    #[inline]
     pub fn rewind(&mut self, mark: DelayMark) {
         (self.effective, self.head, self.len) = (mark.effective, mark.head, mark.len);
     }
 
     /// Apply every pending change due at or before `now`.
+    #[inline]
     pub fn apply_due(&mut self, now: f64) {
         while let Some(c) = self.pending(0) {
             if c.time > now {

@@ -6,12 +6,14 @@
 //! cannot produce a "supply" below atmosphere (or a negative one).
 
 /// Supply pressure (Pa abs) `elapsed` seconds after the plant's start.
+#[inline]
 pub fn supply_pressure(p0: f64, rate: f64, p_exhaust: f64, elapsed: f64) -> f64 {
     (p0 - rate * elapsed).max(p_exhaust)
 }
 
 /// Elapsed time at which the falling line meets the exhaust-pressure clamp (a kink the
 /// integrator treats as a breakpoint), or `None` if it never does after the start.
+#[inline]
 pub fn clamp_elapsed_time(p0: f64, rate: f64, p_exhaust: f64) -> Option<f64> {
     if rate > 0.0 && p0 > p_exhaust {
         Some((p0 - p_exhaust) / rate)
