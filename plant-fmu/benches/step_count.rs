@@ -3,10 +3,11 @@
 //!
 //!     cargo bench -p plant-fmu --bench step_count --no-run
 //!     valgrind --tool=callgrind --callgrind-out-file=/dev/null \
-//!         target/release/deps/step_count-HASH (exp12|chatter) STEPS
+//!         target/release/deps/step_count-HASH (exp12|chatter|exp24) STEPS
 //!
 //! replays the first STEPS communication steps (1 ms) of a valve command sequence
-//! (benches/common: the recorded EXP12 commands, or the 1 kHz chatter) through the exported
+//! (benches/common: the recorded EXP12 commands, the 1 kHz chatter, or EXP24's recorded
+//! commands on EXP24's friction brake, the brake-on case) through the exported
 //! C entry points (`fmi2SetBoolean` of the two valves, `fmi2DoStep`, `fmi2GetReal` of the
 //! four sensor outputs). The difference of two runs of different STEPS divided by the
 //! difference of STEPS is the cost of one step over that stretch, without instantiation and
@@ -14,21 +15,22 @@
 
 mod common;
 
-use common::{exp12_chatter, exp12_recorded, FmiPlant};
+use common::{exp12_chatter, exp12_recorded, exp24_recorded, FmiPlant, EXP24_BRAKE};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
-    let commands = match args.first().map(String::as_str) {
-        Some("exp12") => exp12_recorded(),
-        Some("chatter") => exp12_chatter(),
+    let (commands, parameters) = match args.first().map(String::as_str) {
+        Some("exp12") => (exp12_recorded(), &[][..]),
+        Some("chatter") => (exp12_chatter(), &[][..]),
+        Some("exp24") => (exp24_recorded(), EXP24_BRAKE),
         _ => {
             // `cargo bench` runs every bench target without arguments: nothing to count
-            eprintln!("usage: step_count (exp12|chatter) STEPS");
+            eprintln!("usage: step_count (exp12|chatter|exp24) STEPS");
             return;
         }
     };
     let steps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(commands.len()).min(commands.len());
-    let mut plant = FmiPlant::new(None);
+    let mut plant = FmiPlant::with_parameters(parameters);
     let mut sum = 0.0;
     for (k, &cmd) in commands[..steps].iter().enumerate() {
         plant.step(k, cmd);

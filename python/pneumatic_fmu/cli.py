@@ -5,6 +5,7 @@ feature's own command-line module (imported only when it runs).
     pneumatic-fmu tune PLANT.fmu            gains for another plant (chapter 4's method)
     pneumatic-fmu sweep EXP12 --grid ...    grids and Monte Carlo samples on Dask
     pneumatic-fmu calibrate                 the calibration study of docs/calibration.md
+    pneumatic-fmu brake                     the friction-brake study of docs/brake.md
     pneumatic-fmu docs NAME...              regenerate the generated documents of docs/
     pneumatic-fmu step-scan                 the largest safe communication step
     pneumatic-fmu build-system              the pair as an SSP package and as one container FMU
@@ -26,6 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "tune": ("pneumatic_fmu.tuning.cli", "propose and verify controller gains for a plant FMU"),
     "sweep": ("pneumatic_fmu.studies.sweep.cli", "grids and Monte Carlo samples of a scenario on Dask"),
     "calibrate": ("pneumatic_fmu.studies.calibration.cli", "the calibration study (docs/calibration.md)"),
+    "brake": ("pneumatic_fmu.studies.brake.cli", "the friction-brake study of section 5.7 (docs/brake.md)"),
     "docs": ("pneumatic_fmu.studies.docs", "regenerate the generated documents of docs/"),
     "step-scan": ("pneumatic_fmu.studies.step_scan", "the closed loop against the communication step"),
     "build-system": ("pneumatic_fmu.systems.cli", "the pair as an SSP package and a container FMU"),

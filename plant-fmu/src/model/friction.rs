@@ -1,5 +1,7 @@
-//! Friction of actuator, load and optional brake. The sliding force and the break-away
-//! force without the brake and the acceleration term are [`pneumatics::friction`]'s.
+//! Friction of actuator and load, and of the optional brake where it acts as rigid Coulomb
+//! friction (its own model, with stiction growth, Stribeck curve and compliance, is
+//! `brake.rs`). The sliding force and the break-away force without the brake and the
+//! acceleration term are [`pneumatics::friction`]'s.
 //!
 //! While sliding in direction s = sign(v) (eq 12, 13 and 16 of sections 3.3.3 and
 //! 3.6.1, plus the brake of section 5.7):
@@ -78,9 +80,14 @@ impl FrictionState {
 impl FrictionCoefficients {
     /// Break-away force magnitude at rest, N.
     pub fn breakaway(&self, dp: f64) -> f64 {
-        let held = friction::static_part(self.static_friction, self.coulomb)
-            + friction::static_part(self.brake_static, self.brake_coulomb);
-        friction::breakaway(held, self.pressure, dp)
+        self.breakaway_with(friction::static_part(self.brake_static, self.brake_coulomb), dp)
+    }
+
+    /// As [`FrictionCoefficients::breakaway`] with the brake's share given (N): its static
+    /// force after the time at rest, or 0 for blocks that hold the rod by their deflection.
+    #[inline]
+    pub fn breakaway_with(&self, brake: f64, dp: f64) -> f64 {
+        friction::breakaway(friction::static_part(self.static_friction, self.coulomb) + brake, self.pressure, dp)
     }
 }
 

@@ -7,9 +7,11 @@
     pneumatic-fmu docs stability-map      docs/stability-map.md: sweeps of schemes 2 and 3 (--reuse: the CSVs of docs/maps/)
     pneumatic-fmu docs robustness-map     docs/robustness-map.md: Monte Carlo of EXP12 (--reuse: the CSV of docs/maps/)
     pneumatic-fmu docs calibration        docs/calibration.md from the records of ``pneumatic-fmu calibrate``
+    pneumatic-fmu docs brake              docs/brake.md and its figures from the records of ``pneumatic-fmu brake``
 
 The calibration's records come from its study (``pneumatic-fmu calibrate``, about 40 minutes),
-which writes the document from them at its end as this command does.
+the brake's from ``pneumatic-fmu brake`` (about 17 minutes); each writes its document from
+them at its end as this command does.
 """
 
 from __future__ import annotations
@@ -61,6 +63,12 @@ def _calibration(args) -> Path:
     return write(paths.DOCS / "calibration", paths.DOCS / "calibration.md")
 
 
+def _brake(args) -> Path:
+    from .brake.report import write
+
+    return write(paths.DOCS / "brake", paths.DOCS / "brake.md")
+
+
 # document name -> its generator (each imports its study only when it runs)
 DOCUMENTS: dict[str, Callable[[argparse.Namespace], Path]] = {
     "reproduction": _reproduction,
@@ -69,6 +77,7 @@ DOCUMENTS: dict[str, Callable[[argparse.Namespace], Path]] = {
     "stability-map": _stability_map,
     "robustness-map": _robustness_map,
     "calibration": _calibration,
+    "brake": _brake,
 }
 
 

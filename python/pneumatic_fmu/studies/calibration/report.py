@@ -352,7 +352,7 @@ def write(data: Path, doc: Path) -> Path:
     w("|---|---|---|---|---|---|" + ("---|" if adoptable else "") + "---|")
     sets_of = {"V_dead": "`" + "`, `".join(study.DEAD_VOLUMES) + "`", "delayToSupply":
                "`valve.supplyDelayOffset` = this - `valve.switchDelay`", "brakeStaticRatio":
-               "`brake.F_static` = this x `brake.F_C` in EXP22-24"}
+               "`brake.staticRatio` in EXP22-24 (rigid brake)"}
     for p in study.PARAMETERS:
         w(f"| {p.id} | {sets_of.get(p.id, '`' + p.id + '`')} | {p.low:g} - {p.high:g} {p.unit} | "
           f"{'log' if p.log else 'linear'} | {p.default:g} | {best[p.id]:.4g} | "
@@ -393,7 +393,7 @@ def write(data: Path, doc: Path) -> Path:
           f"fewest of the statements today's defaults meet, each lost one adding {study.KEEP_PENALTY:g} to the "
           f"objective: {n_keep} evaluations x {len(study.SEARCH_CASES)} cases = {n_keep * len(study.SEARCH_CASES)} runs in "
           f"{info['refine_keep_s'] / 60:.1f} min.")
-    w(f"* Verification: {len(ver)} sets on all {len(vd['checks']) and len(scenarios.load_all())} scenarios "
+    w(f"* Verification: {len(ver)} sets on all {info['verify_runs'] // len(ver)} scenarios "
       f"({info['verify_runs']} runs, {info['verify_s']:.0f} s). Total wall time {info['wall_s'] / 60:.1f} min; "
       f"{n_sets} sets evaluated without error ({len(records) - n_sets} failed).")
     w("")

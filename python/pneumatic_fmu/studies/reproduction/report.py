@@ -30,7 +30,7 @@ SENSITIVITY = [
      "later-switch solenoid delay; section 4.3.1 bounds it at 10 ms"),
 ]
 SENS_CASES = ("EXP1", "EXP9", "EXP12", "EXP14")
-BRAKE_SPLIT = [1.0, 1.2, 1.5]  # brake.F_static / brake.F_C for EXP23
+BRAKE_SPLIT = [1.0, 1.2, 1.5]  # brake.staticRatio for EXP23
 
 
 def _f(v, spec=".2f"):
@@ -212,12 +212,13 @@ def write_report(master: str = "fmpy", step: float | None = None,
           f"{_f(m1.stroke_time_s, '.2f')} s against the thesis's 'around one second' (section 3.4.3; "
           "the thesis's own EXP7 needs 1.1 s for 190 mm, section 3.6.1). The mass, pressure and "
           "start-position trends are right but small, as that limit predicts.")
-    m24 = results["EXP24"][1]
-    if m24.classification != "settled":
-        w(f"* EXP24: its expectation (stationary spells near the target, far worse than EXP12) "
-          f"holds, but the model's response is a sustained stick-slip oscillation "
-          f"({m24.window_pp_mm:.0f} mm peak to peak, classified {m24.classification}) with the "
-          "stuck spells at its extremes, whereas section 5.7 calls the high-friction system stable.")
+    m24, m24t = results["EXP24"][1], results["EXP24T"][1]
+    w(f"* EXP22-EXP24 (the friction brake, section 5.7): EXP24 ends {m24.classification} "
+      f"({m24.window_pp_mm:.2f} mm peak to peak over the last 1 s, final error {m24.final_error_mm:+.2f} mm, "
+      f"{m24.stationary_spells} stationary spells) where the thesis calls it stable; EXP24T, the same 300 N "
+      f"brake with section 5.6's best gains, settles {m24t.final_error_mm:+.2f} mm off. Which brake structure "
+      "(stiction growing at rest, Stribeck curve, velocity strengthening, compliant blocks) could reproduce "
+      "section 5.7, and why none of them does here: [brake.md](brake.md).")
     bad_cls = [c for c in failed if c.name == "classification"]
     for c in bad_cls:
         w(f"* {c.case}: {c.detail}; see the switching-delay table below.")
@@ -299,12 +300,11 @@ def write_report(master: str = "fmpy", step: float | None = None,
     w("")
     w("Brake split for EXP23 (brake.F_C = 100 N; static/sliding ratio varied):")
     w("")
-    w("| brake.F_static / brake.F_C | final error (mm) | t90 (s) | settle (s) | stuck spells |")
+    w("| brake.staticRatio | final error (mm) | t90 (s) | settle (s) | stuck spells |")
     w("|---|---|---|---|---|")
-    fc = float(allc["EXP23"].plant.get("brake.F_C", 100.0))
     for ratio in BRAKE_SPLIT:
         merged = dict(overrides or {})
-        merged["brake.F_static"] = ratio * fc
+        merged["brake.staticRatio"] = ratio
         m = runner.run(allc["EXP23"], master="fmpy", step=step, overrides=merged, cache=True)[1]
         w(f"| {ratio:g} | {m.final_error_mm:+.2f} | {_f(m.t90_s, '.3f')} | {_f(m.settle_time_s, '.3f')} | "
           f"{m.stationary_spells} |")
@@ -316,9 +316,10 @@ def write_report(master: str = "fmpy", step: float | None = None,
     for cid, s in allc.items():
         if s.notes:
             w(f"* **{cid}**: {_md_escape(s.notes)}")
-    w("* **EXP22-EXP24 brake**: EXP22 50 N, EXP23 100 N, EXP24 300 N sliding (`brake.F_C`), "
-      "static 1.2 x sliding, no viscous term; section 5.7 gives only 'about 300 N' for EXP24 and "
-      "no calibration for EXP22/23 (reasons in `scenarios/table_5_1.toml`).")
+    w("* **EXP22-EXP24 brake**: EXP22 50 N, EXP23 100 N, EXP24 and EXP24T 300 N sliding (`brake.F_C`), "
+      "one brake material for all (its other `brake.*` values, shared); section 5.7 gives only 'about 300 N' "
+      "for EXP24 and no calibration for EXP22/23 (reasons in `scenarios/table_5_1.toml`; the structures "
+      "studied in [brake.md](brake.md)).")
     w("")
     w(f"_Report generated in {_time.perf_counter() - t0:.0f} s._")
     w("")
