@@ -21,8 +21,10 @@ const MAGIC: &[u8; 4] = b"PNFS";
 /// friction state and derivative-cache key hold the time of the latest reversal (the
 /// relaxing C_FV). 5: the controller's scheme-4 planner holds its state by phase
 /// (tracking, identification, landing, corrections, balancer). 6: the planner holds its
-/// measured command latency (estimate, readings, expected kinks).
-pub const FORMAT_VERSION: u16 = 6;
+/// measured command latency (estimate, readings, expected kinks). 7: scheme 4's actuator model
+/// is stored as its parameters (no derived constants) and its valve account as the
+/// plant's delay lines (the `pneumatics` crate).
+pub const FORMAT_VERSION: u16 = 7;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Snapshot<M> {
