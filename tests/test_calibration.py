@@ -123,7 +123,9 @@ def test_scripts_calibrate_small_study(fmus, tmp_path):
     phases = [x["phase"] for x in records]
     assert phases.count("default") == 1 and phases.count("sobol") == 2 and phases.count("refine") >= 2
     assert info["sobol_points"] == 2 and info["search_runs"] == len(records) * len(study.SEARCH_CASES)
-    assert len(ver["best"]["checks"]) == len(ver["default"]["checks"]) == 65
+    # every expectation of the scenarios, as docs/reproduction.md counts them: 70 since EXP24
+    # asserts section 5.7's three statements and its companion case EXP24T has two
+    assert len(ver["best"]["checks"]) == len(ver["default"]["checks"]) == 70
     text = (tmp_path / "calibration.md").read_text()
     for head in ("## The parameters and their ranges", "## Every statement", "## Which statements conflict",
                  "## Sensitivity"):
