@@ -1,4 +1,4 @@
-//! Crafted FMU states (payload from the fuzzer, checksum recomputed) against DualModeController: see `pneumatic_fmu_fuzz::state`.
+//! Crafted FMU states (mostly generated valid, payload checksum recomputed) against DualModeController: see `pneumatic_fmu_fuzz::state`.
 #![no_main]
 
 use libfuzzer_sys::{fuzz_mutator, fuzz_target};
@@ -6,5 +6,5 @@ use libfuzzer_sys::{fuzz_mutator, fuzz_target};
 fuzz_target!(|data: &[u8]| pneumatic_fmu_fuzz::controller::state_target().run(data));
 
 fuzz_mutator!(|data: &mut [u8], size: usize, max_size: usize, seed: u32| {
-    pneumatic_fmu_fuzz::state::mutate_fields::<controller_fmu::DualModeController>(data, size, max_size, seed)
+    pneumatic_fmu_fuzz::controller::state_target().mutate::<controller_fmu::DualModeController>(data, size, max_size, seed)
 });

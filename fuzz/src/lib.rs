@@ -4,7 +4,8 @@
 //! * [`state`]: a serialized FMU state whose payload comes from the fuzzer, wrapped in a
 //!   valid envelope with the checksum recomputed (so mutations reach the decoder and the
 //!   FMU's checks instead of stopping at the CRC), then fmi2DeSerializeFMUstate,
-//!   fmi2SetFMUstate, steps, reset and a legal run.
+//!   fmi2SetFMUstate, steps, reset and a legal run; its mutator generates mostly valid
+//!   states ([`generate`]) beside invariant-breaking ones.
 //! * [`api`]: random API call sequences through the C entry points, drawn by the
 //!   generator of `fmu_testing::random` from the fuzzer's bytes and checked by its
 //!   checker (predictions from the FMI 2.0 standard and the published XML).
@@ -17,7 +18,7 @@ compile_error!("build one FMU at a time (--features plant, or --features control
 
 use fmu_testing::Harness;
 
-/// In an FMU's module (beside its `script` and `drive`): `harness()`, made once per
+/// In an FMU's module (beside its `script`, `drive`, `feedback` and `cases`): `harness()`, made once per
 /// process for the FMU crate `$fmu`, and its `state_target()` and `api_target()`.
 macro_rules! fmu_targets {
     ($fmu:ident) => {
@@ -28,7 +29,10 @@ macro_rules! fmu_targets {
 
         pub fn state_target() -> &'static crate::state::StateTarget {
             static T: std::sync::OnceLock<crate::state::StateTarget> = std::sync::OnceLock::new();
-            T.get_or_init(|| crate::state::StateTarget::new(harness(), script(), drive))
+            T.get_or_init(|| {
+                let explore = crate::generate::Explore { feedback, cases };
+                crate::state::StateTarget::new(harness(), script(), drive, explore)
+            })
         }
 
         pub fn api_target() -> &'static crate::api::ApiTarget {
@@ -45,6 +49,7 @@ pub fn leak(h: Harness) -> &'static Harness {
 }
 
 pub mod api;
+pub mod generate;
 pub mod state;
 
 #[cfg(feature = "controller")]
@@ -52,10 +57,18 @@ pub mod controller;
 #[cfg(feature = "plant")]
 pub mod plant;
 
-/// Writes `seeds` as the files `seed-NN` of the corpus directory `fuzz/corpus/<target>`.
+/// Writes `seeds` as the files `seed-NN` of the corpus directory `fuzz/corpus/<target>`
+/// (replacing the `seed-NN` files there; the others, `campaign-*` of a campaign's
+/// minimised corpus, stay).
 pub fn write_corpus(target: &str, seeds: &[Vec<u8>]) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus").join(target);
     std::fs::create_dir_all(&dir).unwrap();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.strip_prefix("seed-").is_some_and(|k| k.bytes().all(|b| b.is_ascii_digit()))) {
+            std::fs::remove_file(path).unwrap();
+        }
+    }
     for (k, seed) in seeds.iter().enumerate() {
         std::fs::write(dir.join(format!("seed-{k:02}")), seed).unwrap();
     }

@@ -2,12 +2,14 @@
 //! serialized state; the envelope (magic, version, GUID, lengths) and the CRC-32 are made
 //! valid around it, so every mutation reaches the decoder and the FMU's own checks.
 //!
-//! Mutations are field-aware: [`mutate_fields`] decodes the payload as the FMU's snapshot
+//! Most mutations generate valid states ([`crate::generate`]: the FMU's own states after
+//! generated closed-loop runs, from the input's state or a real one); the rest break
+//! invariants: [`mutate_fields`] decodes the payload as the FMU's snapshot
 //! type with a tracing postcard flavor, which records where every 8-byte number (an f64)
 //! and every one-byte value (a tag, a bool, a small integer) lies, and overwrites one of
 //! them in place with a value chosen to break an invariant (NaN, infinities, zero, a
-//! neighbour of the value, another field's value...); half the mutations are libFuzzer's
-//! own byte-level ones.
+//! neighbour of the value, another field's value...), or libFuzzer's own byte-level
+//! mutations. [`StateTarget::mutate`] mixes them.
 //!
 //! Input layout: `[flags, drive, payload...]`. `flags` bit 0: pass `[payload...]` as the
 //! whole buffer instead (the envelope fuzzed too); bit 1: deserialize into an instance
@@ -20,6 +22,10 @@
 //! buffer that is accepted again, each step returns fmi2OK with finite outputs and a
 //! monotonic time, or refuses, or fails into the Error state; fmi2Reset then gives an
 //! instance whose legal run is bitwise that of a fresh one.
+//!
+//! Counted: runs, refusals, restores, and restores in StepComplete that were then stepped;
+//! the counts are printed when the process exits (`state target: ...`, scripts/fuzz shows
+//! that line), and every 2^k runs with FUZZ_STATS=1.
 
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -30,6 +36,8 @@ use fmu::ffi::fmi2Status;
 use fmu::model_description::ValueType;
 use fmu::State;
 use fmu_testing::hostile::reseal;
+
+use crate::generate::{Explore, Generator, Rng};
 use fmu_testing::{ok, Harness, Instance, Script, Trace};
 
 /// Steps taken from an accepted state.
@@ -49,15 +57,40 @@ pub struct StateTarget {
     script: Script<'static>,
     reference: Trace,
     drive: Drive,
-    /// Inputs run, refused at fmi2DeSerializeFMUstate, restored, restored in StepComplete
-    /// (then stepped): reported every 2^k runs with FUZZ_STATS=1, to see how far the
-    /// fuzzer gets past the checks.
-    counts: [AtomicU64; 4],
+    generator: Generator,
     report: bool,
 }
 
+/// Inputs run, refused at fmi2DeSerializeFMUstate, restored, restored in StepComplete
+/// (then stepped), over the process (one state target per process): to see how far the
+/// fuzzer gets past the checks.
+static COUNTS: [AtomicU64; 4] = [AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0)];
+
+fn counts_line() -> String {
+    let c: Vec<u64> = COUNTS.iter().map(|c| c.load(Ordering::Relaxed)).collect();
+    let share = if c[0] == 0 { 0.0 } else { 100.0 * c[3] as f64 / c[0] as f64 };
+    let (refused, first) = crate::generate::self_refusals();
+    let mut line = format!(
+        "state target: {} runs, {} refused, {} restored, {} restored in StepComplete and stepped ({share:.1} %); \
+         {refused} generated states refused by the FMU that captured them",
+        c[0], c[1], c[2], c[3]
+    );
+    if let Some(first) = first {
+        line += &format!(", first: {first}");
+    }
+    line
+}
+
+extern "C" fn print_counts() {
+    eprintln!("{}", counts_line());
+}
+
+extern "C" {
+    fn atexit(f: extern "C" fn()) -> std::os::raw::c_int;
+}
+
 impl StateTarget {
-    pub fn new(h: &'static Harness, script: Script<'static>, drive: Drive) -> Self {
+    pub fn new(h: &'static Harness, script: Script<'static>, drive: Drive, explore: Explore) -> Self {
         let i = h.initialized("template", 0.0);
         let mut s = i.get_fmu_state();
         let template = i.serialize(s);
@@ -65,7 +98,40 @@ impl StateTarget {
         let reference = h.instantiate("reference").run(&script);
         h.host.take();
         let report = std::env::var_os("FUZZ_STATS").is_some();
-        StateTarget { h, template, script, reference, drive, counts: Default::default(), report }
+        let generator = Generator::new(h, template.clone(), &explore);
+        // SAFETY: registers a function without arguments that only reads atomics; libFuzzer
+        // ends a run with exit(), which calls it.
+        unsafe { atexit(print_counts) };
+        StateTarget { h, template, script, reference, drive, generator, report }
+    }
+
+    pub fn generator(&self) -> &Generator {
+        &self.generator
+    }
+
+    /// libFuzzer's custom mutator for this target of model `M`: 11 in 16 calls a state
+    /// generated valid ([`Generator::generate`]), 2 in 16 [`mutate_fields`], the rest
+    /// (and whenever generation fails or does not fit `max_size`) libFuzzer's own
+    /// mutations. Returns the new size.
+    pub fn mutate<M: DeserializeOwned>(&self, data: &mut [u8], size: usize, max_size: usize, seed: u32) -> usize {
+        let tail = data[..size].iter().rev().take(8).fold(0u64, |h, &b| h << 8 | u64::from(b));
+        let mut r = Rng::new(u64::from(seed) << 32 ^ tail ^ size as u64);
+        let choice = r.below(16);
+        if choice < 11 && size >= 2 {
+            let payload = if size > 2 { &data[2..size] } else { &[][..] };
+            if let Some(new) = self.generator.generate(payload, &mut r) {
+                if new.len() + 2 <= max_size {
+                    data[0] = 0;
+                    data[1] = r.next() as u8;
+                    data[2..2 + new.len()].copy_from_slice(&new);
+                    return new.len() + 2;
+                }
+            }
+        }
+        if (11..13).contains(&choice) {
+            return mutate_fields::<M>(data, size, max_size, r.next() as u32 | 1);
+        }
+        libfuzzer_sys::fuzzer_mutate(data, size, max_size)
     }
 
     /// Serialized states of this FMU taken along `script` (the target's own, or one with
@@ -102,13 +168,9 @@ impl StateTarget {
     }
 
     fn count(&self, i: usize) {
-        let n = self.counts[i].fetch_add(1, Ordering::Relaxed) + 1;
+        let n = COUNTS[i].fetch_add(1, Ordering::Relaxed) + 1;
         if self.report && i == 0 && n.is_power_of_two() {
-            let c: Vec<u64> = self.counts.iter().map(|c| c.load(Ordering::Relaxed)).collect();
-            eprintln!(
-                "state target: {} runs, {} refused, {} restored, {} restored in StepComplete",
-                c[0], c[1], c[2], c[3]
-            );
+            eprintln!("{}", counts_line());
         }
     }
 
@@ -247,9 +309,9 @@ const SPECIAL: [f64; 14] = [
     1e9,
 ];
 
-/// libFuzzer's custom mutator for a state target of model `M`: every other call
-/// overwrites one field of the payload (`data[2..size]`) in place, else libFuzzer's own
-/// mutation. Returns the new size.
+/// An invariant-breaking mutation for a state target of model `M`: for an odd `seed`,
+/// overwrites one field of the payload (`data[2..size]`) in place, for an even one (or a
+/// payload that does not decode at all) libFuzzer's own mutation. Returns the new size.
 pub fn mutate_fields<M: DeserializeOwned>(data: &mut [u8], size: usize, max_size: usize, seed: u32) -> usize {
     if size < 3 || seed % 2 == 0 {
         return libfuzzer_sys::fuzzer_mutate(data, size, max_size);
