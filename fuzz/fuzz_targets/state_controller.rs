@@ -6,5 +6,6 @@ use libfuzzer_sys::{fuzz_mutator, fuzz_target};
 fuzz_target!(|data: &[u8]| pneumatic_fmu_fuzz::controller::state_target().run(data));
 
 fuzz_mutator!(|data: &mut [u8], size: usize, max_size: usize, seed: u32| {
-    pneumatic_fmu_fuzz::controller::state_target().mutate::<controller_fmu::DualModeController>(data, size, max_size, seed)
+    pneumatic_fmu_fuzz::controller::state_target()
+        .mutate::<controller_fmu::DualModeController>(data, size, max_size, seed)
 });

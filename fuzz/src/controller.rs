@@ -53,7 +53,13 @@ fn feedback(i: &Instance, h: f64, run: u64) {
     let a = ((p1 - p2) * 5e-4 - 40.0 * v) / 1.0;
     let v = v + a * h;
     let x = x + v * h;
-    let (x, v) = if x <= 0.0 { (0.0, v.max(0.0)) } else if x >= 0.3 { (0.3, v.min(0.0)) } else { (x, v) };
+    let (x, v) = if x <= 0.0 {
+        (0.0, v.max(0.0))
+    } else if x >= 0.3 {
+        (0.3, v.min(0.0))
+    } else {
+        (x, v)
+    };
     let _ = i.set_real(vr("piston.x"), x);
     let _ = i.set_real(vr("piston.v"), v);
     let _ = i.set_real(vr("chamber1.p"), p1);

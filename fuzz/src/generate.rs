@@ -163,8 +163,13 @@ impl Generator {
             .filter(|v| v.causality == Causality::Input || v.variability == Variability::Tunable)
             .map(Knob::of)
             .collect();
-        let parameters =
-            info.variables.iter().filter(settable).filter(|v| v.causality == Causality::Parameter).map(Knob::of).collect();
+        let parameters = info
+            .variables
+            .iter()
+            .filter(settable)
+            .filter(|v| v.causality == Causality::Parameter)
+            .map(Knob::of)
+            .collect();
         let mut g = Generator { h, template, feedback: explore.feedback, pool: vec![], live, parameters };
         for (k, case) in (explore.cases)().iter().enumerate() {
             let states = g.closed_loop(case, 300, 25, k as u64);
@@ -274,7 +279,8 @@ impl Generator {
             }
             // A warning (a step longer than the controller's safe one) still completes it.
             let status = i.do_step(i.last_successful_time(), h);
-            if !matches!(status, fmi2Status::fmi2OK | fmi2Status::fmi2Warning) || i.state() != Some(State::StepComplete) {
+            if !matches!(status, fmi2Status::fmi2OK | fmi2Status::fmi2Warning) || i.state() != Some(State::StepComplete)
+            {
                 return None;
             }
         }

@@ -65,7 +65,11 @@ pub fn write_corpus(target: &str, seeds: &[Vec<u8>]) {
     std::fs::create_dir_all(&dir).unwrap();
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
-        if path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.strip_prefix("seed-").is_some_and(|k| k.bytes().all(|b| b.is_ascii_digit()))) {
+        if path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(|n| n.strip_prefix("seed-").is_some_and(|k| k.bytes().all(|b| b.is_ascii_digit())))
+        {
             std::fs::remove_file(path).unwrap();
         }
     }

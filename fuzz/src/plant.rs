@@ -97,7 +97,9 @@ fn braked_script() -> Script<'static> {
 #[ignore]
 fn write_state_seeds() {
     let target = state_target();
-    let mut seeds = [target.seeds(&script(), &[0, 15, 45, 62, 100, 140, 170]), target.seeds(&braked_script(), &[50, 90, 130, 170])].concat();
+    let mut seeds =
+        [target.seeds(&script(), &[0, 15, 45, 62, 100, 140, 170]), target.seeds(&braked_script(), &[50, 90, 130, 170])]
+            .concat();
     for (k, case) in cases().iter().enumerate() {
         let states = target.generator().closed_loop(case, 300, 60, k as u64);
         seeds.extend(states.iter().map(|s| [vec![0u8, 0u8], fmu_testing::hostile::payload(s)].concat()));
