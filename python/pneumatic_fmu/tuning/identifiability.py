@@ -138,3 +138,40 @@ def analyse(X: np.ndarray, y: np.ndarray, names: list[str], priors: list[tuple[s
             f"(direction {d.describe()}); fixed from the prior "
             + ", ".join(f"{n} = {v:g}" for n, v in fixed.items() if n in d.weights))
     return result
+
+
+def resolve(solve, names: list[str], priors: list[tuple[str, float]]):
+    """The nonlinear counterpart of :func:`analyse`: ``solve(fixed)`` fits every parameter
+    of ``names`` not in ``fixed`` (name -> value) and returns ``(theta, jacobian,
+    residual, payload)`` at its solution, theta and the Jacobian's columns in the order of
+    ``names`` without the fixed ones. Parameters are fixed from ``priors`` in order, each
+    only if it takes part in a direction the last solution leaves undetermined, and the
+    fit is solved again, until none is left. Returns ``(payload, Identifiability)`` of
+    the last solution; raises ``ValueError`` naming the directions no prior removes."""
+    fixed: dict[str, float] = {}
+    free = list(names)
+    theta, jac, res, payload = solve(fixed)
+    first, s = undetermined_directions(jac, res, free, theta)
+    cond = float(s[0] / s[-1]) if s.size and s[-1] > 0 else np.inf
+    result = Identifiability(list(names), [float(v) for v in s], cond, first, kept=list(range(len(names))))
+    remaining = first
+    for name, value in priors:
+        if not remaining:
+            break
+        if not any(name in d.weights for d in remaining):
+            continue
+        fixed[name] = value
+        free = [n for n in names if n not in fixed]
+        theta, jac, res, payload = solve(dict(fixed))
+        remaining, s = undetermined_directions(jac, res, free, theta)
+    if remaining:
+        raise ValueError("; ".join(d.describe() for d in remaining))
+    result.fixed = fixed
+    result.kept = [i for i, n in enumerate(names) if n not in fixed]
+    result.condition_kept = float(s[0] / s[-1]) if s.size and s[-1] > 0 else np.inf
+    for d in first:
+        used = ", ".join(f"{n} = {v:g}" for n, v in fixed.items() if n in d.weights)
+        result.warnings.append(
+            f"the data do not determine {', '.join(d.weights)} separately "
+            f"(direction {d.describe()}); fixed from the prior " + (used or "of another direction"))
+    return payload, result

@@ -47,7 +47,16 @@ def arrival_time(stroke: Stroke, x_target: float) -> float | None:
 
 # ----------------------------------------------------------------------------- delay
 def actuation_delay(stroke: Stroke) -> float:
-    """Time from the reversal command to the valves' action, read from the pressures.
+    """Time from the reversal command to the valves' action, read from the pressures
+    (:func:`pressure_kink_delay` from the reversal row to the stop)."""
+    if stroke.i_reverse is None:
+        raise IdentificationError("actuation delay needs a reversal stroke with history")
+    return pressure_kink_delay(stroke.record, stroke.i_reverse, stroke.i_stop)
+
+
+def pressure_kink_delay(rec: Record, i: int, i_end: int) -> float:
+    """Time from a valve command given at row ``i`` to the valves' action, read from the
+    pressures of rows ``i`` to ``i_end``.
 
     The chamber pressures change rate abruptly when a valve changes connection. For each
     chamber the rate per step before the command is the reference; the action is the
@@ -55,15 +64,14 @@ def actuation_delay(stroke: Stroke) -> float:
     change of rate, placed inside that step by assuming the new rate held from the
     action on. The earlier of the two chambers is the actuation delay.
     """
-    rec, i = stroke.record, stroke.i_reverse
-    if i is None or i < 6:
-        raise IdentificationError("actuation delay needs a reversal stroke with history")
+    if i < 6:
+        raise IdentificationError("a command's delay needs a record with history before it")
     h = float(rec.t[1] - rec.t[0])
     delays = []
     for p in (rec.p1, rec.p2):
         inc = np.diff(p)
         before = float(np.median(inc[i - 5:i]))
-        after = inc[i:stroke.i_stop]
+        after = inc[i:i_end]
         if after.size < 3:
             continue
         change = np.abs(after - before)
@@ -76,7 +84,7 @@ def actuation_delay(stroke: Stroke) -> float:
         frac = float(np.clip(frac, 0.0, 1.0))
         delays.append((j + 1.0 - frac) * h)
     if not delays:
-        raise IdentificationError("the chamber pressures did not respond to the valve reversal")
+        raise IdentificationError("the chamber pressures did not respond to the valve command")
     return min(delays)
 
 
@@ -179,6 +187,8 @@ class Mechanics:
     friction_over_m: float = 0.0  # m/s^2: (F_C + C_P sliding_dp) / m, median over strokes
     identifiability: Identifiability | None = None
     warnings: list[str] = field(default_factory=list)
+    # (index into the strokes given, F_C/m, C_V/m) of every stroke the fit used
+    per_stroke: list[tuple[int, float, float]] = field(default_factory=list)
 
 
 STOP_ZONE = 0.01  # fraction of the stroke next to each end stop left out of the fit
@@ -204,8 +214,8 @@ def fit_mechanics(strokes: list[Stroke], x_min: float, x_max: float, v_min_frac:
     pressures), then C_V = 0 per stroke. A combination no prior removes is an error that
     names it."""
     zone = STOP_ZONE * (x_max - x_min)
-    shared, per, ys, dps = [], [], [], []
-    for s in strokes:
+    shared, per, ys, dps, used = [], [], [], [], []
+    for index, s in enumerate(strokes):
         rec: Record = s.record
         seg = slice(s.i_start, s.i_stop + 1)
         t, v, dp = rec.t[seg], rec.v[seg], rec.dp[seg]
@@ -224,6 +234,7 @@ def fit_mechanics(strokes: list[Stroke], x_min: float, x_max: float, v_min_frac:
         per.append(np.column_stack([-sgn * h, -0.5 * (v[:-1] + v[1:]) * h])[ok])
         ys.append(np.diff(v)[ok])
         dps.append(abs_dp[ok])
+        used.append(index)
     n = sum(len(y) for y in ys)
     if n < 20:
         raise IdentificationError("too few sliding samples to fit A_p/m")
@@ -269,7 +280,8 @@ def fit_mechanics(strokes: list[Stroke], x_min: float, x_max: float, v_min_frac:
     return Mechanics(float(theta[0]), float(np.median(theta[2::2])), float(np.median(theta[3::2])),
                      float(theta[1]), float(np.sqrt(np.mean(res * res))), int(n),
                      float(np.median(np.concatenate(dps))), float(np.median(friction)),
-                     ident, list(ident.warnings))
+                     ident, list(ident.warnings),
+                     [(i, float(theta[2 + 2 * j]), float(theta[3 + 2 * j])) for j, i in enumerate(used)])
 
 
 # ----------------------------------------------------------------------------- tau_s
