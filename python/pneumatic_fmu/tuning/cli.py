@@ -1,4 +1,4 @@
-"""``pneumatic-fmu tune PLANT.fmu [--param NAME=VALUE]... [--out FILE.toml] [--report DIR]``
+"""``pneumatic-fmu tune PLANT.fmu [--scheme 4] [--param NAME=VALUE]... [--out FILE.toml] [--report DIR]``
 (``scripts/tune``, ``pneumatic-tune``)."""
 
 from __future__ import annotations
@@ -33,12 +33,16 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         "piston.v, chamber1/2.p out) as chapter 4 of the thesis does, propose DualModeController gains, "
         "verify them in closed-loop co-simulation and refine them if needed.")
     ap.add_argument("plant", type=Path, help="plant FMU (FMI 2.0 Co-Simulation)")
+    ap.add_argument("--scheme", type=int, choices=(4,), default=None,
+                    help="4: identify scheme 4's internal model (scheme4.model.*, scheme4.valve.*) and verify "
+                    "it; default: the gains of schemes 1-3 (chapter 4)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help="plant parameter for every test and the verification (repeatable)")
     ap.add_argument("--out", type=Path, default=None,
-                    help="TOML of the gains and figures (default out/<plant>-gains.toml)")
+                    help="TOML of the gains and figures (default out/<plant>-gains.toml, "
+                    "out/<plant>-scheme4.toml with --scheme 4)")
     ap.add_argument("--report", type=Path, default=None, metavar="DIR",
-                    help="write figures and index.md to DIR")
+                    help="write figures and index.md to DIR (schemes 1-3)")
     ap.add_argument("--target", type=float, default=None,
                     help="target position of the verified step, m (default: the plant's start + 0.1 m)")
     ap.add_argument("--duration", type=float, default=3.0, help="length of the verified step, s (default 3)")
@@ -70,6 +74,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     opts = Options(params=params, target=args.target, duration=args.duration,
                    strokes=args.strokes, area=args.area, mass=args.mass,
                    max_evaluations=args.max_evaluations)
+    if args.scheme == 4:
+        return _scheme4(ap, args, controller, opts)
     try:
         result = tune(args.plant, controller, opts, _progress_factory(not args.no_progress))
     except (PlantError, IdentificationError, DesignError, TuneError, KeyError, ValueError,
@@ -85,6 +91,25 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         index = report.write_report(result, args.report, out)
         print(f"report: {index}")
     return 0 if result.final.assessment.meets else 1
+
+
+def _scheme4(ap: argparse.ArgumentParser, args: argparse.Namespace, controller: Path, opts: Options) -> int:
+    from . import report4
+    from .tune4 import tune4
+
+    if args.report is not None:
+        ap.error("--report is for schemes 1-3; --scheme 4 writes its figures to the TOML")
+    try:
+        result = tune4(args.plant, controller, opts, _progress_factory(not args.no_progress))
+    except (PlantError, IdentificationError, TuneError, KeyError, ValueError, FileNotFoundError) as e:
+        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
+        print(f"{ap.prog}: {msg}", file=sys.stderr)
+        return 2
+    out = args.out or (paths.OUT / f"{args.plant.stem}-scheme4.toml")
+    report4.write_toml(result, out)
+    print(report4.summary(result))
+    print(f"scheme 4 model: {out}")
+    return 0 if result.final.meets else 1
 
 
 if __name__ == "__main__":
