@@ -2,7 +2,7 @@
 docs/precision.md's coupling x communication step table: scheme 4 (defaults) draws at
 most half the air of scheme 3 (EXP12's gains) on each step P1-P6, under Jacobi and
 Gauss-Seidel at 0.25, 0.5, 1 and 2 ms (``supply.m`` at 3 s, native master; fmpy where it is
-missing). Measured when written: 0.15-0.25 in every cell, P4 the most at 0.40 (4.39-4.46 g
+missing). Measured when written: 0.15-0.25 on P1-P3, P5 and P6, 0.40 on P4 (4.39-4.46 g
 against 11.07-11.09 g); see docs/precision.md, "Air".
 """
 
