@@ -2,10 +2,11 @@
 between its modules (anywhere in a module, in functions too) form no cycle, and no module
 imports from a layer above its own:
 
-    core (0)  <-  masters (1)  <-  systems, studies, tuning, platforms (2)  <-  cli (3)
+    core (0)  <-  masters (1)  <-  systems, tuning, platforms (2)  <-  studies (3)  <-  cli (4)
 
 A module may import its own subpackage's modules and any lower layer; the subpackages of
-layer 2 do not import each other. The command-line modules are reached only through the
+layer 2 do not import each other (the studies may use the tune tool: the precision study
+measures scheme 4 tuned on another plant). The command-line modules are reached only through the
 ``pneumatic-fmu`` command's table, so no library code sits in one.
 """
 
@@ -23,7 +24,7 @@ from pneumatic_fmu.cli import COMMANDS
 
 ROOT = Path(pneumatic_fmu.__file__).parent
 # the package's first-level parts and their layers; "" is the package's own modules (cli, ...)
-LAYERS = {"core": 0, "masters": 1, "systems": 2, "studies": 2, "tuning": 2, "platforms": 2, "": 3}
+LAYERS = {"core": 0, "masters": 1, "systems": 2, "tuning": 2, "platforms": 2, "studies": 3, "": 4}
 
 
 def _modules() -> dict[str, Path]:

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from pneumatic_fmu.tuning import chamber_fit, identifiability, tune4
-from pneumatic_fmu.tuning import tables4
-from pneumatic_fmu.tuning.tables4 import arrival
+from pneumatic_fmu.studies import scheme4_plants as tables4
+from pneumatic_fmu.studies.scheme4_plants import arrival
 from pneumatic_fmu.tuning.tune import Options
 
 PLANTS = Path(__file__).parent / "tuning_plants"
@@ -55,7 +55,7 @@ ISO_DEFAULTS = _iso_defaults()
 
 STEPS = tables4.precision_steps()
 # closed-loop misses measured with the identified model (plant, step) -> what was measured
-# (tables4 tuned / iso: python -m pneumatic_fmu.tuning.tables4 ...; limit = open-loop arrival + 0.15 s)
+# (scheme4_plants tuned / iso: python -m pneumatic_fmu.studies.scheme4_plants ...; limit = open-loop arrival + 0.15 s)
 MISSES: dict[tuple[str, str], str] = {
     # scheme 4 with the plant's own parameters misses these too (P4 chatters, P6 never settles)
     ("80 kg, 3x orifices", "P1"): "within +-0.1 mm at 0.865 s, limit 0.420 s (the plant's own model: 0.857 s)",

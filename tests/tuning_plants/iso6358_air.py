@@ -3,7 +3,7 @@ air mass drawn from the supply since the start, kg (the integral of the supply-s
 flow of both chambers, signed: a chamber above the supply pressure pushes air back).
 
 Only for docs/precision.md's air comparison of schemes 3 and 4 on this plant
-(``python -m pneumatic_fmu.tuning.tables4 air``); the dynamics are the parent's, unchanged:
+(``python -m pneumatic_fmu.studies.scheme4_plants air``); the dynamics are the parent's, unchanged:
 the flow it integrates is the one the parent's chambers receive, over the parent's own
 internal steps. Build it with ``project_files=[iso6358_actuator.py, coupling_plant.py]``.
 """

@@ -30,7 +30,7 @@ Robustness (scheme 4 defaults unchanged): 17 kg and 47 kg, a friction brake of 1
 Issue 25's tables, on the native master: scheme 4 under both coupling orders at 0.25-2 ms
 (targets and air against scheme 3), on the ISO 6358 plant of tests/tuning_plants (built by
 pythonfmu, identified by scripts/tune for schemes 3 and 4) and with its model 30 % off
-(:mod:`pneumatic_fmu.tuning.tables4`). Blocks written by hand (the reading of those tables,
+(:mod:`pneumatic_fmu.studies.scheme4_plants`). Blocks written by hand (the reading of those tables,
 the callgrind cost) stand between ``<!-- kept: NAME -->`` markers and are carried over.
 """
 
@@ -48,7 +48,8 @@ from pneumatic_fmu.core import paths, scenarios
 from pneumatic_fmu.core.results import CONTROLLER_PREFIX, Result
 from pneumatic_fmu.masters import runner
 
-STEPS_FILE = paths.SCENARIOS / "precision" / "steps.toml"
+from .precision_steps import STEPS_FILE, steps
+
 SETTLE_BAND = 0.1e-3  # m
 SETTLE_MARGIN = 0.15  # s after the speed limit
 QUIET_WINDOW = 1.0  # s
@@ -68,10 +69,6 @@ VARIANTS: list[tuple[str, dict[str, float]]] = [
     # closed mode at the lower supply: both chambers start at it
     ("supply 4.8 bar gauge", {"source.p0": 5.8e5, "initial.p1": 5.8e5, "initial.p2": 5.8e5}),
 ]
-
-
-def steps() -> dict[str, scenarios.Scenario]:
-    return scenarios.load_file(STEPS_FILE)
 
 
 def with_scheme(step: scenarios.Scenario, scheme: int, plant: dict[str, Any] | None = None) -> scenarios.Scenario:
@@ -317,7 +314,7 @@ def plot_step(step: scenarios.Scenario, runs: dict[int, Result], limit: float | 
 
 
 def write(path: Path | None = None, master: str = "fmpy") -> Path:
-    from pneumatic_fmu.tuning import tables4
+    from . import scheme4_plants as tables4
 
     path = Path(path or paths.DOCS / "precision.md")
     kept = kept_blocks(path.read_text()) if path.exists() else {}
@@ -529,8 +526,8 @@ def write(path: Path | None = None, master: str = "fmpy") -> Path:
         "37 kg, 2.9e-3 m^2 and an 8 ms valve dead time, its start position set per step, as "
         "`tests/tuning_plants/iso6358_air.py` builds it: the same plant with one more output, "
         "`supply.m` (the supply-side flow of both chambers integrated over its own internal steps), "
-        "for the air table (issue 25; `pneumatic_fmu.tuning.tables4`, also `python -m "
-        "pneumatic_fmu.tuning.tables4 iso|air PLANT.fmu`). Scheme 4 with the controller's default "
+        "for the air table (issue 25; `pneumatic_fmu.studies.scheme4_plants`, also `python -m "
+        "pneumatic_fmu.studies.scheme4_plants iso|air PLANT.fmu`). Scheme 4 with the controller's default "
         "model (\"default model\": the project plant's figures), and with the model `scripts/tune "
         "PLANT.fmu --scheme 4 --area 2.9e-3` identifies from it (\"identified\"; `docs/tuning.md`, "
         "\"Scheme 4\"). P1-P6, 3 s, native master, 1 ms. Each cell: settle within +-0.1 mm (s), "
@@ -564,8 +561,8 @@ def write(path: Path | None = None, master: str = "fmpy") -> Path:
         "Scheme 4 on the project plant at its defaults with its model 30 % off, one group of "
         "`scheme4.model.*` at a time, both signs: the mass (`m`), the orifice areas (`A_supply` "
         "and `A_exhaust`) or the friction (`F_C`, `F_static`, `C_FV`, `C_FV_reversed`, `C_FP`); "
-        "no controller parameter changed otherwise (issue 25; `pneumatic_fmu.tuning.tables4`, "
-        "also `python -m pneumatic_fmu.tuning.tables4 model-error`). Native master, Jacobi, "
+        "no controller parameter changed otherwise (issue 25; `pneumatic_fmu.studies.scheme4_plants`, "
+        "also `python -m pneumatic_fmu.studies.scheme4_plants model-error`). Native master, Jacobi, "
         "1 ms, 3 s. Each cell: settle within +-0.1 mm (s), final error (mm), switches in the "
         "last 1 s, inPosition at the end; bold: a target missed. Limits (speed limit + 0.15 s): "
         + ", ".join(f"{cid} {v:.3f}" for cid, v in model_error.limits.items()) + " s. The last "
