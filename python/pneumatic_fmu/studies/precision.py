@@ -26,6 +26,12 @@ inPosition
 Robustness (scheme 4 defaults unchanged): 17 kg and 47 kg, a friction brake of 100 N and
 300 N sliding (static 1.2 x sliding), supply 4.8 bar gauge; targets: final error
 <= 0.2 mm and no switching in the last 1 s. Measured in fmpy at 1 ms.
+
+Issue 25's tables, on the native master: scheme 4 under both coupling orders at 0.25-2 ms
+(targets and air against scheme 3), on the ISO 6358 plant of tests/tuning_plants (built by
+pythonfmu, identified by scripts/tune for schemes 3 and 4) and with its model 30 % off
+(:mod:`pneumatic_fmu.studies.scheme4_plants`). Blocks written by hand (the reading of those tables,
+the callgrind cost) stand between ``<!-- kept: NAME -->`` markers and are carried over.
 """
 
 from __future__ import annotations
@@ -42,7 +48,8 @@ from pneumatic_fmu.core import paths, scenarios
 from pneumatic_fmu.core.results import CONTROLLER_PREFIX, Result
 from pneumatic_fmu.masters import runner
 
-STEPS_FILE = paths.SCENARIOS / "precision" / "steps.toml"
+from .precision_steps import STEPS_FILE, steps
+
 SETTLE_BAND = 0.1e-3  # m
 SETTLE_MARGIN = 0.15  # s after the speed limit
 QUIET_WINDOW = 1.0  # s
@@ -62,10 +69,6 @@ VARIANTS: list[tuple[str, dict[str, float]]] = [
     # closed mode at the lower supply: both chambers start at it
     ("supply 4.8 bar gauge", {"source.p0": 5.8e5, "initial.p1": 5.8e5, "initial.p2": 5.8e5}),
 ]
-
-
-def steps() -> dict[str, scenarios.Scenario]:
-    return scenarios.load_file(STEPS_FILE)
 
 
 def with_scheme(step: scenarios.Scenario, scheme: int, plant: dict[str, Any] | None = None) -> scenarios.Scenario:
@@ -207,6 +210,60 @@ def master_matrix() -> tuple[list[str], int, int]:
     return rows, met, total
 
 
+def air_ratio(step: scenarios.Scenario, master: str, h: float, coupling: str) -> tuple[float, float]:
+    """(scheme 4's air, scheme 3's air) on ``step`` with this master, step and coupling, kg."""
+    air = []
+    for scheme in SCHEMES[::-1]:
+        res, _ = runner.run(with_scheme(step, scheme), master=master, step=h, coupling=coupling, cache=True)
+        air.append(measure(res, step.target).air)
+    return air[0], air[1]
+
+
+def air_matrix() -> tuple[list[str], int, int]:
+    """The rows of the air table: scheme 4's air over scheme 3's on every step under both
+    coupling orders and at every communication step of :func:`master_matrix` (native master;
+    each cell: the ratio, and both air masses in g; bold above AIR_RATIO), and how many cells
+    meet the air target out of how many."""
+    from pneumatic_fmu.masters.registry import available_master
+
+    master = available_master("native")
+    rows, met, total = [], 0, 0
+    for coupling in MATRIX_COUPLINGS:
+        for h in MATRIX_STEPS:
+            cells = []
+            for step in steps().values():
+                a4, a3 = air_ratio(step, master, h, coupling)
+                cell = f"{a4 / a3:.2f} ({a4 * 1e3:.2f} / {a3 * 1e3:.2f})"
+                ok = a4 <= AIR_RATIO * a3
+                met, total = met + ok, total + 1
+                cells.append(cell if ok else f"**{cell}**")
+            rows.append(f"| {coupling} | {h * 1e3:g} | " + " | ".join(cells) + " |")
+    return rows, met, total
+
+
+# Blocks written by hand: the reading of a generated table (its numbers taken from it when
+# it was written) and the callgrind cost (valgrind is not part of the study). write() keeps
+# what stands between these markers in the existing document verbatim.
+KEPT = {
+    "other-plants-notes": "the reading of the ISO 6358 plant's tables",
+    "model-error-notes": "the reading of the model-error table",
+    "cost-callgrind": "callgrind over the controller bench step_count scheme4",
+}
+
+
+def kept_blocks(text: str) -> dict[str, str]:
+    """The hand-measured blocks of an existing docs/precision.md, name -> text between its markers."""
+    import re
+
+    return {m.group(1): m.group(2) for m in re.finditer(r"<!-- kept: ([\w-]+) -->\n(.*?)\n<!-- /kept: \1 -->", text, re.S)
+            if m.group(1) in KEPT}
+
+
+def _kept(name: str, blocks: dict[str, str]) -> list[str]:
+    body = blocks.get(name, f"(Not measured yet: {KEPT[name]}.)")
+    return [f"<!-- kept: {name} -->", body, f"<!-- /kept: {name} -->"]
+
+
 def _f(v: float | None, spec: str = ".3f", scale: float = 1.0) -> str:
     return "-" if v is None else format(v * scale, spec)
 
@@ -257,7 +314,10 @@ def plot_step(step: scenarios.Scenario, runs: dict[int, Result], limit: float | 
 
 
 def write(path: Path | None = None, master: str = "fmpy") -> Path:
+    from . import scheme4_plants as tables4
+
     path = Path(path or paths.DOCS / "precision.md")
+    kept = kept_blocks(path.read_text()) if path.exists() else {}
     fig_dir = path.parent / "precision"
     wall0 = _time.perf_counter()
     cases = steps()
@@ -313,6 +373,12 @@ def write(path: Path | None = None, master: str = "fmpy") -> Path:
             check_rows.append(f"| {cid} | {other}, 1 ms | {_f(None if p.settle is None or limit is None else p.settle - limit, '+.3f')} | "
                               f"{p.switches_last} | {_f(p.max_error_last, '.3f', 1e3)} | {np.max(np.abs(a - b)):.1e} |")
     matrix_rows, matrix_met, matrix_total = master_matrix()
+    air_rows, air_met, air_total = air_matrix()
+    model_error = tables4.model_error_table()
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        iso = tables4.iso_tables(tables4.build_iso_air_plant(Path(tmp)), air=True)
 
     thesis_rows = []
     for cid, s in scenarios.load_all().items():
@@ -333,7 +399,14 @@ def write(path: Path | None = None, master: str = "fmpy") -> Path:
         f"Generated by `scripts/pneumatic-fmu docs precision` (`python/pneumatic_fmu/studies/precision.py`) on "
         f"{_dt.date.today().isoformat()}, master {master}, 1 ms communication step, "
         f"{wall:.0f} s wall. Every number below is measured; nothing is typed in but the one table marked as the "
-        "record of an earlier version.",
+        "record of an earlier version and the hand-measured blocks between `<!-- kept: NAME -->` markers "
+        "(the reading of the ISO 6358 plant's and of the model-error tables, the callgrind cost), which the "
+        "generator carries over verbatim from the document it replaces: each says how it was measured. "
+        "Every table is generated, those of issue 25 too: the project plant's air under every master "
+        "setting (96 runs on the native master), the model errors (60 runs) and the ISO 6358 plant "
+        "(built by pythonfmu from `tests/tuning_plants`, identified by `scripts/tune` for both "
+        "schemes, 48 runs); the kept blocks are the reading of "
+        "those tables and the callgrind cost, which needs valgrind.",
         "",
         "The thesis controller (scheme 3, EXP12's gains of Table 5.1) reaches +-1 mm about as "
         "fast as the plant allows, but keeps its mode-2 limit cycle for ever: the valves "
@@ -433,6 +506,76 @@ def write(path: Path | None = None, master: str = "fmpy") -> Path:
         "|---|---|---|---|---|---|---|---|",
         *BEFORE_MATRIX,
         "",
+        "## Air: scheme 4 against scheme 3 under both coupling orders",
+        "",
+        "The air target (at most half of scheme 3's on the same step) in every cell of the "
+        "coupling x communication step table: `supply.m` at 3 s of scheme 4 (defaults) over "
+        "scheme 3's (EXP12's gains) on the same step, coupling and communication step, native "
+        "master. Each cell: the ratio (scheme 4 g / scheme 3 g); bold: above 0.5. "
+        f"{air_met} of {air_total} cells meet the air target.",
+        "",
+        "| coupling | step (ms) | P1 | P2 | P3 | P4 | P5 | P6 |",
+        "|---|---|---|---|---|---|---|---|",
+        *air_rows,
+        "",
+        "## Other plants: the ISO 6358 plant",
+        "",
+        "The pythonfmu plant `tests/tuning_plants/iso6358_actuator.py` (ISO 6358 valves with "
+        "sonic conductances and a subsonic index of 0.6, Karnopp/Stribeck friction with a 45 N "
+        "break-away over 30 N Coulomb, compliant end stops, one dead time for every command) at "
+        "37 kg, 2.9e-3 m^2 and an 8 ms valve dead time, its start position set per step, as "
+        "`tests/tuning_plants/iso6358_air.py` builds it: the same plant with one more output, "
+        "`supply.m` (the supply-side flow of both chambers integrated over its own internal steps), "
+        "for the air table (issue 25; `pneumatic_fmu.studies.scheme4_plants`, also `python -m "
+        "pneumatic_fmu.studies.scheme4_plants iso|air PLANT.fmu`). Scheme 4 with the controller's default "
+        "model (\"default model\": the project plant's figures), and with the model `scripts/tune "
+        "PLANT.fmu --scheme 4 --area 2.9e-3` identifies from it (\"identified\"; `docs/tuning.md`, "
+        "\"Scheme 4\"). P1-P6, 3 s, native master, 1 ms. Each cell: settle within +-0.1 mm (s), "
+        "final error (mm), switches in the last 1 s, inPosition at the end; bold: a target missed. "
+        "The limits (the plant's open-loop arrival + 0.15 s): "
+        + ", ".join(f"{cid} {v:.3f}" for cid, v in iso.limits.items()) + f" s. {iso.met} of {iso.total} "
+        "cells meet every target.",
+        "",
+        "| coupling | model | P1 | P2 | P3 | P4 | P5 | P6 |",
+        "|---|---|---|---|---|---|---|---|",
+        *iso.rows,
+        "",
+        f"The identified model: {tables4.identified_line(iso.identified)}."
+        + "".join(f" Warning: {w}." for w in iso.warnings),
+        "",
+        "Air (issue 25's target: scheme 4 at most half of scheme 3's on each step): `supply.m` at "
+        "3 s, scheme 4 with the identified model over scheme 3 with the gains `scripts/tune "
+        "PLANT.fmu --area 2.9e-3` gives for this plant ("
+        + ", ".join(f"{k} {v:.4g}" for k, v in (iso.scheme3 or {}).items()) + "). Each cell: the ratio "
+        f"(scheme 4 g / scheme 3 g); bold: above 0.5. {iso.air_met} of {iso.air_total} cells meet "
+        "the air target.",
+        "",
+        "| coupling | P1 | P2 | P3 | P4 | P5 | P6 |",
+        "|---|---|---|---|---|---|---|",
+        *(iso.air_rows or []),
+        "",
+        *_kept("other-plants-notes", kept),
+        "",
+        "## Model error",
+        "",
+        "Scheme 4 on the project plant at its defaults with its model 30 % off, one group of "
+        "`scheme4.model.*` at a time, both signs: the mass (`m`), the orifice areas (`A_supply` "
+        "and `A_exhaust`) or the friction (`F_C`, `F_static`, `C_FV`, `C_FV_reversed`, `C_FP`); "
+        "no controller parameter changed otherwise (issue 25; `pneumatic_fmu.studies.scheme4_plants`, "
+        "also `python -m pneumatic_fmu.studies.scheme4_plants model-error`). Native master, Jacobi, "
+        "1 ms, 3 s. Each cell: settle within +-0.1 mm (s), final error (mm), switches in the "
+        "last 1 s, inPosition at the end; bold: a target missed. Limits (speed limit + 0.15 s): "
+        + ", ".join(f"{cid} {v:.3f}" for cid, v in model_error.limits.items()) + " s. The last "
+        "three rows turn off `scheme4.identifyLoad`, the online identification of the mass and "
+        f"the sliding friction during transport. {model_error.met} of {model_error.total} cells "
+        "meet every target.",
+        "",
+        "| model error | P1 | P2 | P3 | P4 | P5 | P6 |",
+        "|---|---|---|---|---|---|---|",
+        *model_error.rows,
+        "",
+        *_kept("model-error-notes", kept),
+        "",
         "## inPosition for the thesis cases",
         "",
         "Every closed-loop thesis case that settles within +-1 mm, with the valve commands of "
@@ -451,6 +594,8 @@ def write(path: Path | None = None, master: str = "fmpy") -> Path:
         "times per move, most of them in the last 50 ms of the transport and in the search for "
         "a correction; at rest it runs 11 ms of model per sample for the vent balancer, and in the "
         "balancer's end game (the last 0.1 s of pulses) a few 1.5 s free-vent predictions per sample.",
+        "",
+        *_kept("cost-callgrind", kept),
         "",
         "## Plots",
         "",
