@@ -100,12 +100,10 @@ fn write_state_seeds() {
     assert_eq!(fmu_testing::hostile::check_state_seeds(t.h, &dir, rewrite), seeds.len());
 }
 
-/// The generator's states are states the controller accepts back: of 100 generated from
-/// the pool, nearly all are made (a step or an initialization may refuse) and every one
-/// made restores into StepComplete.
+/// The generator's states are states the controller accepts back: all of 100 generated from
+/// the pool restore into StepComplete in a fresh instance.
 #[test]
 fn generated_states_restore() {
-    let (made, accepted, refusal) = state_target().generator().acceptance(100);
-    assert!(made >= 80, "only {made} of 100 generated");
-    assert_eq!(accepted, made, "{} of {made} generated states refused, first: {refusal:?}", made - accepted);
+    let (accepted, refusal) = state_target().generator().acceptance(100);
+    assert_eq!(accepted, 100, "{} of 100 generated states refused, first: {refusal:?}", 100 - accepted);
 }

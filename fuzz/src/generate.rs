@@ -16,7 +16,7 @@
 //!   declared ranges (another scheme, a brake, a drained supply, other delays...), then
 //!   run in closed loop for up to 150 steps (parameters that do not fit together are
 //!   refused at initialization: a pool state is evolved instead);
-//! * **taken from the pool**: the real states captured along closed-loop runs of every
+//! * **taken from the pool** (also when a run fails): the real states captured along closed-loop runs of every
 //!   case of the FMU ([`Explore::cases`]: schemes 1 to 4, the brake cases) at start-up.
 //!
 //! Those are 11 of 16 mutations; the rest break invariants on purpose: 2 of 16 are the
@@ -50,8 +50,14 @@ pub fn self_refusals() -> (u64, Option<&'static String>) {
 pub struct Rng(u64);
 
 impl Rng {
+    /// Every bit of `seed` reaches every bit of the state (splitmix64's finalizer): a
+    /// plain multiplication would leave the low bits, which choose the mutation, to the
+    /// seed's low bits alone.
     pub fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1)
+        let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        Rng((z ^ (z >> 31)) | 1)
     }
 
     pub fn next(&mut self) -> u64 {
@@ -198,14 +204,18 @@ impl Generator {
         out
     }
 
-    /// A new payload of a state the FMU captured after a generated run, or None (the
-    /// caller then falls back to another mutation).
-    pub fn generate(&self, payload_in: &[u8], r: &mut Rng) -> Option<Vec<u8>> {
+    /// A new payload of a state the FMU captured after a generated run (or, when the
+    /// runs fail, of a pool state).
+    pub fn generate(&self, payload_in: &[u8], r: &mut Rng) -> Vec<u8> {
+        // A run that fails (a step refused or failed, parameters refused at
+        // initialization) falls back to a pool state evolved, then to a pool state as is.
         let out = match r.below(11) {
             0..=7 => self.evolve(payload_in, r),
-            8..=9 => self.reparameterize(r).or_else(|| self.evolve(&[], r)),
-            _ => Some(self.pool[r.below(self.pool.len())].clone()),
-        };
+            8..=9 => self.reparameterize(r),
+            _ => None,
+        }
+        .or_else(|| self.evolve(&[], r))
+        .unwrap_or_else(|| self.pool[r.below(self.pool.len())].clone());
         self.h.host.take();
         out
     }
@@ -297,15 +307,14 @@ pub fn capture(i: &Instance) -> Vec<u8> {
 }
 
 impl Generator {
-    /// Of `n` generated states from the pool, how many the FMU returned (Some) and how
-    /// many of those a fresh instance restores into StepComplete, and the first refusal.
-    pub fn acceptance(&self, n: usize) -> (usize, usize, Option<String>) {
-        let (mut made, mut accepted, mut refusal) = (0, 0, None);
+    /// Of `n` states generated from the pool, how many a fresh instance restores into
+    /// StepComplete, and the first refusal.
+    pub fn acceptance(&self, n: usize) -> (usize, Option<String>) {
+        let (mut accepted, mut refusal) = (0, None);
         for k in 0..n {
             let mut r = Rng::new(k as u64);
             let start = self.pool[r.below(self.pool.len())].clone();
-            let Some(p) = self.generate(&start, &mut r) else { continue };
-            made += 1;
+            let p = self.generate(&start, &mut r);
             let i = self.h.initialized("check", 0.0);
             if let Ok(mut s) = i.deserialize(&reseal(&self.template, &p)) {
                 if i.set_fmu_state(s) == fmi2Status::fmi2OK && i.state() == Some(State::StepComplete) {
@@ -317,6 +326,22 @@ impl Generator {
             }
         }
         self.h.host.take();
-        (made, accepted, refusal)
+        (accepted, refusal)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Rng;
+
+    /// The mutator's first draw from seeds that differ only in their high bits (as
+    /// libFuzzer's seed does in `StateTarget::mutate`) is spread over its range.
+    #[test]
+    fn high_seed_bits_choose_the_mutation() {
+        let mut counts = [0usize; 16];
+        for seed in 0..1600u64 {
+            counts[Rng::new(seed << 32 ^ 0x1234).below(16)] += 1;
+        }
+        assert!(counts.iter().all(|&c| (60..=140).contains(&c)), "{counts:?}");
     }
 }

@@ -111,7 +111,7 @@ impl StateTarget {
 
     /// libFuzzer's custom mutator for this target of model `M`: 11 in 16 calls a state
     /// generated valid ([`Generator::generate`]), 2 in 16 [`mutate_fields`], the rest
-    /// (and whenever generation fails or does not fit `max_size`) libFuzzer's own
+    /// (and whenever a generated state does not fit `max_size`) libFuzzer's own
     /// mutations. Returns the new size.
     pub fn mutate<M: DeserializeOwned>(&self, data: &mut [u8], size: usize, max_size: usize, seed: u32) -> usize {
         let tail = data[..size].iter().rev().take(8).fold(0u64, |h, &b| h << 8 | u64::from(b));
@@ -119,13 +119,12 @@ impl StateTarget {
         let choice = r.below(16);
         if choice < 11 && size >= 2 {
             let payload = if size > 2 { &data[2..size] } else { &[][..] };
-            if let Some(new) = self.generator.generate(payload, &mut r) {
-                if new.len() + 2 <= max_size {
-                    data[0] = 0;
-                    data[1] = r.next() as u8;
-                    data[2..2 + new.len()].copy_from_slice(&new);
-                    return new.len() + 2;
-                }
+            let new = self.generator.generate(payload, &mut r);
+            if new.len() + 2 <= max_size {
+                data[0] = 0;
+                data[1] = r.next() as u8;
+                data[2..2 + new.len()].copy_from_slice(&new);
+                return new.len() + 2;
             }
         }
         if (11..13).contains(&choice) {
