@@ -34,19 +34,21 @@ if [[ -z "${SOURCE_DATE_EPOCH:-}" ]] && commit_time="$(bash scripts/source-date-
     export SOURCE_DATE_EPOCH="$commit_time"
 fi
 
-packages=(-p plant-fmu -p controller-fmu)
-cargo build --profile fmu --locked "${packages[@]}"
+# The shared libraries (crates pneumatic-actuator and dual-mode-controller, whose build
+# scripts fix the GUIDs) and the packers (binaries of the model crates).
+libraries=(-p pneumatic-actuator -p dual-mode-controller)
+cargo build --profile fmu --locked "${libraries[@]}" -p plant-fmu -p controller-fmu
 if $all_platforms; then
   bash scripts/platform-cargo.sh --install
-  bash scripts/platform-cargo.sh linux64 build --profile fmu --locked "${packages[@]}"
-  bash scripts/platform-cargo.sh win64 build --profile fmu --locked "${packages[@]}"
+  bash scripts/platform-cargo.sh linux64 build --profile fmu --locked "${libraries[@]}"
+  bash scripts/platform-cargo.sh win64 build --profile fmu --locked "${libraries[@]}"
   linux=target/x86_64-unknown-linux-gnu/fmu
   win=target/win64/x86_64-pc-windows-gnu/fmu
-  target/fmu/pack-pneumatic-actuator "$linux/libplant_fmu.so" "$win/plant_fmu.dll" "$out"
-  target/fmu/pack-dual-mode-controller "$linux/libcontroller_fmu.so" "$win/controller_fmu.dll" "$out"
+  target/fmu/pack-pneumatic-actuator "$linux/libpneumatic_actuator.so" "$win/pneumatic_actuator.dll" "$out"
+  target/fmu/pack-dual-mode-controller "$linux/libdual_mode_controller.so" "$win/dual_mode_controller.dll" "$out"
 else
-  target/fmu/pack-pneumatic-actuator target/fmu/libplant_fmu.so "$out"
-  target/fmu/pack-dual-mode-controller target/fmu/libcontroller_fmu.so "$out"
+  target/fmu/pack-pneumatic-actuator target/fmu/libpneumatic_actuator.so "$out"
+  target/fmu/pack-dual-mode-controller target/fmu/libdual_mode_controller.so "$out"
 fi
 bash scripts/ensure-venv.sh
 COSIM_PLANT_FMU="$out/PneumaticActuator.fmu" COSIM_CONTROLLER_FMU="$out/DualModeController.fmu" \

@@ -82,7 +82,8 @@ pub fn fmus() -> &'static Fmus {
         }
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let status = Command::new(&cargo)
-            .args(["build", "--release", "--quiet", "-p", "plant-fmu", "-p", "controller-fmu"])
+            .args(["build", "--release", "--quiet"])
+            .args(["-p", "plant-fmu", "-p", "controller-fmu", "-p", "pneumatic-actuator", "-p", "dual-mode-controller"])
             .current_dir(workspace_root())
             .status();
         let release = target_dir().join("release");
@@ -98,9 +99,10 @@ pub fn fmus() -> &'static Fmus {
         }
         let out = std::env::temp_dir().join(format!("conformance-fmus-{}", std::process::id()));
         std::fs::create_dir_all(&out).unwrap();
-        for (pack, lib) in
-            [("pack-pneumatic-actuator", "libplant_fmu.so"), ("pack-dual-mode-controller", "libcontroller_fmu.so")]
-        {
+        for (pack, lib) in [
+            ("pack-pneumatic-actuator", "libpneumatic_actuator.so"),
+            ("pack-dual-mode-controller", "libdual_mode_controller.so"),
+        ] {
             let status = Command::new(release.join(pack))
                 .arg(release.join(lib))
                 .arg(&out)

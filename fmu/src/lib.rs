@@ -2,13 +2,17 @@
 //!
 //! A model implements [`FmuModel`] (plain Rust: build from its parameters, step with its
 //! inputs, report its outputs, each a struct declared with
-//! [`model_description::variables!`]) and calls [`export_fmu!`] once; the macro exports
-//! every `fmi2*` symbol an FMI 2.0 importer resolves, each forwarding to [`api`], which
-//! holds the per-instance state machine, argument checks, logging, FMU state and the
-//! panic guard. Nothing here knows what the model computes.
+//! [`model_description::variables!`]) and calls [`export_fmu!`] once, which gives its
+//! crate every `fmi2*` function (for its tests); the FMU's shared library is a crate of
+//! its own that calls [`export_symbols!`] with the GUID its build script computed
+//! ([`build`]), which exports them under the names an FMI 2.0 importer resolves. Each
+//! forwards to [`api`], which holds the per-instance state machine, argument checks,
+//! logging, FMU state and the panic guard. Nothing here knows what the model computes.
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod api;
+pub mod build;
+mod export;
 pub mod ffi;
 mod functions;
 pub mod logger;
@@ -16,7 +20,7 @@ pub mod snapshot;
 pub mod state_machine;
 pub mod values;
 
-pub use api::Description;
+pub use api::{Description, Tokens};
 pub use logger::Log;
 pub use model_description;
 pub use state_machine::{Function, State};
@@ -164,82 +168,4 @@ impl From<String> for StepError {
     fn from(message: String) -> Self {
         StepError::Failed(message)
     }
-}
-
-/// Exports the complete FMI 2.0 Co-Simulation API for a model type: every function of
-/// [`fmi2_functions!`] as a `#[no_mangle] extern "C"` symbol forwarding to [`api`], plus
-/// `fmu_description()` and `fmu_state_of()` for the model's own tests.
-#[macro_export]
-macro_rules! export_fmu {
-    ($model:ty) => {
-        /// The model's description, built once per process and never changed.
-        pub fn fmu_description() -> &'static $crate::Description {
-            <$model as $crate::api::Exported>::description()
-        }
-
-        impl $crate::api::Exported for $model {
-            fn description() -> &'static $crate::Description {
-                static DESCRIPTION: ::std::sync::OnceLock<$crate::Description> = ::std::sync::OnceLock::new();
-                DESCRIPTION.get_or_init(|| $crate::Description::new($crate::model_info::<$model>()))
-            }
-        }
-
-        /// The value reference of the variable called `name`; panics (at compile time in a
-        /// `const`) if there is none.
-        pub const fn vr(name: &str) -> u32 {
-            match $crate::value_reference::<$model>(name) {
-                Some(vr) => vr,
-                None => panic!("the model has no variable of that name"),
-            }
-        }
-
-        /// The state-machine state of one of this FMU's instances (None for NULL, freed or
-        /// foreign pointers); for tests of the export layer.
-        ///
-        /// # Safety
-        /// `component` must be NULL or a pointer returned by this FMU's fmi2Instantiate.
-        pub unsafe fn fmu_state_of(component: $crate::ffi::fmi2Component) -> Option<$crate::State> {
-            // SAFETY: the caller passes NULL or one of this FMU's instances.
-            unsafe { $crate::api::state_of::<$model>(component) }
-        }
-
-        $crate::fmi2_functions! { callback = [$crate::__export_fmi2_functions] context = [$model] }
-    };
-}
-
-/// The exports of [`export_fmu!`], one per row of [`fmi2_functions!`].
-#[doc(hidden)]
-#[macro_export]
-macro_rules! __export_fmi2_functions {
-    (
-        context { $model:ty }
-        global { $($g_name:ident $g_api:ident ($($g_arg:ident: $g_type:ty),*) -> $g_return:ty;)* }
-        instance { $($variant:ident $i_name:ident $i_api:ident ($($i_arg:ident: $i_type:ty),*) -> $i_return:ty;)* }
-    ) => {
-        #[allow(non_snake_case)]
-        mod fmi2_exports {
-            use super::*;
-            #[allow(unused_imports)]
-            use ::std::os::raw::{c_char, c_int};
-            #[allow(unused_imports)]
-            use $crate::ffi::*;
-
-            $(
-                #[no_mangle]
-                pub unsafe extern "C" fn $g_name($($g_arg: $g_type),*) -> $g_return {
-                    // SAFETY: the importer's arguments go unchanged to the layer's body of
-                    // this function, whose contract is the FMI 2.0 one of the C function.
-                    unsafe { $crate::api::$g_api::<$model>($($g_arg),*) }
-                }
-            )*
-            $(
-                #[no_mangle]
-                pub unsafe extern "C" fn $i_name($($i_arg: $i_type),*) -> $i_return {
-                    // SAFETY: as above; the body checks the instance pointer first.
-                    unsafe { $crate::api::$i_api::<$model>($($i_arg),*) }
-                }
-            )*
-        }
-        pub use fmi2_exports::*;
-    };
 }

@@ -14,7 +14,7 @@ use zip::write::SimpleFileOptions;
 use crate::html::documentation_html;
 use crate::platform::LibraryInfo;
 use crate::variable::ModelInfo;
-use crate::xml::model_description_xml;
+use crate::xml::{guid, model_description_xml};
 
 /// A built FMU library with what its headers say about it.
 pub struct Library {
@@ -56,11 +56,21 @@ pub fn date_time_of_epoch(epoch: &str) -> Option<String> {
 
 /// Writes `<out_dir>/<modelIdentifier>.fmu` with every library given, at most one per
 /// platform, in platform order.
-pub fn write_fmu(info: &ModelInfo, libraries: &[&Path], out_dir: &Path) -> Result<PathBuf, String> {
+pub fn write_fmu(info: &ModelInfo, paths: &[&Path], out_dir: &Path) -> Result<PathBuf, String> {
     info.check()?;
-    let mut libraries = libraries.iter().map(|path| Library::read(path)).collect::<Result<Vec<_>, _>>()?;
+    let mut libraries = paths.iter().map(|path| Library::read(path)).collect::<Result<Vec<_>, _>>()?;
     if libraries.is_empty() {
         return Err("no library to pack".to_string());
+    }
+    // The library compares the importer's GUID with the one its build script computed from
+    // the same declaration; a library built from other sources would refuse every importer.
+    let guid = guid(info);
+    if let Some((library, path)) = libraries.iter().zip(paths).find(|(l, _)| !contains(&l.bytes, guid.as_bytes())) {
+        return Err(format!(
+            "{} ({}) was not built from this model: it does not hold the GUID {guid} of this description; build the library and the packer from the same sources",
+            path.display(),
+            library.info.platform
+        ));
     }
     libraries.sort_by_key(|library| library.info.platform);
     if let Some(pair) = libraries.windows(2).find(|pair| pair[0].info.platform == pair[1].info.platform) {
@@ -85,6 +95,10 @@ pub fn write_fmu(info: &ModelInfo, libraries: &[&Path], out_dir: &Path) -> Resul
     }
     zip.finish().map_err(|e| format!("zip {}: {e}", path.display()))?;
     Ok(path)
+}
+
+fn contains(haystack: &[u8], needle: &[u8]) -> bool {
+    haystack.windows(needle.len()).any(|window| window == needle)
 }
 
 /// Entry point for each FMU crate's `pack` binary: `pack <library>... <out dir>`, one

@@ -299,12 +299,33 @@ fn documentation_lists_every_variable() {
     assert!(html.contains("kg"));
 }
 
-fn pack(info: &ModelInfo, dir: &std::path::Path) -> Vec<u8> {
-    // This test program is an x86-64 ELF shared object (a PIE) like an FMU's linux64 library.
-    let lib = std::env::current_exe().unwrap();
+/// A stand-in for an FMU's linux64 library built from `info`: this test program (an x86-64
+/// ELF shared object, a PIE) with the description's GUID appended, as a library built
+/// from the same declaration holds it.
+fn library_of(info: &ModelInfo, dir: &std::path::Path) -> std::path::PathBuf {
+    let mut bytes = std::fs::read(std::env::current_exe().unwrap()).unwrap();
+    bytes.extend_from_slice(model_description::guid(info).as_bytes());
     std::fs::create_dir_all(dir).unwrap();
+    let lib = dir.join("library.so");
+    std::fs::write(&lib, bytes).unwrap();
+    lib
+}
+
+fn pack(info: &ModelInfo, dir: &std::path::Path) -> Vec<u8> {
+    let lib = library_of(info, dir);
     let path = package::write_fmu(info, &[lib.as_path()], dir).unwrap();
     std::fs::read(path).unwrap()
+}
+
+#[test]
+fn a_library_of_another_model_is_not_packed() {
+    let dir = std::env::temp_dir().join(format!("md-pack-other-{}", std::process::id()));
+    let mut other = sample();
+    other.variables[0].description.push_str(" (changed)");
+    let lib = library_of(&other, &dir);
+    let e = package::write_fmu(&sample(), &[lib.as_path()], &dir).unwrap_err();
+    assert!(e.contains("was not built from this model") && e.contains(&model_description::guid(&sample())), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -4,24 +4,29 @@ use std::os::raw::{c_char, c_int};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
-use super::{c_str, c_str_argument, refused, slice, with_instance, BadString, Component, Exported, Failure, Instance};
+use super::{
+    c_str, c_str_argument, refused, slice, with_instance, BadString, Component, Description, Failure, Instance,
+};
 use crate::ffi::*;
 use crate::logger::Logger;
 use crate::state_machine::{Function, State};
 use crate::FmuModel;
 
-pub fn get_types_platform<M>() -> *const c_char {
+pub fn get_types_platform<M>(_: &'static Description) -> *const c_char {
     c"default".as_ptr()
 }
 
-pub fn get_version<M>() -> *const c_char {
+pub fn get_version<M>(_: &'static Description) -> *const c_char {
     c"2.0".as_ptr()
 }
 
+/// `description` is the model's, with the GUID fixed when the FMU was built.
+///
 /// # Safety
 /// Pointer arguments must be valid C strings or NULL, `functions` a valid struct or NULL.
 #[allow(clippy::too_many_arguments)]
-pub unsafe fn instantiate<M: Exported>(
+pub unsafe fn instantiate<M: FmuModel>(
+    description: &'static Description,
     instance_name: fmi2String,
     fmu_type: c_int,
     guid: fmi2String,
@@ -52,7 +57,6 @@ pub unsafe fn instantiate<M: Exported>(
             logger.error(&format!("fmi2Instantiate: {message}"));
             ptr::null_mut()
         };
-        let description = M::description();
         match name {
             Ok("") => return fail("the instance name is empty".into()),
             Ok(_) => {}

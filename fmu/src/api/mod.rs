@@ -39,7 +39,8 @@ use crate::state_machine::{Function, State};
 use crate::values::Values;
 use crate::FmuModel;
 
-/// What the layer knows about a model once per process: its table and GUID.
+/// What the layer knows about a model once per process: its table and the GUID an
+/// importer must pass to instantiate it.
 pub struct Description {
     pub info: ModelInfo,
     pub guid: String,
@@ -47,8 +48,31 @@ pub struct Description {
     pub defect: Option<String>,
 }
 
+/// The tokens of a model description, digests of its text that are fixed when the FMU is
+/// built: the FMU's build script computes them from the declaration (see
+/// [`crate::build`]) and the shared library only compares them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tokens {
+    /// `guid` of the FMI 2.0 modelDescription.xml.
+    pub guid: &'static str,
+}
+
 impl Description {
-    pub fn new(info: ModelInfo) -> Self {
+    /// The description with tokens fixed at build time: nothing of the model description
+    /// is written at run time, and the table is not checked again (the build script
+    /// refused to build a library from a table with a defect, [`crate::build::library`]).
+    pub fn new(info: ModelInfo, tokens: Tokens) -> Self {
+        Description { info, guid: tokens.guid.to_string(), defect: None }
+    }
+
+    /// The description with its tokens computed now from the table, by writing the
+    /// model descriptions and hashing them: for build scripts, packers and tests.
+    pub fn computed(info: ModelInfo) -> Self {
+        let guid = model_description::guid(&info);
+        Self::with_tokens(info, guid)
+    }
+
+    fn with_tokens(info: ModelInfo, guid: String) -> Self {
         let mut defect = info.check().err();
         if defect.is_none() {
             defect = info
@@ -58,15 +82,8 @@ impl Description {
                 .find(|(i, v)| v.value_reference as usize != *i)
                 .map(|(i, v)| format!("{} has value reference {} but position {i}", v.name, v.value_reference));
         }
-        let guid = model_description::guid(&info);
         Description { info, guid, defect }
     }
-}
-
-/// A model exported with [`crate::export_fmu!`], which implements this: the layer reaches
-/// the model's one [`Description`] of the process through it.
-pub trait Exported: FmuModel {
-    fn description() -> &'static Description;
 }
 
 /// The first word of every instance of model `M`: a digest of what tells models (and

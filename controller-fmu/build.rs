@@ -1,1 +1,0 @@
-include!("../fmu/cdylib_link_args.rs");
