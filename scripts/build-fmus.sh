@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# Builds both FMUs and writes PneumaticActuator.fmu and DualModeController.fmu (packaging is
-# done by the crates' own Rust binaries, which read each library's platform and needs from
-# its headers and write them into documentation/index.html), then the pair as one system
-# with EXP12's values: PneumaticPositioning.ssp (SSP 1.0) and PneumaticPositioning.fmu
-# (fmpy container), by scripts/build-system.py.
+# Builds both FMUs and writes the FMI 2.0 pair PneumaticActuator.fmu and
+# DualModeController.fmu, and the FMI 3.0 pair fmi3/PneumaticActuator.fmu and
+# fmi3/DualModeController.fmu (packaging is done by the crates' own Rust binaries, which
+# read each library's platform and needs from its headers and write them into
+# documentation/index.html; one library serves both standards, so each pair holds the same
+# binaries), then the pair as one system with EXP12's values: PneumaticPositioning.ssp
+# (SSP 1.0), fmi3/PneumaticPositioning.ssp (the same system on the FMI 3.0 pair) and
+# PneumaticPositioning.fmu (fmpy container), by scripts/build-system.py.
 #
 #   scripts/build-fmus.sh                 the fast native pair in dist/: binaries/linux64 only,
 #                                         linked against this machine's glibc (scripts/run)
@@ -44,12 +47,17 @@ if $all_platforms; then
   bash scripts/platform-cargo.sh win64 build --profile fmu --locked "${libraries[@]}"
   linux=target/x86_64-unknown-linux-gnu/fmu
   win=target/win64/x86_64-pc-windows-gnu/fmu
-  target/fmu/pack-pneumatic-actuator "$linux/libpneumatic_actuator.so" "$win/pneumatic_actuator.dll" "$out"
-  target/fmu/pack-dual-mode-controller "$linux/libdual_mode_controller.so" "$win/dual_mode_controller.dll" "$out"
+  plant=("$linux/libpneumatic_actuator.so" "$win/pneumatic_actuator.dll")
+  controller=("$linux/libdual_mode_controller.so" "$win/dual_mode_controller.dll")
 else
-  target/fmu/pack-pneumatic-actuator target/fmu/libpneumatic_actuator.so "$out"
-  target/fmu/pack-dual-mode-controller target/fmu/libdual_mode_controller.so "$out"
+  plant=(target/fmu/libpneumatic_actuator.so)
+  controller=(target/fmu/libdual_mode_controller.so)
 fi
+for version in 2 3; do
+  dir="$out"; [ "$version" = 3 ] && dir="$out/fmi3"
+  target/fmu/pack-pneumatic-actuator --fmi-version "$version" "${plant[@]}" "$dir"
+  target/fmu/pack-dual-mode-controller --fmi-version "$version" "${controller[@]}" "$dir"
+done
 bash scripts/ensure-venv.sh
 COSIM_PLANT_FMU="$out/PneumaticActuator.fmu" COSIM_CONTROLLER_FMU="$out/DualModeController.fmu" \
   .venv/bin/python scripts/build-system.py --ssp "$out/PneumaticPositioning.ssp" \

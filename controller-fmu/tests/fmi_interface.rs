@@ -176,7 +176,11 @@ fn a_step_longer_than_the_largest_safe_step_is_warned_about_once() {
 
 #[test]
 fn the_page_states_the_step_the_warning_uses() {
-    let html = fmu::model_description::html::documentation_html(harness().info(), &[]);
+    let html = fmu::model_description::html::documentation_html(
+        harness().info(),
+        fmu::model_description::FmiVersion::Fmi2,
+        &[],
+    );
     let stated = format!("Largest safe communication step: {} ms.", LARGEST_SAFE_STEP * 1e3);
     assert!(html.contains(&stated), "documentation/index.html does not say {stated:?}");
     assert!(html.contains(&format!("<td>{} ms (largest safe)</td>", LARGEST_SAFE_STEP * 1e3)));

@@ -25,7 +25,10 @@ pub fn library<M: FmuModel>() {
         panic!("the variable table of {} is invalid: {defect}", M::ABOUT.model_identifier);
     }
     let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("OUT_DIR is set for build scripts"));
-    let tokens = format!("fmu::Tokens {{ guid: {:?} }}\n", description.guid);
+    let tokens = format!(
+        "fmu::Tokens {{ guid: {:?}, instantiation_token: {:?} }}\n",
+        description.guid, description.instantiation_token
+    );
     std::fs::write(out.join("tokens.rs"), tokens).expect("write tokens.rs into OUT_DIR");
     link_arguments();
     // The tokens change only with the model's crate, which is a build-dependency: cargo

@@ -12,17 +12,21 @@
 
 pub mod api;
 pub mod build;
+mod core;
 mod export;
 pub mod ffi;
+pub mod fmi3;
 mod functions;
 pub mod logger;
 pub mod snapshot;
+pub mod standard;
 pub mod state_machine;
 pub mod values;
 
 pub use api::{Description, Tokens};
 pub use logger::Log;
 pub use model_description;
+pub use standard::{Standard, Status};
 pub use state_machine::{Function, State};
 pub use values::Values;
 
@@ -106,8 +110,8 @@ pub trait FmuModel: Sized + Clone + Serialize + DeserializeOwned + 'static {
 pub fn model_info<M: FmuModel>() -> ModelInfo {
     let about = M::ABOUT;
     let mut variables = M::Inputs::variables(0);
-    variables.extend(M::Outputs::variables(api::first_output::<M>()));
-    variables.extend(M::Parameters::variables(api::first_parameter::<M>()));
+    variables.extend(M::Outputs::variables(core::first_output::<M>()));
+    variables.extend(M::Parameters::variables(core::first_parameter::<M>()));
     ModelInfo {
         model_name: about.model_name.into(),
         model_identifier: about.model_identifier.into(),

@@ -1,6 +1,10 @@
-//! The per-instance state machine of FMI 2.0 Co-Simulation (section 4.2.4): which
-//! functions may be called in which state. Asynchronous stepping is not offered, so
-//! `StepInProgress` is never entered, but the table keeps it for completeness.
+//! The per-instance states, shared by both standards (FMI 3.0's Step Mode is
+//! [`State::StepComplete`]), and the state machine of FMI 2.0 Co-Simulation (section
+//! 4.2.4): which functions may be called in which state. Asynchronous stepping is not
+//! offered, so `StepInProgress` is never entered, but the table keeps it for completeness.
+//! FMI 3.0's table is [`crate::fmi3::Function`]'s.
+
+use crate::standard::Call;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum State {
@@ -107,6 +111,16 @@ impl Function {
 
     pub fn allowed_in(self, state: State) -> bool {
         self.allowed_mask() & state.bit() != 0
+    }
+}
+
+impl Call for Function {
+    fn name(self) -> &'static str {
+        Function::name(self)
+    }
+
+    fn allowed_in(self, state: State) -> bool {
+        Function::allowed_in(self, state)
     }
 }
 

@@ -1,4 +1,4 @@
-//! FMI 2.0 model descriptions generated from a model's own variable table, the
+//! FMI 2.0 and FMI 3.0 model descriptions generated from a model's own variable table, the
 //! documentation page written from the same table, and `.fmu` packaging.
 
 pub mod declare;
@@ -10,7 +10,9 @@ pub mod publisher;
 pub mod range;
 pub mod units;
 pub mod variable;
+pub mod version;
 pub mod xml;
+pub mod xml3;
 
 pub use declare::{FieldType, Spec, ValueSink, ValueSource, ValueVec, VariableGroup};
 pub use publisher::PROJECT;
@@ -20,4 +22,6 @@ pub use variable::{
     Causality, DefaultExperiment, Dependencies, Doc, Initial, ModelInfo, Publisher, Value, ValueType, Variability,
     Variable, LOG_CATEGORIES,
 };
+pub use version::FmiVersion;
 pub use xml::{guid, model_description_xml};
+pub use xml3::{instantiation_token, model_description_xml3};

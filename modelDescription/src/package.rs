@@ -1,6 +1,7 @@
 //! Writing the `.fmu` archive: a zip with `modelDescription.xml`, one
 //! `binaries/<platform>/<modelIdentifier>.<so|dll>` per platform it is given,
-//! `documentation/index.html` and the licence texts it links (FMI 2.0 section 2.4).
+//! `documentation/index.html` and the licence texts it links (FMI 2.0 section 2.4, FMI
+//! 3.0 section 2.5), for either version of the standard.
 //! Entries carry the zip format's fixed default time and the description's
 //! `generationDateAndTime` comes from `SOURCE_DATE_EPOCH` (the commit time of the sources,
 //! set by scripts/build-fmus.sh), so two packs of one commit are byte-identical.
@@ -14,7 +15,7 @@ use zip::write::SimpleFileOptions;
 use crate::html::documentation_html;
 use crate::platform::LibraryInfo;
 use crate::variable::ModelInfo;
-use crate::xml::{guid, model_description_xml};
+use crate::version::FmiVersion;
 
 /// A built FMU library with what its headers say about it.
 pub struct Library {
@@ -30,9 +31,9 @@ impl Library {
     }
 
     /// Its entry in the archive. Zip entry names use forward slashes and no `./` prefix.
-    pub fn entry_name(&self, model: &ModelInfo) -> String {
+    pub fn entry_name(&self, model: &ModelInfo, version: FmiVersion) -> String {
         let platform = self.info.platform;
-        format!("binaries/{}/{}.{}", platform.folder(), model.model_identifier, platform.extension())
+        format!("binaries/{}/{}.{}", version.binaries_folder(platform), model.model_identifier, platform.extension())
     }
 }
 
@@ -54,20 +55,21 @@ pub fn date_time_of_epoch(epoch: &str) -> Option<String> {
     Some(format!("{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z", rest / 3600, rest % 3600 / 60, rest % 60))
 }
 
-/// Writes `<out_dir>/<modelIdentifier>.fmu` with every library given, at most one per
-/// platform, in platform order.
-pub fn write_fmu(info: &ModelInfo, paths: &[&Path], out_dir: &Path) -> Result<PathBuf, String> {
+/// Writes `<out_dir>/<modelIdentifier>.fmu` of FMI version `version` with every library
+/// given, at most one per platform, in platform order.
+pub fn write_fmu(info: &ModelInfo, version: FmiVersion, paths: &[&Path], out_dir: &Path) -> Result<PathBuf, String> {
     info.check()?;
     let mut libraries = paths.iter().map(|path| Library::read(path)).collect::<Result<Vec<_>, _>>()?;
     if libraries.is_empty() {
         return Err("no library to pack".to_string());
     }
-    // The library compares the importer's GUID with the one its build script computed from
-    // the same declaration; a library built from other sources would refuse every importer.
-    let guid = guid(info);
-    if let Some((library, path)) = libraries.iter().zip(paths).find(|(l, _)| !contains(&l.bytes, guid.as_bytes())) {
+    // The library compares the importer's token with the one its build script computed
+    // from the same declaration; a library built from other sources would refuse every
+    // importer.
+    let (token_name, token) = version.token(info);
+    if let Some((library, path)) = libraries.iter().zip(paths).find(|(l, _)| !contains(&l.bytes, token.as_bytes())) {
         return Err(format!(
-            "{} ({}) was not built from this model: it does not hold the GUID {guid} of this description; build the library and the packer from the same sources",
+            "{} ({}) was not built from this model: it does not hold the {token_name} {token} of this description; build the library and the packer from the same sources",
             path.display(),
             library.info.platform
         ));
@@ -83,9 +85,9 @@ pub fn write_fmu(info: &ModelInfo, paths: &[&Path], out_dir: &Path) -> Result<Pa
     let file = File::create(&path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    let mut entries = vec![("modelDescription.xml".to_string(), model_description_xml(info).into_bytes())];
-    entries.extend(libraries.into_iter().map(|library| (library.entry_name(info), library.bytes)));
-    entries.push(("documentation/index.html".to_string(), documentation_html(info, &platforms).into_bytes()));
+    let mut entries = vec![("modelDescription.xml".to_string(), version.model_description_xml(info).into_bytes())];
+    entries.extend(libraries.into_iter().map(|library| (library.entry_name(info, version), library.bytes)));
+    entries.push(("documentation/index.html".to_string(), documentation_html(info, version, &platforms).into_bytes()));
     for (file, text) in info.publisher.license_files {
         entries.push((format!("documentation/{file}"), text.as_bytes().to_vec()));
     }
@@ -101,16 +103,32 @@ fn contains(haystack: &[u8], needle: &[u8]) -> bool {
     haystack.windows(needle.len()).any(|window| window == needle)
 }
 
-/// Entry point for each FMU crate's `pack` binary: `pack <library>... <out dir>`, one
-/// library per platform (an ELF .so for linux64, a PE .dll for win64, told apart by their
-/// headers, not their names).
+/// Entry point for each FMU crate's `pack` binary: `pack [--fmi-version 2|3] <library>...
+/// <out dir>`, one library per platform (an ELF .so for linux64, a PE .dll for win64, told
+/// apart by their headers, not their names); FMI 2.0 unless `--fmi-version 3`.
 pub fn pack_main(info: &ModelInfo) -> std::process::ExitCode {
-    let args: Vec<String> = std::env::args().collect();
-    if args.len() < 3 {
-        eprintln!("usage: {} <lib{id}.so | {id}.dll>... <output directory>", args[0], id = info.model_identifier);
+    let mut args: Vec<String> = std::env::args().collect();
+    let program = args.remove(0);
+    let mut version = FmiVersion::Fmi2;
+    if args.first().map(String::as_str) == Some("--fmi-version") {
+        version = match args.get(1).map(String::as_str) {
+            Some("2") => FmiVersion::Fmi2,
+            Some("3") => FmiVersion::Fmi3,
+            other => {
+                eprintln!("error: --fmi-version {} (2 or 3)", other.unwrap_or("(missing)"));
+                return std::process::ExitCode::from(2);
+            }
+        };
+        args.drain(..2);
+    }
+    if args.len() < 2 {
+        eprintln!(
+            "usage: {program} [--fmi-version 2|3] <library .so | .dll>... <output directory>   (libraries of {})",
+            info.model_identifier
+        );
         return std::process::ExitCode::from(2);
     }
-    let (out_dir, libraries) = args[1..].split_last().expect("at least two arguments");
+    let (out_dir, libraries) = args.split_last().expect("at least two arguments");
     let libraries: Vec<&Path> = libraries.iter().map(Path::new).collect();
     let mut info = info.clone();
     match std::env::var("SOURCE_DATE_EPOCH") {
@@ -123,7 +141,7 @@ pub fn pack_main(info: &ModelInfo) -> std::process::ExitCode {
         },
         Err(_) => eprintln!("note: SOURCE_DATE_EPOCH is not set; the description has no generationDateAndTime"),
     }
-    match write_fmu(&info, &libraries, Path::new(out_dir)) {
+    match write_fmu(&info, version, &libraries, Path::new(out_dir)) {
         Ok(path) => {
             println!("wrote {}", path.display());
             std::process::ExitCode::SUCCESS

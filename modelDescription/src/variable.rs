@@ -292,6 +292,12 @@ impl ModelInfo {
         self.variables.iter().find(|v| v.name == name)
     }
 
+    /// The value reference of the independent variable (time) that FMI 3.0 requires: the
+    /// one after the model's own variables, so that theirs are the same in both versions.
+    pub fn independent_value_reference(&self) -> u32 {
+        self.variables.len() as u32
+    }
+
     /// Checks the table itself: unique value references and names, start values of
     /// the declared type, starts within range, parameters and inputs having starts.
     pub fn check(&self) -> Result<(), String> {

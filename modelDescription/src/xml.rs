@@ -262,7 +262,7 @@ pub fn format_real(x: f64) -> String {
     format!("{x}")
 }
 
-fn causality_text(c: Causality) -> &'static str {
+pub(crate) fn causality_text(c: Causality) -> &'static str {
     match c {
         Causality::Parameter => "parameter",
         Causality::CalculatedParameter => "calculatedParameter",
@@ -284,7 +284,7 @@ pub fn variability_text(v: Variability) -> &'static str {
     }
 }
 
-fn initial_text(i: Initial) -> &'static str {
+pub(crate) fn initial_text(i: Initial) -> &'static str {
     match i {
         Initial::Exact => "exact",
         Initial::Approx => "approx",
@@ -292,7 +292,7 @@ fn initial_text(i: Initial) -> &'static str {
     }
 }
 
-fn start_text(start: &Option<Value>) -> Option<String> {
+pub(crate) fn start_text(start: &Option<Value>) -> Option<String> {
     start.as_ref().map(|s| match s {
         Value::Real(x) => format_real(*x),
         Value::Integer(i) => i.to_string(),
@@ -301,17 +301,27 @@ fn start_text(start: &Option<Value>) -> Option<String> {
     })
 }
 
-/// The units and simple types of the quantities the variables use.
-fn units_and_types(info: &ModelInfo) -> (UnitDefinitions, TypeDefinitions) {
+/// The quantities the variables use, sorted, each once.
+pub(crate) fn quantities(info: &ModelInfo) -> Vec<Quantity> {
     let mut quantities: Vec<Quantity> = info.variables.iter().filter_map(|v| v.quantity).collect();
     quantities.sort();
     quantities.dedup();
+    quantities
+}
+
+/// The units of those quantities, each once, in the order of [`UNITS`].
+pub(crate) fn units(quantities: &[Quantity]) -> Vec<&'static crate::units::Unit> {
     let mut unit_names: Vec<&'static str> = quantities.iter().map(|q| q.unit_name()).collect();
     unit_names.sort();
     unit_names.dedup();
-    let units = UNITS
-        .iter()
-        .filter(|u| unit_names.contains(&u.name))
+    UNITS.iter().filter(|u| unit_names.contains(&u.name)).collect()
+}
+
+/// The units and simple types of the quantities the variables use.
+fn units_and_types(info: &ModelInfo) -> (UnitDefinitions, TypeDefinitions) {
+    let quantities = quantities(info);
+    let units = units(&quantities)
+        .into_iter()
         .map(|u| UnitXml {
             name: u.name,
             base_unit: BaseUnitXml { kg: u.base.kg, m: u.base.m, s: u.base.s, k: u.base.k },
@@ -360,41 +370,49 @@ fn scalar_variable(v: &Variable) -> ScalarVariable {
 
 /// One Unknown of ModelStructure: the output at 1-based `index` and the 1-based indices
 /// of the knowns it depends on.
-fn unknown(index: usize, mut knowns: Vec<usize>) -> Unknown {
-    knowns.sort_unstable();
-    knowns.dedup();
+fn unknown(index: usize, knowns: Vec<usize>) -> Unknown {
     let list = |item: &dyn Fn(usize) -> String| knowns.iter().map(|&k| item(k)).collect::<Vec<_>>().join(" ");
     Unknown { index, dependencies: list(&|k| k.to_string()), dependencies_kind: list(&|_| "dependent".to_string()) }
 }
 
-/// Outputs and initial unknowns (FMI 2.0 section 2.2.8); indices are 1-based positions in
-/// ModelVariables.
+/// The unknowns of ModelStructure by position in the variable table (0-based), each with
+/// the positions of the knowns it depends on, ascending; both versions of the model
+/// description write these (FMI 2.0 section 2.2.8, FMI 3.0 section 2.4.8).
 ///
-/// * `Outputs`: every output, depending on the inputs it declares as feedthrough (the
+/// * `outputs`: every output, depending on the inputs it declares as feedthrough (the
 ///   knowns at a communication point are the inputs).
-/// * `InitialUnknowns`: the outputs with `initial` approx or calculated, and the
+/// * `initial_unknowns`: the outputs with `initial` approx or calculated, and the
 ///   calculated parameters (this Co-Simulation FMU exposes no states or derivatives), in
-///   index order. The knowns of Initialization Mode are the inputs and the variables with
+///   table order. The knowns of Initialization Mode are the inputs and the variables with
 ///   `initial="exact"`: an output depends on its feedthrough and initial-feedthrough
 ///   inputs and, unless it starts at one value whatever they are, on every exact variable
 ///   that is not an output (the parameters).
-fn model_structure(info: &ModelInfo) -> ModelStructure {
-    let index_of = |name: &str| info.variables.iter().position(|v| v.name == name).map(|i| i + 1);
-    let inputs = |names: &[String]| -> Vec<usize> { names.iter().filter_map(|n| index_of(n)).collect() };
+pub(crate) struct Structure {
+    pub outputs: Vec<(usize, Vec<usize>)>,
+    pub initial_unknowns: Vec<(usize, Vec<usize>)>,
+}
+
+pub(crate) fn structure(info: &ModelInfo) -> Structure {
+    let position = |name: &str| info.variables.iter().position(|v| v.name == name);
+    let inputs = |names: &[String]| -> Vec<usize> { names.iter().filter_map(|n| position(n)).collect() };
     let exact_knowns: Vec<usize> = info
         .variables
         .iter()
         .enumerate()
         .filter(|(_, v)| v.causality != Causality::Output && v.initial() == Some(Initial::Exact))
-        .map(|(i, _)| i + 1)
+        .map(|(i, _)| i)
         .collect();
-    let listed = |unknowns: Vec<Unknown>| (!unknowns.is_empty()).then_some(Unknowns { unknowns });
+    let sorted = |mut knowns: Vec<usize>| {
+        knowns.sort_unstable();
+        knowns.dedup();
+        knowns
+    };
     let outputs = info
         .variables
         .iter()
         .enumerate()
         .filter(|(_, v)| v.causality == Causality::Output)
-        .map(|(i, v)| unknown(i + 1, inputs(&v.dependencies.feedthrough)))
+        .map(|(i, v)| (i, sorted(inputs(&v.dependencies.feedthrough))))
         .collect();
     let initial_unknowns = info
         .variables
@@ -412,10 +430,21 @@ fn model_structure(info: &ModelInfo) -> ModelStructure {
             if d.initial_parameters {
                 knowns.extend(&exact_knowns);
             }
-            unknown(i + 1, knowns)
+            (i, sorted(knowns))
         })
         .collect();
-    ModelStructure { outputs: listed(outputs), initial_unknowns: listed(initial_unknowns) }
+    Structure { outputs, initial_unknowns }
+}
+
+/// Outputs and initial unknowns with 1-based indices into ModelVariables (FMI 2.0).
+fn model_structure(info: &ModelInfo) -> ModelStructure {
+    let one_based = |(i, knowns): (usize, Vec<usize>)| unknown(i + 1, knowns.into_iter().map(|k| k + 1).collect());
+    let listed = |unknowns: Vec<Unknown>| (!unknowns.is_empty()).then_some(Unknowns { unknowns });
+    let structure = structure(info);
+    ModelStructure {
+        outputs: listed(structure.outputs.into_iter().map(one_based).collect()),
+        initial_unknowns: listed(structure.initial_unknowns.into_iter().map(one_based).collect()),
+    }
 }
 
 fn build(info: &ModelInfo, guid: String) -> FmiModelDescription {
@@ -461,13 +490,22 @@ fn build(info: &ModelInfo, guid: String) -> FmiModelDescription {
     }
 }
 
-fn render(description: &FmiModelDescription) -> String {
+/// The XML text of a serde description: an XML declaration, then `root` indented by two.
+pub(crate) fn render<T: Serialize>(root: &str, description: &T) -> String {
     let mut body = String::new();
-    let mut serializer = quick_xml::se::Serializer::with_root(&mut body, Some("fmiModelDescription"))
-        .expect("the root name is a valid XML name");
+    let mut serializer =
+        quick_xml::se::Serializer::with_root(&mut body, Some(root)).expect("the root name is a valid XML name");
     serializer.indent(' ', 2);
     description.serialize(serializer).expect("the model description consists of strings, numbers and booleans only");
     format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n")
+}
+
+/// A token of a description's text: the first 128 bits of its SHA-256, written as a GUID
+/// in braces.
+pub(crate) fn digest_token(text: &str) -> String {
+    let digest = Sha256::digest(text.as_bytes());
+    let hex: String = digest.iter().take(16).map(|b| format!("{b:02x}")).collect();
+    format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
 }
 
 /// The GUID is a digest of the description written with an empty GUID and without
@@ -476,12 +514,10 @@ fn render(description: &FmiModelDescription) -> String {
 pub fn guid(info: &ModelInfo) -> String {
     let mut undated = build(info, String::new());
     undated.generation_date_and_time = None;
-    let digest = Sha256::digest(render(&undated).as_bytes());
-    let hex: String = digest.iter().take(16).map(|b| format!("{b:02x}")).collect();
-    format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
+    digest_token(&render("fmiModelDescription", &undated))
 }
 
 /// The complete `modelDescription.xml` text, GUID included.
 pub fn model_description_xml(info: &ModelInfo) -> String {
-    render(&build(info, guid(info)))
+    render("fmiModelDescription", &build(info, guid(info)))
 }

@@ -2,60 +2,9 @@
 //! and the variable-table checks.
 
 use model_description::*;
-use quick_xml::events::Event;
-use quick_xml::Reader;
 
-fn sample() -> ModelInfo {
-    ModelInfo {
-        model_name: "Sample".into(),
-        model_identifier: "Sample".into(),
-        description: "a sample".into(),
-        version: "1".into(),
-        publisher: PROJECT,
-        variables: vec![
-            Variable::real(0, "load.m", "mass m (Table 4.2)")
-                .parameter()
-                .start_real(37.0)
-                .quantity(Quantity::Mass)
-                .min(0.0),
-            Variable::boolean(1, "valve1.toExhaust", "valve 1 command").input().discrete().start_boolean(false),
-            Variable::real(2, "piston.x", "position x").output().quantity(Quantity::Position),
-            Variable::integer(3, "mode", "controller mode").output(),
-            Variable::real(4, "chamber1.p", "pressure p1").output().quantity(Quantity::Pressure),
-        ],
-        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 2.0, step_size: 1e-3 },
-        documentation: vec![],
-        generation_date_and_time: None,
-    }
-}
-
-/// (element name, attributes) in document order.
-fn elements(xml: &str) -> Vec<(String, Vec<(String, String)>)> {
-    let mut reader = Reader::from_str(xml);
-    let mut out = Vec::new();
-    loop {
-        match reader.read_event().expect("well-formed XML") {
-            Event::Start(e) | Event::Empty(e) => {
-                let name = String::from_utf8(e.name().as_ref().to_vec()).unwrap();
-                let attrs = e
-                    .attributes()
-                    .map(|a| {
-                        let a = a.unwrap();
-                        (String::from_utf8(a.key.as_ref().to_vec()).unwrap(), a.unescape_value().unwrap().into_owned())
-                    })
-                    .collect();
-                out.push((name, attrs));
-            }
-            Event::Eof => break,
-            _ => {}
-        }
-    }
-    out
-}
-
-fn attr<'a>(e: &'a (String, Vec<(String, String)>), key: &str) -> Option<&'a str> {
-    e.1.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
-}
+mod common;
+use common::{attr, elements, sample};
 
 #[test]
 fn root_and_capabilities() {
@@ -292,7 +241,7 @@ fn table_check_finds_mistakes() {
 
 #[test]
 fn documentation_lists_every_variable() {
-    let html = html::documentation_html(&sample(), &[]);
+    let html = html::documentation_html(&sample(), FmiVersion::Fmi2, &[]);
     for v in &sample().variables {
         assert!(html.contains(&format!("<code>{}</code>", v.name)), "{} missing", v.name);
     }
@@ -313,7 +262,7 @@ fn library_of(info: &ModelInfo, dir: &std::path::Path) -> std::path::PathBuf {
 
 fn pack(info: &ModelInfo, dir: &std::path::Path) -> Vec<u8> {
     let lib = library_of(info, dir);
-    let path = package::write_fmu(info, &[lib.as_path()], dir).unwrap();
+    let path = package::write_fmu(info, FmiVersion::Fmi2, &[lib.as_path()], dir).unwrap();
     std::fs::read(path).unwrap()
 }
 
@@ -323,7 +272,7 @@ fn a_library_of_another_model_is_not_packed() {
     let mut other = sample();
     other.variables[0].description.push_str(" (changed)");
     let lib = library_of(&other, &dir);
-    let e = package::write_fmu(&sample(), &[lib.as_path()], &dir).unwrap_err();
+    let e = package::write_fmu(&sample(), FmiVersion::Fmi2, &[lib.as_path()], &dir).unwrap_err();
     assert!(e.contains("was not built from this model") && e.contains(&model_description::guid(&sample())), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -3,13 +3,13 @@
 
 use std::os::raw::c_int;
 
-use model_description::VariableGroup;
-
-use super::{all_finite, output_refusal, refused, time_tolerance, with_instance, CallResult, Failure, Instance};
+use super::Fmi2;
+use crate::core::{refused, stepping, with_instance, CallResult, Failure, Instance};
 use crate::ffi::*;
-use crate::logger::{Log, Logger};
+use crate::logger::Logger;
+use crate::standard::Status;
 use crate::state_machine::Function;
-use crate::{FmuModel, StepError};
+use crate::FmuModel;
 
 /// # Safety
 /// `component` must be a live instance.
@@ -22,11 +22,11 @@ pub unsafe fn get_directional_derivative<M: FmuModel>(
     _dv_known: *const fmi2Real,
     _dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |_: &mut Instance<M>, _: &Logger| {
+    let body = |_: &mut Instance<M, Fmi2>, _: &Logger| {
         refused("directional derivatives are not provided (providesDirectionalDerivative=\"false\")")
     };
     // SAFETY: the caller's contract.
-    unsafe { with_instance::<M>(component, Function::GetDirectionalDerivative, body) }
+    unsafe { with_instance::<M, Fmi2>(component, Function::GetDirectionalDerivative, body) }.into()
 }
 
 /// # Safety
@@ -38,10 +38,11 @@ pub unsafe fn set_real_input_derivatives<M: FmuModel>(
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
 ) -> fmi2Status {
-    let body =
-        |_: &mut Instance<M>, _: &Logger| refused("input derivatives are not used (canInterpolateInputs=\"false\")");
+    let body = |_: &mut Instance<M, Fmi2>, _: &Logger| {
+        refused("input derivatives are not used (canInterpolateInputs=\"false\")")
+    };
     // SAFETY: the caller's contract.
-    unsafe { with_instance::<M>(component, Function::SetRealInputDerivatives, body) }
+    unsafe { with_instance::<M, Fmi2>(component, Function::SetRealInputDerivatives, body) }.into()
 }
 
 /// # Safety
@@ -53,11 +54,11 @@ pub unsafe fn get_real_output_derivatives<M: FmuModel>(
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |_: &mut Instance<M>, _: &Logger| {
+    let body = |_: &mut Instance<M, Fmi2>, _: &Logger| {
         refused("output derivatives are not provided (maxOutputDerivativeOrder=\"0\")")
     };
     // SAFETY: the caller's contract.
-    unsafe { with_instance::<M>(component, Function::GetRealOutputDerivatives, body) }
+    unsafe { with_instance::<M, Fmi2>(component, Function::GetRealOutputDerivatives, body) }.into()
 }
 
 /// # Safety
@@ -69,53 +70,8 @@ pub unsafe fn do_step<M: FmuModel>(
     _no_set_fmu_state_prior: fmi2Boolean,
 ) -> fmi2Status {
     let (t, h) = (current_communication_point, communication_step_size);
-    let body = |inst: &mut Instance<M>, logger: &Logger| {
-        if !h.is_finite() || h <= 0.0 {
-            return refused(format!("communicationStepSize = {h} must be a finite number > 0"));
-        }
-        if !t.is_finite() || (t - inst.time).abs() > time_tolerance(inst.time) {
-            return refused(format!(
-                "currentCommunicationPoint = {t} does not match the instance's time {} (tolerance {:e})",
-                inst.time,
-                time_tolerance(inst.time)
-            ));
-        }
-        // A communication point within round-off of the instance's time is taken as that
-        // time: the step runs from the instance's time to t + h, the master's clock (so the
-        // time does not drift from a master that computes its points as k h over millions
-        // of steps), and never to a time before the instance's own. A model therefore gets
-        // a t that may lie a few ulps before its own time, and a t + h that may too (a step
-        // shorter than the master's lag), and must take both as its own time.
-        let end = if t + h < inst.time { inst.time } else { t + h };
-        if let Some(stop) = inst.stop_time {
-            if end > stop + time_tolerance(stop) {
-                return refused(format!("step to {end} would pass stopTime = {stop} given in fmi2SetupExperiment"));
-            }
-        }
-        let inputs = inst.inputs()?;
-        let Some(model) = inst.model.as_mut() else {
-            return Err(Failure::Failed("no model is initialized".into()));
-        };
-        let log = Log::new(logger);
-        model.do_step(&inputs, t, h, &log).map_err(|e| match e {
-            StepError::Refused(message) => Failure::Refused(message),
-            StepError::Failed(message) => Failure::Failed(message),
-        })?;
-        // Never fmi2OK with an output that is not finite (or outside its declared range):
-        // the step fails and names it; the output slots keep the last accepted values.
-        let outputs = model.outputs();
-        if !all_finite(&outputs) {
-            let e = outputs.check_ranges().err().map_or_else(|| "a Real output not finite".into(), output_refusal);
-            return Err(Failure::Failed(format!(
-                "the step from t = {t} to {end} would make output {e}; the instance is now in the Error state"
-            )));
-        }
-        Instance::<M>::write_outputs(&mut inst.values, &outputs);
-        inst.time = end;
-        Ok(if log.warned() { fmi2Status::fmi2Warning } else { fmi2Status::fmi2OK })
-    };
     // SAFETY: the caller's contract.
-    unsafe { with_instance::<M>(component, Function::DoStep, body) }
+    unsafe { stepping::do_step::<M, Fmi2>(component, Function::DoStep, t, h, |_| {}) }.into()
 }
 
 /// # Safety
@@ -124,7 +80,7 @@ pub unsafe fn cancel_step<M: FmuModel>(component: fmi2Component) -> fmi2Status {
     // Allowed only in StepInProgress, which synchronous stepping never enters, so the
     // state-machine check answers every call.
     // SAFETY: the caller's contract.
-    unsafe { with_instance::<M>(component, Function::CancelStep, |_, _| Ok(fmi2Status::fmi2OK)) }
+    unsafe { with_instance::<M, Fmi2>(component, Function::CancelStep, |_, _| Ok(Status::Ok)) }.into()
 }
 
 #[allow(non_upper_case_globals)]
@@ -146,7 +102,7 @@ fn no_such_status(function: &str, kind: c_int) -> CallResult {
 }
 
 /// The one status kind a query function answers, and how it reads the answer.
-type StatusAnswer<M, T> = (c_int, fn(&Instance<M>) -> T);
+type StatusAnswer<M, T> = (c_int, fn(&Instance<M, Fmi2>) -> T);
 
 /// A status query: `reports` is the one kind this function answers (if any) and how; every
 /// other kind is "not available" (fmi2Discard), as synchronous stepping has nothing pending.
@@ -160,17 +116,17 @@ unsafe fn status_query<M: FmuModel, T>(
     value: *mut T,
     reports: Option<StatusAnswer<M, T>>,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>, _: &Logger| match reports {
+    let body = |inst: &mut Instance<M, Fmi2>, _: &Logger| match reports {
         Some((reported, answer)) if kind == reported => {
             // SAFETY: NULL or a valid pointer (the caller's contract).
             let Some(value) = (unsafe { value.as_mut() }) else { return refused("value pointer is NULL") };
             *value = answer(inst);
-            Ok(fmi2Status::fmi2OK)
+            Ok(Status::Ok)
         }
         _ => no_such_status(function.name(), kind),
     };
     // SAFETY: the caller's contract.
-    unsafe { with_instance::<M>(component, function, body) }
+    unsafe { with_instance::<M, Fmi2>(component, function, body) }.into()
 }
 
 /// # Safety
@@ -183,7 +139,7 @@ pub unsafe fn get_status<M: FmuModel>(component: fmi2Component, kind: c_int, val
 /// # Safety
 /// `value` must be NULL or a valid pointer.
 pub unsafe fn get_real_status<M: FmuModel>(component: fmi2Component, kind: c_int, value: *mut fmi2Real) -> fmi2Status {
-    let answer: StatusAnswer<M, fmi2Real> = (fmi2LastSuccessfulTime, |i| i.time);
+    let answer: StatusAnswer<M, fmi2Real> = (fmi2LastSuccessfulTime, |i| i.time());
     // SAFETY: the caller's contract.
     unsafe { status_query::<M, fmi2Real>(component, Function::GetRealStatus, kind, value, Some(answer)) }
 }
