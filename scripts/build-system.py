@@ -3,7 +3,8 @@
 masters wire them, with a closed-loop scenario's values:
 
 * dist/PneumaticPositioning.ssp: an SSP 1.0 package (validated against the SSP 1.0 schemas
-  fmpy ships before it is written; layout and SSP loaders: scripts/cosim/ssp.py);
+  fmpy ships before it is written; layout and SSP loaders: scripts/cosim/ssp.py), and
+  dist/fmi3/PneumaticPositioning.ssp, the same system on the FMI 3.0 pair;
 * dist/PneumaticPositioning.fmu: one FMI 2.0 co-simulation FMU, fmpy's container FMU around
   the pair (interface and coupling: scripts/cosim/container.py).
 
@@ -27,7 +28,8 @@ from cosim.coupling import prepare_closed_loop  # noqa: E402
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--case", default="EXP12", help="closed-loop scenario whose values the packages carry")
-    ap.add_argument("--ssp", type=Path, default=paths.DIST / paths.SSP_NAME, help="SSP file to write")
+    ap.add_argument("--ssp", type=Path, default=paths.DIST / paths.SSP_NAME,
+                    help="SSP file to write; the FMI 3.0 variant goes into the fmi3 folder beside it")
     ap.add_argument("--container", type=Path, default=paths.DIST / paths.CONTAINER_NAME,
                     help="container FMU to write")
     args = ap.parse_args(argv)
@@ -35,8 +37,12 @@ def main(argv: list[str] | None = None) -> int:
     if scn.kind != "closed_loop":
         ap.error(f"{scn.id} is an open-loop case; the packages hold the closed loop")
     loop = prepare_closed_loop(scn)
+    schemas = " and ".join(ssp.SCHEMAS.values())
     path = ssp.build(loop, args.ssp)
-    print(f"wrote {path} ({scn.id}; valid against fmpy's {' and '.join(ssp.SCHEMAS.values())})")
+    print(f"wrote {path} ({scn.id}; valid against fmpy's {schemas})")
+    loop3 = prepare_closed_loop(scn, paths.plant_fmu(3), paths.controller_fmu(3))
+    path3 = ssp.build(loop3, paths.in_version(args.ssp, 3))
+    print(f"wrote {path3} ({scn.id}, the FMI 3.0 pair; valid against fmpy's {schemas})")
     print(f"wrote {container.build(loop, args.container)} ({scn.id})")
     return 0
 

@@ -1,9 +1,10 @@
-"""The PneumaticActuator and DualModeController FMUs (FMI 2.0 Co-Simulation; binaries for
-x86-64 Linux with glibc 2.17 or later and x86-64 Windows), their co-simulation masters and
-the thesis scenarios, as installed by ``pip install pneumatic-fmu``.
+"""The PneumaticActuator and DualModeController FMUs (FMI 2.0 and FMI 3.0 Co-Simulation;
+binaries for x86-64 Linux with glibc 2.17 or later and x86-64 Windows), their co-simulation
+masters and the thesis scenarios, as installed by ``pip install pneumatic-fmu``.
 
     >>> from pneumatic_fmu import fmu_path, run
     >>> fmu_path("PneumaticActuator")            # the installed .fmu, for any FMI importer
+    >>> fmu_path("PneumaticActuator", fmi_version=3)   # the FMI 3.0 one
     >>> result, metrics = run("EXP12")           # the thesis's EXP12 co-simulated with fmpy
 
 Subpackages (the checkout's ``scripts/cosim`` and ``scripts/tuning``, mapped in when the
@@ -31,11 +32,12 @@ except PackageNotFoundError:  # imported from a build tree, not installed
 _FMUS = {Path(f).stem: f for f in (paths.PLANT_FMU_NAME, paths.CONTROLLER_FMU_NAME)}
 
 
-def fmu_path(name: str) -> Path:
+def fmu_path(name: str, fmi_version: int = 2) -> Path:
     """Path of an installed .fmu: ``"PneumaticActuator"`` (the plant) or
-    ``"DualModeController"``."""
+    ``"DualModeController"``, as FMI 2.0 (``fmi_version=2``, the default) or FMI 3.0
+    (``fmi_version=3``) Co-Simulation FMU; both run the same model."""
     try:
-        path = paths.DIST / _FMUS[name]
+        path = paths.in_version(paths.DIST / _FMUS[name], fmi_version)
     except KeyError:
         raise ValueError(f"no FMU named {name!r}; this package has {', '.join(_FMUS)}") from None
     if not path.is_file():

@@ -1,4 +1,4 @@
-"""Model-description lookup and typed variable access for FMI 2.0 co-simulation FMUs.
+"""Model-description lookup and typed variable access for FMI 2.0 and FMI 3.0 co-simulation FMUs.
 
 Variable names are read from the FMU's own modelDescription.xml at run time, so the
 scenario files and the masters never hard-code value references.
@@ -23,6 +23,10 @@ from fmpy import extract, read_model_description
 
 # The FMI 2.0 get/set families; an Enumeration is read and written as an Integer.
 ACCESS_TYPES = ("Real", "Integer", "Boolean", "String")
+# The FMI 3.0 types of these FMUs under the FMI 2.0 names of the same values, so that every
+# master addresses both versions alike (an FMI 3.0 master calls getFloat64 for "Real").
+FMI2_NAME_OF_FMI3_TYPE = {"Float64": "Real", "Int32": "Integer"}
+FMI3_NAME_OF_FMI2_TYPE = {v: k for k, v in FMI2_NAME_OF_FMI3_TYPE.items()}
 # entry time of the zips (.ssp, container .fmu) this package writes: fixed, so that two builds
 # of the same inputs are byte-identical (the FMUs' own packaging does the same)
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
@@ -94,8 +98,8 @@ class FmuInfo:
         info = cls(path=path, model_description=md)
         for v in md.modelVariables:
             unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
-            var = Var(name=v.name, vr=int(v.valueReference), type=v.type, causality=v.causality,
-                      unit=unit)
+            var = Var(name=v.name, vr=int(v.valueReference),
+                      type=FMI2_NAME_OF_FMI3_TYPE.get(v.type, v.type), causality=v.causality, unit=unit)
             if v.start is not None:
                 try:
                     var = replace(var, start=var.coerce(v.start))
@@ -107,7 +111,12 @@ class FmuInfo:
     # ------------------------------------------------------------------ queries
     @property
     def guid(self) -> str:
+        """FMI 2.0's GUID, or FMI 3.0's instantiationToken (fmpy reads it as ``guid``)."""
         return self.model_description.guid
+
+    @property
+    def fmi_version(self) -> str:
+        return self.model_description.fmiVersion
 
     @property
     def model_identifier(self) -> str:
@@ -193,12 +202,15 @@ class TypedCalls:
     ``TypedCalls(observer, "last_{type}_values", index)`` gives
     ``observer.last_real_values`` ... with ``index`` bound as the first argument.
     ``spelling`` replaces ``{type}`` for APIs that shorten some type names (ecospy's
-    ``get_bool``, ``make_int_connection``): ``{"Boolean": "bool"}``.
+    ``get_bool``, ``make_int_connection``): ``{"Boolean": "bool"}``; ``type_names`` replaces
+    ``{Type}`` (an FMI 3.0 API's ``getFloat64`` for "Real": :data:`FMI3_NAME_OF_FMI2_TYPE`).
     """
 
-    def __init__(self, api: Any, template: str, *bound: Any, spelling: dict[str, str] | None = None):
+    def __init__(self, api: Any, template: str, *bound: Any, spelling: dict[str, str] | None = None,
+                 type_names: dict[str, str] | None = None):
         self._api, self._template, self._bound = api, template, bound
         self._spelling = spelling or {}
+        self._type_names = type_names or {}
         self._calls: dict[str, Callable] = {}
 
     def __getitem__(self, access_type: str) -> Callable:
@@ -206,7 +218,7 @@ class TypedCalls:
         if call is None:
             if access_type not in ACCESS_TYPES:
                 raise TypeError(f"no FMI 2.0 access type {access_type!r}")
-            name = self._template.format(Type=access_type,
+            name = self._template.format(Type=self._type_names.get(access_type, access_type),
                                          type=self._spelling.get(access_type, access_type.lower()))
             call = getattr(self._api, name)
             if self._bound:

@@ -1,4 +1,5 @@
-"""The closed-loop master on fmpy's low-level FMU2Slave (protocol of :mod:`cosim.master`).
+"""The closed-loop master on fmpy's low-level FMU2Slave or FMU3Slave (protocol of
+:mod:`cosim.master`): the FMI version of each FMU is read from its description.
 
 The coupling order mirrors libcosim's fixed-step algorithm exactly (see
 :mod:`cosim.coupling` for the order and the one-step delay it adds), so this master and
@@ -25,10 +26,11 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+from fmpy.fmi3 import FMU3Slave
 from fmpy.logging import addLoggerProxy
 
 from .coupling import COUPLINGS, ClosedLoop, comm_time
-from .fmu_model import FmuInfo, TypedCalls, reader, write_values, writer
+from .fmu_model import FMI3_NAME_OF_FMI2_TYPE, FmuInfo, TypedCalls, reader, write_values, writer
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 ERROR = 3
@@ -79,6 +81,25 @@ def make_callbacks(sink: list, echo_level: int = ERROR):
     return cb
 
 
+def _fmi3_logger(sink: list, instance_name: str, echo_level: int):
+    """An FMI 3.0 logMessage callback (not variadic: no proxy needed) into ``sink``."""
+
+    def log_message(env, status, category, message):
+        # FMI 3.0 escapes '#' as '##' ('#vr#' names a variable)
+        text = (message or b"").decode("utf-8", "replace").replace("##", "#")
+        rec = (instance_name, int(status), (category or b"").decode("utf-8", "replace"), text)
+        sink.append(rec)
+        if rec[1] >= echo_level:
+            print(f"[{rec[0]}] {_status_label(rec[1])} {rec[2]}: {rec[3]}", file=sys.stderr)
+
+    return log_message
+
+
+# FMI 3.0 calls logMessage only for the categories logging is on for: these give what the
+# FMI 2.0 FMUs always send with logging off (the errors), and nothing else.
+FMI3_ERROR_CATEGORIES = ["logStatusError", "logStatusFatal"]
+
+
 class FmuCallError(RuntimeError):
     """An fmi2 call returned Error or Fatal; the message carries what the FMU logged."""
 
@@ -90,13 +111,26 @@ class FmpySlave:
         self.info = info
         self.name = instance_name
         self.messages: list = []
-        self.fmu = FMU2Slave(guid=info.guid, unzipDirectory=info.unzipdir(),
-                             modelIdentifier=info.model_identifier, instanceName=instance_name)
-        self.callbacks = make_callbacks(self.messages, echo_level)
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=False)
-        self._get = TypedCalls(self.fmu, "get{Type}")
-        self._set = TypedCalls(self.fmu, "set{Type}")
+        self.fmi3 = info.fmi_version.startswith("3.")
+        kwargs = dict(guid=info.guid, unzipDirectory=info.unzipdir(), modelIdentifier=info.model_identifier,
+                      instanceName=instance_name)
+        self.callbacks = None
+        if self.fmi3:
+            self.fmu = FMU3Slave(**kwargs)
+            self.fmu.instantiate(loggingOn=True, logMessage=_fmi3_logger(self.messages, instance_name, echo_level))
+            self._errors_only()
+        else:
+            self.fmu = FMU2Slave(**kwargs)
+            self.callbacks = make_callbacks(self.messages, echo_level)
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=False)
+        type_names = FMI3_NAME_OF_FMI2_TYPE if self.fmi3 else None
+        self._get = TypedCalls(self.fmu, "get{Type}", type_names=type_names)
+        self._set = TypedCalls(self.fmu, "set{Type}", type_names=type_names)
         self.initialized = False
+
+    def _errors_only(self) -> None:
+        self.fmu.setDebugLogging(False, [])
+        self.fmu.setDebugLogging(True, FMI3_ERROR_CATEGORIES)
 
     def reader(self, names: list[str]):
         return reader(self.info, names, self._get)
@@ -110,8 +144,11 @@ class FmpySlave:
     def setup(self, params: dict[str, Any], start_time: float = 0.0) -> None:
         """Parameters in the instantiated state, then into initialisation mode."""
         self.write(params)
-        self.fmu.setupExperiment(startTime=start_time)
-        self.fmu.enterInitializationMode()
+        if self.fmi3:
+            self.fmu.enterInitializationMode(startTime=start_time)
+        else:
+            self.fmu.setupExperiment(startTime=start_time)
+            self.fmu.enterInitializationMode()
 
     def exit_initialization(self) -> None:
         self.fmu.exitInitializationMode()
@@ -135,7 +172,8 @@ class FmpySlave:
         finally:
             self.fmu.freeInstance()
             self.fmu = None
-            _SINKS.pop(int(self.callbacks.componentEnvironment or 0), None)
+            if self.callbacks is not None:
+                _SINKS.pop(int(self.callbacks.componentEnvironment or 0), None)
 
 
 class FmpyMaster:

@@ -15,6 +15,8 @@ BUILD_SCRIPT = REPO / "scripts" / "build-fmus.sh"
 
 PLANT_FMU_NAME = "PneumaticActuator.fmu"
 CONTROLLER_FMU_NAME = "DualModeController.fmu"
+# the FMI 3.0 pair sits in this folder beside the FMI 2.0 one (scripts/build-fmus.sh)
+FMI3_DIR = "fmi3"
 # the pair as one system, written by scripts/build-system.py
 SYSTEM_NAME = "PneumaticPositioning"
 SSP_NAME = f"{SYSTEM_NAME}.ssp"
@@ -37,14 +39,23 @@ if INSTALLED:
 RUST_SOURCE_DIRS = ("fmu", "modelDescription", "plant-fmu", "controller-fmu")
 
 
-def plant_fmu() -> Path:
-    """Path of the plant FMU (environment variable COSIM_PLANT_FMU overrides)."""
-    return Path(os.environ.get("COSIM_PLANT_FMU", DIST / PLANT_FMU_NAME))
+def in_version(path: Path, fmi_version: int) -> Path:
+    """The FMU of FMI version ``fmi_version`` (2 or 3) beside the FMI 2.0 one at ``path``."""
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    return path if fmi_version == 2 else path.parent / FMI3_DIR / path.name
 
 
-def controller_fmu() -> Path:
-    """Path of the controller FMU (environment variable COSIM_CONTROLLER_FMU overrides)."""
-    return Path(os.environ.get("COSIM_CONTROLLER_FMU", DIST / CONTROLLER_FMU_NAME))
+def plant_fmu(fmi_version: int = 2) -> Path:
+    """Path of the plant FMU (environment variable COSIM_PLANT_FMU overrides the FMI 2.0 one;
+    the FMI 3.0 one is in the ``fmi3`` folder beside it)."""
+    return in_version(Path(os.environ.get("COSIM_PLANT_FMU", DIST / PLANT_FMU_NAME)), fmi_version)
+
+
+def controller_fmu(fmi_version: int = 2) -> Path:
+    """Path of the controller FMU (environment variable COSIM_CONTROLLER_FMU overrides the
+    FMI 2.0 one; the FMI 3.0 one is in the ``fmi3`` folder beside it)."""
+    return in_version(Path(os.environ.get("COSIM_CONTROLLER_FMU", DIST / CONTROLLER_FMU_NAME)), fmi_version)
 
 
 def sources_commit_time() -> int | None:
@@ -71,7 +82,7 @@ def _newest_source_mtime() -> float:
 
 def fmus_stale() -> bool:
     """True if a packed FMU is missing or older than the newest Rust source file."""
-    fmus = [plant_fmu(), controller_fmu()]
+    fmus = [f(v) for f in (plant_fmu, controller_fmu) for v in (2, 3)]
     if not all(p.is_file() for p in fmus):
         return True
     if "COSIM_PLANT_FMU" in os.environ or "COSIM_CONTROLLER_FMU" in os.environ:

@@ -10,6 +10,9 @@
 * ``resources/<case>_<role>.ssv``: one parameter set per component with the scenario's
   values (those the masters write as start values).
 
+The FMUs can be the FMI 2.0 or the FMI 3.0 pair (SSP 1.0 does not name the FMI version:
+each loader reads it from the FMU); scripts/build-system.py writes a package of each.
+
 Everything is derived from the model descriptions and the :class:`~cosim.coupling.ClosedLoop`
 (variable names, types, units, wiring, values); nothing here names a model variable.
 
@@ -37,6 +40,11 @@ What the three loaders read (and so how the file is laid out)
   ``com.opensimulationplatform`` annotation of the ``DefaultExperiment``; fmpy and ecos take
   it as an argument (:func:`experiment` reads it from the file). fmpy and ecos ignore the
   stop time, libcosim the stop time too (the caller steps).
+* The system type: OMSimulator (OpenModelica's SSP importer, what OMEdit and its command
+  line run) takes it only from its own vendor annotation of the ``System``
+  (``org.openmodelica``: ``oms:SimulationInformation`` with a ``oms:FixedStepMaster``, a
+  weakly coupled co-simulation system with the same step); without it its command line
+  stops with "[NewSystem] internal error". It matches the ``oms:`` prefix literally.
 * Initial coupling: libcosim and ecos run the initialisation exchange of
   :mod:`cosim.coupling`; fmpy's ``simulate_ssp`` starts every connector at 0 and exchanges
   only after each step, so over the first step the controller sees position 0 and zero
@@ -70,6 +78,10 @@ NS = {
 }
 OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 OSP_ANNOTATION = "com.opensimulationplatform"
+OMS_NS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+OMS_ANNOTATION = "org.openmodelica"
+# OMSimulator's name of its fixed-step co-simulation master
+OMS_FIXED_STEP_MASTER = "oms-ma"
 SCHEMAS = {"ssd": "SystemStructureDescription.xsd", "ssv": "SystemStructureParameterValues.xsd"}
 BASE_UNIT_FIELDS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad", "factor", "offset")
 _BASE_UNIT_DEFAULTS = {"factor": 1.0, "offset": 0.0}
@@ -153,7 +165,7 @@ def system_structure(loop: ClosedLoop, set_name: str) -> etree._Element:
     root = etree.Element(_q("ssd", "SystemStructureDescription"),
                          {"version": "1.0", "name": SYSTEM_NAME,
                           "generationTool": "pneumatic-fmu scripts/build-system.py", **shared_metadata(infos)},
-                         nsmap={**{p: NS[p] for p in ("ssd", "ssc")}, "osp": OSP_NS})
+                         nsmap={**{p: NS[p] for p in ("ssd", "ssc")}, "osp": OSP_NS, "oms": OMS_NS})
     system = _sub(root, "ssd", "System", name=SYSTEM_NAME,
                   description=f"{' + '.join(i.model_name for i in infos)}, closed loop of scenario {set_name}")
     elements = _sub(system, "ssd", "Elements")
@@ -172,6 +184,11 @@ def system_structure(loop: ClosedLoop, set_name: str) -> etree._Element:
     for c in loop.setup.connections:
         _sub(connections, "ssd", "Connection", startElement=c.src, startConnector=c.src_name,
              endElement=c.dst, endConnector=c.dst_name)
+    oms = _sub(_sub(system, "ssd", "Annotations"), "ssc", "Annotation", type=OMS_ANNOTATION)
+    information = etree.SubElement(etree.SubElement(oms, f"{{{OMS_NS}}}Annotations"),
+                                   f"{{{OMS_NS}}}SimulationInformation")
+    etree.SubElement(information, f"{{{OMS_NS}}}FixedStepMaster", description=OMS_FIXED_STEP_MASTER,
+                     stepSize=literal(float(loop.step)))
     _units(root, "ssd", units, infos)
     experiment = _sub(root, "ssd", "DefaultExperiment", startTime="0.0",
                       stopTime=literal(float(loop.scenario.duration)))
