@@ -3,12 +3,13 @@
 
 use model_description::Value;
 
-use fmu::ffi::*;
 use fmu::State;
 
+use crate::api::Api;
 use crate::harness::{ok, Harness, Instance};
 use crate::random;
 use crate::script::{assert_same_trace, Script, Trace};
+use crate::standard::after_refusal;
 
 /// Runs `work(i)` for i in 0..n one after another, then all at once on n threads, and
 /// asserts that every result is bitwise the same both ways.
@@ -44,7 +45,8 @@ where
 // ---------------------------------------------------------------------------------------
 // FMU state with a real model
 
-/// Checks fmi2GetFMUstate / fmi2SetFMUstate / serialization at step `at` of `script`:
+/// Checks getting and setting the FMU state and its serialization at step `at` of
+/// `script` (either standard's functions):
 /// - `probe` is called on the instance at that point (to assert the hybrid condition the
 ///   state is meant to capture, e.g. a pending valve change);
 /// - the instance then runs `perturb_steps` steps with `perturbation` inputs (which must
@@ -55,13 +57,13 @@ where
 ///   to the same bytes.
 ///
 /// Returns the serialized state.
-pub fn check_fmu_state(
-    h: &Harness,
+pub fn check_fmu_state<A: Api>(
+    h: &Harness<A>,
     script: &Script,
     at: usize,
     perturbation: &(dyn Fn(usize) -> Vec<(u32, Value)> + Sync),
     perturb_steps: usize,
-    probe: &dyn Fn(&Instance),
+    probe: &dyn Fn(&Instance<A>),
 ) -> Vec<u8> {
     let info = h.info();
     let reference = h.instantiate("reference").run(script);
@@ -114,21 +116,21 @@ pub fn check_fmu_state(
 }
 
 /// Every truncation of `bytes`, every byte flipped (two ways), one byte appended and the
-/// same state under another GUID: each refused with fmi2Error, a log line and no state.
-/// Returns the number of buffers tried.
-pub fn check_buffer_refusals(h: &Harness, bytes: &[u8]) -> usize {
+/// same state under another GUID: each refused with an error, a log line and no state, the
+/// instance in the state the standard prescribes after an error (FMI 2.0: as it was; FMI
+/// 3.0: Terminated). Returns the number of buffers tried.
+pub fn check_buffer_refusals<A: Api>(h: &Harness<A>, bytes: &[u8]) -> usize {
     let i = h.initialized("refusals", 0.0);
     h.host.take();
+    let after = after_refusal(A::VERSION, State::StepComplete);
+    let deserialize = A::DESERIALIZE_NAME;
     let mut tried = 0;
     let mut refuse = |buffer: &[u8], what: &str| {
         let result = i.deserialize(buffer);
-        assert_eq!(result, Err(fmi2Status::fmi2Error), "{what} accepted");
+        assert_eq!(result, Err(A::ERROR), "{what} accepted");
         let log = h.host.take();
-        assert!(
-            log.iter().any(|r| r.is_error() && r.message.starts_with("fmi2DeSerializeFMUstate")),
-            "{what}: no log line: {log:?}"
-        );
-        assert_eq!(i.state(), Some(State::StepComplete), "{what}: state changed");
+        assert!(log.iter().any(|r| r.is_error() && r.message.starts_with(deserialize)), "{what}: no log line: {log:?}");
+        assert_eq!(i.state(), Some(after), "{what}: state");
         tried += 1;
     };
     for n in 0..bytes.len() {

@@ -1,5 +1,6 @@
-//! The importer side: callback structs with a logger that records every message, and a
-//! process-wide recorder of panics (also those the layer catches).
+//! The importer side: callback structs with a logger that records every message (FMI 2.0's
+//! variadic logger, FMI 3.0's logMessage), and a process-wide recorder of panics (also
+//! those the layer catches).
 
 use std::ffi::CStr;
 use std::os::raw::{c_char, c_int, c_void};
@@ -50,11 +51,15 @@ pub fn panics_since(from: usize) -> Vec<String> {
 /// One message the FMU sent to the logger callback.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LogRecord {
+    /// FMI 2.0: the name the FMU passed; FMI 3.0 passes none, so it is the name of the
+    /// instance whose environment the message came with.
     pub instance: String,
-    /// The fmi2Status value as received (0 OK ... 4 Fatal).
+    /// The status value as received (0 OK ... 4 Fatal, in either standard).
     pub status: c_int,
     pub category: String,
+    /// FMI 2.0's format argument (always "%s"); FMI 3.0 has none: empty.
     pub format: String,
+    /// As received (FMI 3.0: with `#` escaped as `##`).
     pub message: String,
 }
 
@@ -75,9 +80,32 @@ struct Recorder {
     hook: Mutex<Option<LogHook>>,
 }
 
+impl Recorder {
+    fn record(&self, record: LogRecord) {
+        self.messages.lock().unwrap_or_else(|p| p.into_inner()).push(record.clone());
+        // The hook is taken out while it runs: a call it makes into the FMU may log again,
+        // and that message is only recorded.
+        let hook = self.hook.lock().unwrap_or_else(|p| p.into_inner()).take();
+        if let Some(mut hook) = hook {
+            hook(&record);
+            let mut slot = self.hook.lock().unwrap_or_else(|p| p.into_inner());
+            if slot.is_none() {
+                *slot = Some(hook);
+            }
+        }
+    }
+}
+
+/// What an FMI 3.0 instance's environment pointer points at: the recorder and the name
+/// the instance was created with.
+struct Environment3 {
+    recorder: *const Recorder,
+    instance: String,
+}
+
 /// # Safety
 /// `s` must be NULL or a NUL-terminated string.
-unsafe fn lossy(s: *const c_char) -> String {
+pub(crate) unsafe fn lossy(s: *const c_char) -> String {
     if s.is_null() {
         "<NULL>".to_string()
     } else {
@@ -132,17 +160,42 @@ unsafe extern "C" fn record(
     };
     // SAFETY: see above.
     let recorder = unsafe { &*(env as *const Recorder) };
-    recorder.messages.lock().unwrap_or_else(|p| p.into_inner()).push(record.clone());
-    // The hook is taken out while it runs: a call it makes into the FMU may log again,
-    // and that message is only recorded.
-    let hook = recorder.hook.lock().unwrap_or_else(|p| p.into_inner()).take();
-    if let Some(mut hook) = hook {
-        hook(&record);
-        let mut slot = recorder.hook.lock().unwrap_or_else(|p| p.into_inner());
-        if slot.is_none() {
-            *slot = Some(hook);
-        }
+    recorder.record(record);
+}
+
+/// FMI 3.0's logMessage, recording into the environment's recorder.
+///
+/// # Safety
+/// Called by the FMU with `env` pointing at an [`Environment3`] of a live [`Host`] (or
+/// NULL) and NUL-terminated strings or NULL.
+unsafe extern "C" fn record3(
+    env: fmu::fmi3::ffi::fmi3InstanceEnvironment,
+    status: fmu::fmi3::ffi::fmi3Status,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    if env.is_null() {
+        return;
     }
+    // SAFETY: the environment is one the host made for the instance, alive as long as the host.
+    let env = unsafe { &*(env as *const Environment3) };
+    // SAFETY: as above; the strings come from the layer.
+    let record = unsafe {
+        LogRecord {
+            instance: env.instance.clone(),
+            status: status as c_int,
+            category: lossy(category),
+            format: String::new(),
+            message: lossy(message),
+        }
+    };
+    // SAFETY: the recorder of the host that made the environment.
+    unsafe { &*env.recorder }.record(record);
+}
+
+/// The recording logMessage callback of FMI 3.0 instances.
+pub fn recording_log_message() -> fmu::fmi3::ffi::fmi3LogMessageCallback {
+    Some(record3)
 }
 
 /// The recording logger as the variadic callback type the FMU expects.
@@ -161,6 +214,7 @@ pub struct Host {
     recorder: Box<Recorder>,
     functions: Box<fmi2CallbackFunctions>,
     silent: Box<fmi2CallbackFunctions>,
+    environments: Mutex<Vec<Box<Environment3>>>,
 }
 
 // SAFETY: the callback structs only point at the recorder, whose fields are Mutexes.
@@ -189,7 +243,16 @@ impl Host {
         };
         let functions = callbacks(recording_logger());
         let silent = callbacks(None);
-        Host { recorder, functions, silent }
+        Host { recorder, functions, silent, environments: Mutex::new(Vec::new()) }
+    }
+
+    /// A new instanceEnvironment for an FMI 3.0 instance called `instance`: its messages
+    /// are recorded under that name. It lives as long as the host.
+    pub fn environment3(&self, instance: &str) -> *mut c_void {
+        let env = Box::new(Environment3 { recorder: &*self.recorder, instance: instance.to_string() });
+        let p = &*env as *const Environment3 as *mut c_void;
+        self.environments.lock().unwrap_or_else(|p| p.into_inner()).push(env);
+        p
     }
 
     /// Callbacks with the recording logger.

@@ -3,8 +3,7 @@
 
 use model_description::{ModelInfo, Value, ValueType};
 
-use fmu::ffi::*;
-
+use crate::api::Api;
 use crate::harness::Instance;
 
 /// A fixed legal run: parameters set before initialization, then `steps` communication
@@ -39,7 +38,7 @@ impl Script<'_> {
     }
 }
 
-impl Instance<'_> {
+impl<A: Api> Instance<'_, A> {
     /// Initializes (from Instantiated) and runs the whole script.
     pub fn run(&self, script: &Script) -> Trace {
         self.init(script.start, &script.parameters);
@@ -55,16 +54,10 @@ impl Instance<'_> {
         for k in from..to {
             for (vr, v) in (script.inputs)(k) {
                 let s = self.set_value(vr, &v);
-                assert_eq!(
-                    s,
-                    fmi2Status::fmi2OK,
-                    "step {k}: setting {} = {v:?}: {:?}",
-                    self.name_of(vr),
-                    self.h.host.take()
-                );
+                assert_eq!(s, A::OK, "step {k}: setting {} = {v:?}: {:?}", self.name_of(vr), self.h.host.take());
             }
             let s = self.do_step(script.time(k), script.step);
-            assert_eq!(s, fmi2Status::fmi2OK, "step {k} at t = {}: {:?}", script.time(k), self.h.host.take());
+            assert_eq!(s, A::OK, "step {k} at t = {}: {:?}", script.time(k), self.h.host.take());
             trace.push(self.bits());
         }
         Trace(trace)

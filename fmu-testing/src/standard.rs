@@ -1,9 +1,9 @@
-//! What the FMI 2.0 standard prescribes, transcribed from its text independently of the
-//! layer's code, so that the harness checks the layer against the standard rather than
-//! against itself.
+//! What the FMI 2.0 and FMI 3.0 standards prescribe, transcribed from their text
+//! independently of the layer's code, so that the harness checks the layer against the
+//! standards rather than against itself.
 
 use fmu::{Function, State};
-use model_description::ValueType;
+use model_description::{FmiVersion, ValueType};
 
 /// The FMI 2.0 Co-Simulation state table (section 4.2.4), transcribed from the standard
 /// independently of the layer: columns in the order of [`State::ALL`] (Instantiated,
@@ -35,6 +35,83 @@ pub fn standard_table(f: Function) -> [u8; 9] {
 pub fn standard_allows(f: Function, state: State) -> bool {
     let i = State::ALL.iter().position(|s| *s == state).unwrap();
     standard_table(f)[i] == 1
+}
+
+/// The FMI 3.0 Co-Simulation state machine (sections 2.3 and 4.2) for an FMU instantiated
+/// with `eventModeUsed = false` that declares no clocks and no structural parameters,
+/// transcribed from the standard: columns in the order of [`State::ALL`], Instantiated,
+/// Initialization Mode, Step Mode (the shared `StepComplete`) and Terminated being FMI
+/// 3.0's states (the FMI 2.0 columns, and Error and Fatal, are all 0).
+pub fn standard3_table(f: fmu::fmi3::Function) -> [u8; 9] {
+    use fmu::fmi3::Function::*;
+    match f {
+        // super state FMU State Settable: any state until the instance is freed
+        SetDebugLogging
+        | FreeInstance
+        | Reset
+        | GetFMUState
+        | SetFMUState
+        | FreeFMUState
+        | SerializedFMUStateSize
+        | SerializeFMUState
+        | DeserializeFMUState => [1, 1, 1, 0, 0, 0, 1, 0, 0],
+        // the dependencies functions are common functions without a state restriction
+        GetNumberOfVariableDependencies | GetVariableDependencies => [1, 1, 1, 0, 0, 0, 1, 0, 0],
+        EnterInitializationMode => [1, 0, 0, 0, 0, 0, 0, 0, 0],
+        ExitInitializationMode => [0, 1, 0, 0, 0, 0, 0, 0, 0],
+        // super state Initialized (Step Mode; Event Mode is never entered)
+        Terminate => [0, 0, 1, 0, 0, 0, 0, 0, 0],
+        // Instantiated gives the start values; Terminated the final values
+        GetFloat32 | GetFloat64 | GetInt8 | GetUInt8 | GetInt16 | GetUInt16 | GetInt32 | GetUInt32 | GetInt64
+        | GetUInt64 | GetBoolean | GetString | GetBinary => [1, 1, 1, 0, 0, 0, 1, 0, 0],
+        SetFloat32 | SetFloat64 | SetInt8 | SetUInt8 | SetInt16 | SetUInt16 | SetInt32 | SetUInt32 | SetInt64
+        | SetUInt64 | SetBoolean | SetString | SetBinary => [1, 1, 1, 0, 0, 0, 0, 0, 0],
+        GetDirectionalDerivative | GetAdjointDerivative => [0, 1, 1, 0, 0, 0, 1, 0, 0],
+        GetOutputDerivatives => [0, 0, 1, 0, 0, 0, 1, 0, 0],
+        // the intervals and shifts of clocks in Initialization Mode (Event Mode never)
+        GetIntervalDecimal | GetIntervalFraction | GetShiftDecimal | GetShiftFraction | SetIntervalDecimal
+        | SetIntervalFraction | SetShiftDecimal | SetShiftFraction => [0, 1, 0, 0, 0, 0, 0, 0, 0],
+        DoStep => [0, 0, 1, 0, 0, 0, 0, 0, 0],
+        // Event Mode's functions (not with eventModeUsed = false), Configuration Mode's
+        // (not without structural parameters), Model Exchange's and Scheduled Execution's
+        EnterEventMode
+        | GetClock
+        | SetClock
+        | EvaluateDiscreteStates
+        | UpdateDiscreteStates
+        | EnterStepMode
+        | EnterConfigurationMode
+        | ExitConfigurationMode
+        | EnterContinuousTimeMode
+        | CompletedIntegratorStep
+        | SetTime
+        | SetContinuousStates
+        | GetContinuousStateDerivatives
+        | GetEventIndicators
+        | GetContinuousStates
+        | GetNominalsOfContinuousStates
+        | GetNumberOfEventIndicators
+        | GetNumberOfContinuousStates
+        | ActivateModelPartition => [0; 9],
+    }
+}
+
+/// Whether FMI 3.0 allows `f` in `state` (for the FMU of [`standard3_table`]).
+pub fn standard3_allows(f: fmu::fmi3::Function, state: State) -> bool {
+    let i = State::ALL.iter().position(|s| *s == state).unwrap();
+    standard3_table(f)[i] == 1
+}
+
+/// The state an instance is in after a call that returned an error because it was made in
+/// a state that does not allow it or with an argument the FMU refuses: FMI 2.0 leaves the
+/// state to the FMU, and this project's FMUs keep it (so the importer can correct the
+/// call); FMI 3.0: "If any function called in super state FMU State Settable returns
+/// fmi3Error, the FMU enters state Terminated" (section 2.3.1).
+pub fn after_refusal(version: FmiVersion, state: State) -> State {
+    match version {
+        FmiVersion::Fmi2 => state,
+        FmiVersion::Fmi3 => State::Terminated,
+    }
 }
 
 /// One variable as the FMU's `modelDescription.xml` declares it: what a master relies on,
@@ -90,7 +167,8 @@ impl ModelDescription {
     }
 }
 
-/// The default `initial` of FMI 2.0 section 2.2.7 where the attribute is absent.
+/// The default `initial` of FMI 2.0 section 2.2.7 (FMI 3.0 table 22 gives the same for
+/// these causalities) where the attribute is absent.
 fn default_initial(causality: &str, variability: &str) -> Option<&'static str> {
     match (causality, variability) {
         (_, "constant") | ("input", _) | ("independent", _) => None,
@@ -99,14 +177,32 @@ fn default_initial(causality: &str, variability: &str) -> Option<&'static str> {
     }
 }
 
-/// Every `ScalarVariable` of a model description, in document order.
+/// The value type of an FMI 3.0 variable element this harness knows (the types of these FMUs).
+fn fmi3_type(element: &str) -> Option<&'static str> {
+    match element {
+        "Float64" => Some("Real"),
+        "Int32" => Some("Integer"),
+        "Boolean" => Some("Boolean"),
+        "String" => Some("String"),
+        _ => None,
+    }
+}
+
+/// Every variable of a model description, in document order: FMI 2.0's `ScalarVariable`
+/// elements with their type element, or FMI 3.0's typed elements (`Float64`, `Int32`,
+/// `Boolean`, `String`, a String's start in its `Start` child) under `ModelVariables`.
 pub fn declared_variables(xml: &str) -> Vec<Declared> {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(xml);
     let mut out = Vec::new();
     let mut current: Option<Vec<(String, String)>> = None;
+    let mut in_variables = false;
+    // an FMI 3.0 String with a <Start> child still to read
+    let mut pending3: Option<Vec<(String, String)>> = None;
     loop {
-        match reader.read_event().expect("the model description is well-formed XML") {
+        let event = reader.read_event().expect("the model description is well-formed XML");
+        let empty = matches!(event, Event::Empty(_));
+        match event {
             Event::Start(e) | Event::Empty(e) => {
                 let attributes: Vec<(String, String)> = e
                     .attributes()
@@ -116,10 +212,34 @@ pub fn declared_variables(xml: &str) -> Vec<Declared> {
                     })
                     .collect();
                 let element = String::from_utf8_lossy(e.name().as_ref()).into_owned();
-                if element == "ScalarVariable" {
+                if element == "ModelVariables" {
+                    in_variables = !empty;
+                } else if element == "ScalarVariable" {
                     current = Some(attributes);
                 } else if let Some(variable) = current.take() {
                     out.push(declared(variable, &element, attributes));
+                } else if let (true, Some(kind)) = (in_variables, fmi3_type(&element)) {
+                    if empty {
+                        out.push(declared(attributes.clone(), kind, attributes));
+                    } else {
+                        pending3 = Some(attributes);
+                    }
+                } else if element == "Start" {
+                    if let Some(attributes) = pending3.take() {
+                        let mut with_start = attributes.clone();
+                        with_start.extend(start_value(&e));
+                        out.push(declared(attributes, "String", with_start));
+                    }
+                }
+            }
+            Event::End(e) => {
+                let element = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+                if element == "ModelVariables" {
+                    in_variables = false;
+                } else if let Some(attributes) = pending3.take() {
+                    // a typed element with children but no Start (none of these FMUs' cases)
+                    let kind = fmi3_type(&element).unwrap_or("String");
+                    out.push(declared(attributes.clone(), kind, attributes));
                 }
             }
             Event::Eof => break,
@@ -127,6 +247,15 @@ pub fn declared_variables(xml: &str) -> Vec<Declared> {
         }
     }
     out
+}
+
+/// A `Start value="..."` element's value as the `start` attribute of its variable.
+fn start_value(start: &quick_xml::events::BytesStart) -> Option<(String, String)> {
+    start
+        .attributes()
+        .filter_map(Result::ok)
+        .find(|a| a.key.as_ref() == b"value")
+        .map(|a| ("start".to_string(), a.unescape_value().unwrap().into_owned()))
 }
 
 fn declared(variable: Vec<(String, String)>, element: &str, type_attributes: Vec<(String, String)>) -> Declared {
@@ -177,14 +306,26 @@ impl DeclaredUnknown {
     }
 }
 
-/// The ModelStructure of a model description; indices (1-based positions in
-/// ModelVariables) are resolved to variable names.
+/// The ModelStructure of a model description, with variable names for FMI 2.0's indices
+/// (1-based positions in ModelVariables, `Outputs/Unknown`, `InitialUnknowns/Unknown`)
+/// and FMI 3.0's value references (`Output`, `InitialUnknown`).
 pub fn declared_model_structure(xml: &str) -> DeclaredStructure {
     use quick_xml::events::Event;
-    let names: Vec<String> = declared_variables(xml).into_iter().map(|v| v.name).collect();
+    let variables = declared_variables(xml);
     let name_at = |index: &str| -> String {
         let i: usize = index.parse().expect("an index");
-        names.get(i - 1).cloned().unwrap_or_else(|| panic!("ModelStructure index {i} is no ScalarVariable"))
+        variables
+            .get(i - 1)
+            .map(|v| v.name.clone())
+            .unwrap_or_else(|| panic!("ModelStructure index {i} is no variable"))
+    };
+    let name_of = |vr: &str| -> String {
+        let vr: u32 = vr.parse().expect("a value reference");
+        variables
+            .iter()
+            .find(|v| v.value_reference == vr)
+            .map(|v| v.name.clone())
+            .unwrap_or_else(|| panic!("ModelStructure value reference {vr} is no variable"))
     };
     let mut reader = quick_xml::Reader::from_str(xml);
     let mut out = DeclaredStructure::default();
@@ -199,20 +340,19 @@ pub fn declared_model_structure(xml: &str) -> DeclaredStructure {
                         .find(|a| a.key.as_ref() == key)
                         .map(|a| a.unescape_value().unwrap().into_owned())
                 };
+                let unknown = |resolve: &dyn Fn(&str) -> String, key: &[u8]| DeclaredUnknown {
+                    name: resolve(&attribute(key).expect("an index or value reference")),
+                    dependencies: attribute(b"dependencies").map(|list| list.split_whitespace().map(resolve).collect()),
+                };
                 match element.as_str() {
                     "Outputs" | "Derivatives" | "InitialUnknowns" => section = element,
-                    "Unknown" => {
-                        let unknown = DeclaredUnknown {
-                            name: name_at(&attribute(b"index").expect("an index")),
-                            dependencies: attribute(b"dependencies")
-                                .map(|list| list.split_whitespace().map(name_at).collect()),
-                        };
-                        match section.as_str() {
-                            "Outputs" => out.outputs.push(unknown),
-                            "InitialUnknowns" => out.initial_unknowns.push(unknown),
-                            _ => {}
-                        }
-                    }
+                    "Unknown" => match section.as_str() {
+                        "Outputs" => out.outputs.push(unknown(&name_at, b"index")),
+                        "InitialUnknowns" => out.initial_unknowns.push(unknown(&name_at, b"index")),
+                        _ => {}
+                    },
+                    "Output" => out.outputs.push(unknown(&name_of, b"valueReference")),
+                    "InitialUnknown" => out.initial_unknowns.push(unknown(&name_of, b"valueReference")),
                     _ => {}
                 }
             }

@@ -113,6 +113,10 @@ impl Function {
             GetNumberOfVariableDependencies | GetVariableDependencies => settable,
             GetDirectionalDerivative | GetAdjointDerivative => INITIALIZATION_MODE | STEP_MODE | TERMINATED,
             GetOutputDerivatives => STEP_MODE | TERMINATED,
+            // the clocks' intervals and shifts are set up in Initialization Mode (section
+            // 2.3.3); this FMU has none to set up
+            GetIntervalDecimal | GetIntervalFraction | GetShiftDecimal | GetShiftFraction | SetIntervalDecimal
+            | SetIntervalFraction | SetShiftDecimal | SetShiftFraction => INITIALIZATION_MODE,
             // the functions of states this FMU never enters, and of other interface types
             _ => 0,
         }
