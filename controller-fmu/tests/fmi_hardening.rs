@@ -4,7 +4,9 @@
 //! rates outside any meaningful range, outputs that would be non-finite, tolerance and
 //! string arguments, calls from inside the logger callback, and communication points
 //! behind the FMU's time. Each case is refused with a message naming what is wrong, and
-//! the instance stays usable.
+//! the instance stays usable (FMI 2.0) or can be reset or restored (FMI 3.0, where an
+//! error leaves Terminated). The checks that do not rest on FMI 2.0's keeping the state
+//! after an error run through both standards' functions.
 
 use controller_fmu::controller::{ControllerParams, Scheme};
 use controller_fmu::{vr, DualModeController};
@@ -12,7 +14,19 @@ use fmu::ffi::fmi2Status;
 use fmu::model_description::Value;
 use fmu::State;
 use fmu_testing::hostile::{self, assert_states_refused, edit_state, encoded, patch_after, replace_all, serialized};
-use fmu_testing::{ok, Harness, Instance};
+use fmu_testing::{ok, Api, Exports3, Harness, Instance};
+
+fmu_testing::both_standards!(controller_fmu =>
+    crafted_sample_clocks_are_refused,
+    uncaptured_states_are_refused,
+    crafted_values_and_parameters_are_refused,
+    crafted_scheme4_planners_are_refused,
+    gains_and_rates_have_meaningful_ranges,
+    tolerance_with_tolerance_defined_is_checked,
+    non_utf8_instance_name_and_token_are_refused_accurately,
+    calls_from_inside_the_logger_are_refused,
+    time_never_goes_backward,
+);
 
 fn harness() -> Harness {
     Harness::new(fmu_testing::exports!(controller_fmu))
@@ -20,7 +34,7 @@ fn harness() -> Harness {
 
 /// An instance at 1 ms steps, `steps` steps into the EXP12 move (mode 1 until about
 /// 0.2 s, then mode 2), with plausible measured inputs.
-fn running<'h>(h: &'h Harness, steps: usize) -> Instance<'h> {
+fn running<A: Api>(h: &Harness<A>, steps: usize) -> Instance<'_, A> {
     let i = h.initialized("running", 0.0);
     for k in 0..steps {
         let t = k as f64 * 1e-3;
@@ -36,11 +50,9 @@ fn f64_bytes(x: f64) -> [u8; 8] {
     x.to_le_bytes()
 }
 
-#[test]
-fn crafted_sample_clocks_are_refused() {
-    let h = harness();
+fn crafted_sample_clocks_are_refused<A: Api>(h: &Harness<A>) {
     for (steps, mode) in [(50, 1), (400, 2)] {
-        let i = running(&h, steps);
+        let i = running(h, steps);
         assert_eq!(i.integer(vr("mode")), mode);
         let bytes = serialized(&i);
         let t = i.last_successful_time();
@@ -73,31 +85,27 @@ fn crafted_sample_clocks_are_refused() {
     }
 }
 
-#[test]
-fn state_machine_states_fmi2getfmustate_never_captures_are_refused() {
-    let h = harness();
-    hostile::check_uncaptured_states_refused::<DualModeController>(&running(&h, 20));
+fn uncaptured_states_are_refused<A: Api>(h: &Harness<A>) {
+    hostile::check_uncaptured_states_refused::<DualModeController, A>(&running(h, 20));
 }
 
-#[test]
-fn crafted_values_and_parameters_are_refused() {
-    let h = harness();
-    let i = running(&h, 250);
+fn crafted_values_and_parameters_are_refused<A: Api>(h: &Harness<A>) {
+    let i = running(h, 250);
     let bytes = serialized(&i);
     let cases: Vec<(&str, Vec<u8>, Vec<&str>)> = vec![
         (
             "output error = NaN in the value store",
-            edit_state::<DualModeController>(&h, &bytes, |s| s.values.set_real(vr("error"), f64::NAN)),
+            edit_state::<DualModeController, A>(h, &bytes, |s| s.values.set_real(vr("error"), f64::NAN)),
             vec!["error", "NaN"],
         ),
         (
             "input piston.v = inf in the value store",
-            edit_state::<DualModeController>(&h, &bytes, |s| s.values.set_real(vr("piston.v"), f64::INFINITY)),
+            edit_state::<DualModeController, A>(h, &bytes, |s| s.values.set_real(vr("piston.v"), f64::INFINITY)),
             vec!["piston.v"],
         ),
         (
             "parameter tau_c = 1e300 in the value store",
-            edit_state::<DualModeController>(&h, &bytes, |s| s.values.set_real(vr("tau_c"), 1e300)),
+            edit_state::<DualModeController, A>(h, &bytes, |s| s.values.set_real(vr("tau_c"), 1e300)),
             vec!["tau_c", "range"],
         ),
         (
@@ -120,20 +128,20 @@ fn crafted_values_and_parameters_are_refused() {
             .0,
             vec!["mode1.rate", "range"],
         ),
-        ("time = NaN", edit_state::<DualModeController>(&h, &bytes, |s| s.time = f64::NAN), vec!["time", "NaN"]),
+        ("time = NaN", edit_state::<DualModeController, A>(h, &bytes, |s| s.time = f64::NAN), vec!["time", "NaN"]),
         (
             "start time after the time",
-            edit_state::<DualModeController>(&h, &bytes, |s| s.start_time = s.time + 1.0),
+            edit_state::<DualModeController, A>(h, &bytes, |s| s.start_time = s.time + 1.0),
             vec!["start"],
         ),
         (
             "stop time before the start time",
-            edit_state::<DualModeController>(&h, &bytes, |s| s.stop_time = Some(-1.0)),
+            edit_state::<DualModeController, A>(h, &bytes, |s| s.stop_time = Some(-1.0)),
             vec!["stop"],
         ),
         (
             "no model after initialization",
-            edit_state::<DualModeController>(&h, &bytes, |s| s.model = None),
+            edit_state::<DualModeController, A>(h, &bytes, |s| s.model = None),
             vec!["model"],
         ),
     ];
@@ -148,9 +156,7 @@ fn crafted_values_and_parameters_are_refused() {
 /// move direction, edited in place (offsets after the planner's copy of its parameters,
 /// checked against the values they must hold first). Each is refused naming the field
 /// and the allowed range.
-#[test]
-fn crafted_scheme4_planners_are_refused() {
-    let h = harness();
+fn crafted_scheme4_planners_are_refused<A: Api>(h: &Harness<A>) {
     let i = h.instantiate("scheme4");
     i.init(0.0, &[(vr("scheme"), Value::Integer(4))]);
     for k in 0..150 {
@@ -213,9 +219,7 @@ fn crafted_scheme4_planners_are_refused() {
     ok(i.free_fmu_state(&mut s));
 }
 
-#[test]
-fn gains_and_rates_have_meaningful_ranges() {
-    let h = harness();
+fn gains_and_rates_have_meaningful_ranges<A: Api>(h: &Harness<A>) {
     let mut failures = vec![];
     for (name, value) in [
         ("tau_c", 1e300),
@@ -231,7 +235,7 @@ fn gains_and_rates_have_meaningful_ranges() {
         h.host.take();
         let status = i.set_real(vr(name), value);
         let log = h.host.take();
-        if status == fmu::ffi::fmi2Status::fmi2OK {
+        if status == A::OK {
             failures.push(format!("{name} = {value:e} accepted"));
         } else if !log.iter().any(|r| r.is_error() && r.message.contains(name) && r.message.contains("range")) {
             failures.push(format!("{name} = {value:e}: no message naming it and its range: {log:?}"));
@@ -297,43 +301,39 @@ fn inputs_that_would_overflow_the_switching_function_are_refused() {
     }
 }
 
-#[test]
-fn tolerance_with_tolerance_defined_is_checked() {
-    hostile::check_tolerance_argument(&harness());
+fn tolerance_with_tolerance_defined_is_checked<A: Api>(h: &Harness<A>) {
+    hostile::check_tolerance_argument(h);
 }
 
-#[test]
-fn non_utf8_instance_name_and_guid_are_refused_accurately() {
-    hostile::check_non_utf8_strings(&harness());
+fn non_utf8_instance_name_and_token_are_refused_accurately<A: Api>(h: &Harness<A>) {
+    hostile::check_non_utf8_strings(h);
 }
 
-#[test]
-fn calls_from_inside_the_logger_are_refused() {
-    let h = harness();
-    let refused_set = |i: &Instance| {
-        assert_ne!(i.set_real(9999, 0.0), fmu::ffi::fmi2Status::fmi2OK);
+fn calls_from_inside_the_logger_are_refused<A: Api>(h: &Harness<A>) {
+    use fmu_testing::StatusCode;
+    let refused_set = |i: &Instance<A>| {
+        assert_ne!(i.set_real(9999, 0.0), A::OK);
     };
-    // a step longer than the largest safe step: the controller warns from inside
-    // fmi2DoStep, which returns fmi2Warning
-    let warning_step = |i: &Instance| {
-        assert_eq!(i.do_step(i.last_successful_time(), 0.01), fmu::ffi::fmi2Status::fmi2Warning);
+    // a step longer than the largest safe step: the controller warns from inside doStep,
+    // which returns a warning
+    let warning_step = |i: &Instance<A>| {
+        assert_eq!(i.do_step(i.last_successful_time(), 0.01).code(), fmu::Status::Warning);
     };
-    let refused_step = |i: &Instance| {
-        assert_ne!(i.do_step(i.last_successful_time(), -1.0), fmu::ffi::fmi2Status::fmi2OK);
+    let refused_step = |i: &Instance<A>| {
+        assert_ne!(i.do_step(i.last_successful_time(), -1.0), A::OK);
     };
     hostile::check_reentrant_calls_refused(
-        &h,
+        h,
         &[
-            ("a refused fmi2SetReal", &refused_set),
-            ("fmi2DoStep logging a warning", &warning_step),
-            ("a refused fmi2DoStep", &refused_step),
+            ("a refused set", &refused_set),
+            ("doStep logging a warning", &warning_step),
+            ("a refused doStep", &refused_step),
         ],
     );
 }
 
-#[test]
-fn time_never_goes_backward() {
-    hostile::check_time_never_goes_backward(&harness());
+fn time_never_goes_backward<A: Api>(h: &Harness<A>) {
+    hostile::check_time_never_goes_backward(h);
 }
 
 /// A tunable parameter set between steps goes through the checks of fmi2Set* and of
@@ -405,5 +405,39 @@ fn retuned_values_are_checked_and_a_retuned_state_restores() {
         ok(fresh.set_real(vr("piston.x"), 0.13 - 1e-3 * (k as f64 * 0.01).cos()));
         ok(fresh.do_step(t, 1e-3));
         assert_eq!(fresh.bits(), i.bits(), "step {k}: the restored retuned state runs differently");
+    }
+}
+
+/// FMI 3.0: a refused retune (NaN, out of range, an open end) leaves the instance in
+/// Terminated, as the standard prescribes after fmi3Error, and changes nothing: the FMU
+/// state saved before it brings the instance back, which then runs bitwise as a twin's
+/// that never saw the retune.
+#[test]
+fn fmi3_a_refused_retune_leaves_terminated_and_a_saved_state_restores() {
+    let h = Harness::new(fmu_testing::exports3!(controller_fmu));
+    let twin = running(&h, 250);
+    let i = running(&h, 250);
+    let names = &ControllerParams::NAMES;
+    for (name, bad) in [(names.k_sw, f64::NAN), (names.tau_c, -1.0), (names.x_tolerance, 0.0)] {
+        let mut saved = i.get_fmu_state();
+        h.host.take();
+        assert_eq!(i.set_real(h.vr(name), bad), <Exports3 as Api>::ERROR, "{name} = {bad}");
+        assert!(h
+            .host
+            .take()
+            .iter()
+            .any(|r| r.is_error() && r.message.contains(name) && r.message.contains("allowed range")));
+        assert_eq!(i.state(), Some(State::Terminated), "{name} = {bad}");
+        ok(i.set_fmu_state(saved));
+        ok(i.free_fmu_state(&mut saved));
+        assert_eq!(i.state(), Some(State::StepComplete));
+    }
+    for k in 0..50 {
+        for x in [&twin, &i] {
+            let t = x.last_successful_time();
+            ok(x.set_real(vr("piston.x"), 0.13 - 1e-3 * (k as f64 * 0.01).cos()));
+            ok(x.do_step(t, 1e-3));
+        }
+        assert_eq!(twin.bits(), i.bits(), "step {k}: a refused retune changed the run");
     }
 }

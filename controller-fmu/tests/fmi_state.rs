@@ -1,16 +1,18 @@
 //! FMU state of DualModeController: states taken in mode 1 (between two 200 Hz samples)
 //! and in mode 2 restore the sample clock, mode, latched target and in-position timer
 //! bitwise, in place and through serialization into fresh instances; damaged and foreign
-//! buffers are refused.
+//! buffers are refused. Through both standards' functions.
 
 use fmu::model_description::Value;
-use fmu_testing::{check_buffer_refusals, check_fmu_state, Harness, Instance, Script};
+use fmu_testing::{check_buffer_refusals, check_fmu_state, Api, Harness, Instance, Script};
+
+fmu_testing::both_standards!(controller_fmu => state_in_mode_1_and_mode_2);
 
 const STEPS: usize = 600;
 
 /// A synthetic plant: the piston runs from 30 mm toward the 130 mm target in 0.3 s and
 /// then oscillates slightly around it.
-fn script_inputs(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
+fn script_inputs<A: Api>(h: &Harness<A>) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
     let (xd, x, v, p1, p2) =
         (h.vr("target.x"), h.vr("piston.x"), h.vr("piston.v"), h.vr("chamber1.p"), h.vr("chamber2.p"));
     move |k| {
@@ -33,15 +35,13 @@ fn script_inputs(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
 }
 
 /// Another history: a new setpoint far away (a new move from mode 1), other readings.
-fn perturbation(h: &Harness) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
+fn perturbation<A: Api>(h: &Harness<A>) -> impl Fn(usize) -> Vec<(u32, Value)> + Sync {
     let (xd, x, v) = (h.vr("target.x"), h.vr("piston.x"), h.vr("piston.v"));
     move |k| vec![(xd, Value::Real(0.25)), (x, Value::Real(0.1 + 1e-4 * k as f64)), (v, Value::Real(-0.2))]
 }
 
-#[test]
-fn state_in_mode_1_and_mode_2() {
-    let h = Harness::new(fmu_testing::exports!(controller_fmu));
-    let inputs = script_inputs(&h);
+fn state_in_mode_1_and_mode_2<A: Api>(h: &Harness<A>) {
+    let inputs = script_inputs(h);
     let script = Script { start: 0.0, step: 1e-3, steps: STEPS, parameters: vec![], inputs: &inputs };
     let mode = h.vr("mode") as usize;
     let reference = h.instantiate("profile").run(&script);
@@ -49,15 +49,15 @@ fn state_in_mode_1_and_mode_2() {
     let in_mode_1 = (1..STEPS).find(|&k| modes[k] == 1 && k % 5 == 2).expect("mode 1 between two of its samples");
     let in_mode_2 = (1..STEPS).find(|&k| modes[k] == 2 && modes[k - 20] == 2).expect("settled in mode 2");
     assert!(modes.contains(&1) && in_mode_1 < in_mode_2);
-    let perturb = perturbation(&h);
+    let perturb = perturbation(h);
     let m = h.vr("mode");
     let mut sizes = vec![];
     for (at, want) in [(in_mode_1, 1), (in_mode_2, 2)] {
-        let bytes = check_fmu_state(&h, &script, at, &perturb, 37, &|i: &Instance| {
+        let bytes = check_fmu_state(h, &script, at, &perturb, 37, &|i: &Instance<A>| {
             assert_eq!(i.integer(m), want, "mode when the state is taken");
         });
         sizes.push(bytes.len());
-        check_buffer_refusals(&h, &bytes);
+        check_buffer_refusals(h, &bytes);
     }
     eprintln!("serialized controller state: {sizes:?} bytes");
 }

@@ -1,12 +1,13 @@
 //! Eight DualModeController instances stepped concurrently from eight threads give
-//! bitwise the results of running them one after another.
+//! bitwise the results of running them one after another, through either standard's
+//! functions.
 
 use fmu::model_description::Value;
-use fmu_testing::{assert_threads_match_sequential, Harness, Script};
+use fmu_testing::{assert_threads_match_sequential, Api, Harness, Script};
 
-#[test]
-fn eight_instances_on_eight_threads_match_sequential_runs() {
-    let h = Harness::new(fmu_testing::exports!(controller_fmu));
+fmu_testing::both_standards!(controller_fmu => eight_instances_on_eight_threads_match_sequential_runs);
+
+fn eight_instances_on_eight_threads_match_sequential_runs<A: Api>(h: &Harness<A>) {
     let (xd, x, v, p1, p2, scheme) =
         (h.vr("target.x"), h.vr("piston.x"), h.vr("piston.v"), h.vr("chamber1.p"), h.vr("chamber2.p"), h.vr("scheme"));
     assert_threads_match_sequential(8, |i| {

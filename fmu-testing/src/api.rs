@@ -22,7 +22,7 @@ use model_description::FmiVersion;
 use crate::host::Host;
 
 /// A status as a standard's C enum.
-pub trait StatusCode: Copy + Eq + Debug {
+pub trait StatusCode: Copy + Eq + Debug + Send + Sync + 'static {
     fn code(self) -> fmu::Status;
 }
 
@@ -68,6 +68,10 @@ pub trait Api: Copy + Send + Sync + 'static {
     const ERROR: Self::Status;
     /// The C name of the deserialize function, which its error messages start with.
     const DESERIALIZE_NAME: &'static str;
+    /// What the instantiate function calls the token ("GUID", "instantiationToken").
+    const TOKEN_NAME: &'static str;
+    /// The standard's fmi*FreeInstance.
+    const FREE_INSTANCE: Self::Function;
 
     fn description(&self) -> &'static Description;
     /// The GUID (FMI 2.0) or instantiationToken (FMI 3.0) an importer passes.
@@ -104,12 +108,15 @@ pub trait Api: Copy + Send + Sync + 'static {
     /// Into Initialization Mode with the experiment: fmi2SetupExperiment and
     /// fmi2EnterInitializationMode, or fmi3EnterInitializationMode. The FMI 2.0 one stops
     /// after a failed set-up.
+    #[allow(clippy::too_many_arguments)]
     unsafe fn enter_initialization(
         &self,
         c: *mut c_void,
-        tolerance: Option<f64>,
+        tolerance_defined: bool,
+        tolerance: f64,
         start: f64,
-        stop: Option<f64>,
+        stop_defined: bool,
+        stop: f64,
     ) -> Self::Status;
     unsafe fn exit_initialization_mode(&self, c: *mut c_void) -> Self::Status;
     unsafe fn terminate(&self, c: *mut c_void) -> Self::Status;
@@ -219,6 +226,8 @@ impl Api for Exports {
     const OK: fmi2Status = fmi2Status::fmi2OK;
     const ERROR: fmi2Status = fmi2Status::fmi2Error;
     const DESERIALIZE_NAME: &'static str = "fmi2DeSerializeFMUstate";
+    const TOKEN_NAME: &'static str = "GUID";
+    const FREE_INSTANCE: fmu::Function = fmu::Function::FreeInstance;
 
     fn description(&self) -> &'static Description {
         self.description
@@ -272,12 +281,14 @@ impl Api for Exports {
     unsafe fn enter_initialization(
         &self,
         c: *mut c_void,
-        tolerance: Option<f64>,
+        tolerance_defined: bool,
+        tolerance: f64,
         start: f64,
-        stop: Option<f64>,
+        stop_defined: bool,
+        stop: f64,
     ) -> fmi2Status {
-        let (tol_defined, tol) = (tolerance.is_some() as fmi2Boolean, tolerance.unwrap_or(0.0));
-        let (stop_defined, stop_time) = (stop.is_some() as fmi2Boolean, stop.unwrap_or(0.0));
+        let (tol_defined, tol, stop_time) = (tolerance_defined as fmi2Boolean, tolerance, stop);
+        let stop_defined = stop_defined as fmi2Boolean;
         // SAFETY: the trait's contract.
         let s = unsafe { (self.setup_experiment)(c, tol_defined, tol, start, stop_defined, stop_time) };
         if s != fmi2Status::fmi2OK {
@@ -389,6 +400,8 @@ impl Api for Exports3 {
     const OK: fmi3Status = fmi3Status::fmi3OK;
     const ERROR: fmi3Status = fmi3Status::fmi3Error;
     const DESERIALIZE_NAME: &'static str = "fmi3DeserializeFMUState";
+    const TOKEN_NAME: &'static str = "instantiationToken";
+    const FREE_INSTANCE: fmu::fmi3::Function = fmu::fmi3::Function::FreeInstance;
 
     fn description(&self) -> &'static Description {
         self.description
@@ -450,12 +463,14 @@ impl Api for Exports3 {
     unsafe fn enter_initialization(
         &self,
         c: *mut c_void,
-        tolerance: Option<f64>,
+        tolerance_defined: bool,
+        tolerance: f64,
         start: f64,
-        stop: Option<f64>,
+        stop_defined: bool,
+        stop: f64,
     ) -> fmi3Status {
-        let (tol_defined, tol) = (tolerance.is_some() as fmi3Boolean, tolerance.unwrap_or(0.0));
-        let (stop_defined, stop_time) = (stop.is_some() as fmi3Boolean, stop.unwrap_or(0.0));
+        let (tol_defined, tol, stop_time) = (tolerance_defined as fmi3Boolean, tolerance, stop);
+        let stop_defined = stop_defined as fmi3Boolean;
         // SAFETY: the trait's contract.
         unsafe { (self.enter_initialization_mode)(c, tol_defined, tol, start, stop_defined, stop_time) }
     }

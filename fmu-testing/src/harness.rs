@@ -248,7 +248,7 @@ impl<'h, A: Api> Instance<'h, A> {
     /// fmi2EnterInitializationMode; FMI 3.0: fmi3EnterInitializationMode).
     pub fn enter_at(&self, start: f64, stop: Option<f64>) -> A::Status {
         // SAFETY: see above.
-        unsafe { self.h.x.enter_initialization(self.c, None, start, stop) }
+        unsafe { self.h.x.enter_initialization(self.c, false, 0.0, start, stop.is_some(), stop.unwrap_or(0.0)) }
     }
 
     pub fn exit(&self) -> A::Status {

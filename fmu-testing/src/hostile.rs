@@ -14,18 +14,19 @@
 //!   time, with steps shorter than the lag.
 
 use std::ffi::CString;
-use std::ptr;
 use std::sync::{Arc, Mutex};
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use fmu::ffi::*;
 use fmu::snapshot::{self, Snapshot};
-use fmu::{Function, State};
+use fmu::State;
+use model_description::FmiVersion;
 
+use crate::api::Api;
 use crate::harness::{ok, Harness, Instance};
 use crate::host::LogRecord;
+use crate::standard::after_refusal;
 
 // ---------------------------------------------------------------------------------------
 // Crafted FMU states
@@ -58,8 +59,8 @@ pub fn payload(bytes: &[u8]) -> Vec<u8> {
 /// Decodes a serialized state of the harness's FMU, lets `edit` change it (the layer's
 /// fields, the value store, the model as a whole) and encodes it again with a valid
 /// checksum.
-pub fn edit_state<M: Serialize + DeserializeOwned>(
-    h: &Harness,
+pub fn edit_state<M: Serialize + DeserializeOwned, A: Api>(
+    h: &Harness<A>,
     bytes: &[u8],
     edit: impl FnOnce(&mut Snapshot<M>),
 ) -> Vec<u8> {
@@ -111,7 +112,7 @@ pub fn replace_all(bytes: &[u8], from: &[u8], to: &[u8]) -> (Vec<u8>, usize) {
 /// state layout is refused like any crafted state, and then the fuzzer never gets past
 /// the decoder. Panics naming the stale seeds and how to rewrite them; returns how many
 /// were checked.
-pub fn check_state_seeds(h: &Harness, dir: &std::path::Path, rewrite: &str) -> usize {
+pub fn check_state_seeds<A: Api>(h: &Harness<A>, dir: &std::path::Path, rewrite: &str) -> usize {
     let i = h.initialized("seeds", 0.0);
     let mut template = i.get_fmu_state();
     let envelope = i.serialize(template);
@@ -153,30 +154,33 @@ pub fn check_state_seeds(h: &Harness, dir: &std::path::Path, rewrite: &str) -> u
 }
 
 /// The serialized form of the instance's current state.
-pub fn serialized(i: &Instance) -> Vec<u8> {
+pub fn serialized<A: Api>(i: &Instance<A>) -> Vec<u8> {
     let mut s = i.get_fmu_state();
     let bytes = i.serialize(s);
     ok(i.free_fmu_state(&mut s));
     bytes
 }
 
-/// The state-machine states fmi2GetFMUstate never captures (a call in progress, Fatal, a
-/// failed or canceled step), each written into the current state of `i`, an instance of
-/// the FMU whose model is `M`: every one must be refused naming it, and the instance can
-/// still be reset (no restored state leaves an instance that can be neither reset nor
-/// freed).
-pub fn check_uncaptured_states_refused<M: Serialize + DeserializeOwned>(i: &Instance) {
+/// The state-machine states an FMU state never holds (a call in progress, Fatal, a failed
+/// or canceled step; in FMI 3.0 also FMI 2.0's Error state, which FMI 3.0 does not have),
+/// each written into the current state of `i`, an instance of the FMU whose model is `M`:
+/// every one must be refused naming it, and the instance can still be reset (no restored
+/// state leaves an instance that can be neither reset nor freed).
+pub fn check_uncaptured_states_refused<M: Serialize + DeserializeOwned, A: Api>(i: &Instance<A>) {
     let bytes = serialized(i);
-    let states = [
+    let mut states = vec![
         (State::StepInProgress, "StepInProgress"),
         (State::Fatal, "Fatal"),
         (State::StepFailed, "StepFailed"),
         (State::StepCanceled, "StepCanceled"),
     ];
+    if A::VERSION == FmiVersion::Fmi3 {
+        states.push((State::Error, "Error"));
+    }
     let cases: Vec<_> = states
         .iter()
         .map(|&(state, name)| {
-            let crafted = edit_state::<M>(i.h, &bytes, |s| s.state = state);
+            let crafted = edit_state::<M, A>(i.h, &bytes, |s| s.state = state);
             (format!("state {name}"), crafted, vec![name])
         })
         .collect();
@@ -184,10 +188,11 @@ pub fn check_uncaptured_states_refused<M: Serialize + DeserializeOwned>(i: &Inst
     ok(i.reset());
 }
 
-/// Whether `crafted` is refused by fmi2DeSerializeFMUstate of the instance `i` with
-/// fmi2Error, no state and a log line containing every one of `needles`, leaving the
-/// instance's state as it was; `Err` says what went wrong.
-pub fn state_refusal(i: &Instance, crafted: &[u8], needles: &[&str], what: &str) -> Result<(), String> {
+/// Whether `crafted` is refused by the deserialize function of the instance `i` with an
+/// error, no state and a log line containing every one of `needles`, leaving the instance
+/// in the state the standard prescribes after an error (FMI 2.0: as it was; FMI 3.0:
+/// Terminated); `Err` says what went wrong.
+pub fn state_refusal<A: Api>(i: &Instance<A>, crafted: &[u8], needles: &[&str], what: &str) -> Result<(), String> {
     let h = i.h;
     h.host.take();
     let before = i.state();
@@ -197,25 +202,25 @@ pub fn state_refusal(i: &Instance, crafted: &[u8], needles: &[&str], what: &str)
         ok(i.free_fmu_state(&mut s));
         return Err(format!("{what}: the crafted state was accepted"));
     }
-    if result != Err(fmi2Status::fmi2Error) {
+    if result != Err(A::ERROR) {
         return Err(format!("{what}: {result:?}"));
     }
-    let line = log.iter().find(|r| r.is_error() && r.message.starts_with("fmi2DeSerializeFMUstate"));
+    let line = log.iter().find(|r| r.is_error() && r.message.starts_with(A::DESERIALIZE_NAME));
     let Some(line) = line else { return Err(format!("{what}: refused without a log line: {log:?}")) };
     for needle in needles {
         if !line.message.contains(needle) {
             return Err(format!("{what}: the message does not name {needle:?}: {}", line.message));
         }
     }
-    if i.state() != before {
-        return Err(format!("{what}: the refusal changed the instance's state"));
+    if i.state() != before.map(|s| after_refusal(A::VERSION, s)) {
+        return Err(format!("{what}: after the refusal the instance is in {:?}", i.state()));
     }
     Ok(())
 }
 
 /// Every `(what, crafted buffer, needles)` must pass [`state_refusal`]; panics listing
 /// every one that does not.
-pub fn assert_states_refused(i: &Instance, cases: &[(String, Vec<u8>, Vec<&str>)]) {
+pub fn assert_states_refused<A: Api>(i: &Instance<A>, cases: &[(String, Vec<u8>, Vec<&str>)]) {
     let failures: Vec<String> =
         cases.iter().filter_map(|(what, crafted, needles)| state_refusal(i, crafted, needles, what).err()).collect();
     assert!(
@@ -228,49 +233,50 @@ pub fn assert_states_refused(i: &Instance, cases: &[(String, Vec<u8>, Vec<&str>)
 }
 
 // ---------------------------------------------------------------------------------------
-// fmi2SetupExperiment's tolerance
+// The experiment's tolerance (fmi2SetupExperiment, fmi3EnterInitializationMode)
 
 /// A tolerance that is not a finite number > 0 is refused when toleranceDefined (with a
 /// message naming it), accepted and ignored when not; a valid one is accepted.
-pub fn check_tolerance_argument(h: &Harness) {
+pub fn check_tolerance_argument<A: Api>(h: &Harness<A>) {
     for bad in [-1.0, -1e-6, 0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         let i = h.instantiate("tolerance");
         h.host.take();
         // SAFETY: a live instance of this FMU.
-        let status = unsafe { (h.x.setup_experiment)(i.c, fmi2True, bad, 0.0, fmi2False, 0.0) };
+        let status = unsafe { h.x.enter_initialization(i.c, true, bad, 0.0, false, 0.0) };
         let log = h.host.take();
-        assert_eq!(status, fmi2Status::fmi2Error, "tolerance = {bad} with toleranceDefined accepted");
+        assert_eq!(status, A::ERROR, "tolerance = {bad} with toleranceDefined accepted");
         assert!(
             log.iter().any(|r| r.is_error() && r.message.contains("tolerance") && r.message.contains("> 0")),
             "tolerance = {bad}: no message naming the tolerance and its range: {log:?}"
         );
-        assert_eq!(i.state(), Some(State::Instantiated));
+        assert_eq!(i.state(), Some(after_refusal(A::VERSION, State::Instantiated)));
+        ok(i.reset());
         // not defined: ignored
         // SAFETY: as above.
-        ok(unsafe { (h.x.setup_experiment)(i.c, fmi2False, bad, 0.0, fmi2False, 0.0) });
+        ok(unsafe { h.x.enter_initialization(i.c, false, bad, 0.0, false, 0.0) });
     }
     let i = h.instantiate("tolerance");
     // SAFETY: as above.
-    ok(unsafe { (h.x.setup_experiment)(i.c, fmi2True, 1e-6, 0.0, fmi2False, 0.0) });
+    ok(unsafe { h.x.enter_initialization(i.c, true, 1e-6, 0.0, false, 0.0) });
 }
 
 // ---------------------------------------------------------------------------------------
 // Strings that are not UTF-8
 
-/// fmi2Instantiate with a name or GUID that is not UTF-8: NULL, and a message that says
-/// so (not that the string is missing).
-pub fn check_non_utf8_strings(h: &Harness) {
+/// Instantiation with a name or token (GUID, instantiationToken) that is not UTF-8: NULL,
+/// and a message that says so (not that the string is missing).
+pub fn check_non_utf8_strings<A: Api>(h: &Harness<A>) {
     let bad = CString::new(vec![b'a', 0xff, 0xfe, b'z']).unwrap();
-    let guid = CString::new(h.guid()).unwrap();
+    let token = CString::new(h.guid()).unwrap();
     let name = CString::new("utf8").unwrap();
-    for (what, name, guid, needle) in
-        [("instance name", bad.as_ptr(), guid.as_ptr(), "instance name"), ("GUID", name.as_ptr(), bad.as_ptr(), "GUID")]
-    {
+    for (what, name, token, needle) in [
+        ("instance name", bad.as_ptr(), token.as_ptr(), "instance name"),
+        (A::TOKEN_NAME, name.as_ptr(), bad.as_ptr(), A::TOKEN_NAME),
+    ] {
         h.host.take();
-        // SAFETY: valid NUL-terminated strings and callbacks.
-        let c = unsafe {
-            (h.x.instantiate)(name, fmi2CoSimulation, guid, ptr::null(), h.host.functions(), fmi2False, fmi2False)
-        };
+        // SAFETY: valid NUL-terminated strings and callbacks; logging on (FMI 3.0 logs
+        // nothing otherwise).
+        let c = unsafe { h.x.instantiate(&h.host, name, token, true, true) };
         let log = h.host.take();
         assert!(c.is_null(), "a {what} that is not UTF-8 was accepted");
         assert!(
@@ -284,16 +290,16 @@ pub fn check_non_utf8_strings(h: &Harness) {
 // Calls from inside the FMU's own callbacks
 
 /// A call that makes the FMU log while it runs, with what it is called in messages.
-pub type Provoke<'a> = (&'a str, &'a dyn Fn(&Instance));
+pub type Provoke<'a, A = crate::Exports> = (&'a str, &'a dyn Fn(&Instance<A>));
 
 /// For each `provoke` (a call on the instance that makes the FMU log while the call runs),
-/// the logger calls every function of the FMU on the same instance, fmi2FreeInstance last:
-/// each must be refused (fmi2Error, a log line naming it), and once `provoke` returns the
+/// the logger calls every function of the FMU on the same instance, its FreeInstance last:
+/// each must be refused (an error, a log line naming it), and once `provoke` returns the
 /// instance must still be live, in the state and with the values a twin instance has after
 /// the same `provoke` without the calls from its logger, and still step.
-pub fn check_reentrant_calls_refused(h: &Harness, provokes: &[Provoke]) {
+pub fn check_reentrant_calls_refused<A: Api>(h: &Harness<A>, provokes: &[Provoke<A>]) {
     // The hook must be 'static: it gets a harness of its own for the same exports.
-    let inner: &'static Harness = Box::leak(Box::new(Harness::new(h.x)));
+    let inner: &'static Harness<A> = Box::leak(Box::new(Harness::new(h.x)));
     for (what, provoke) in provokes {
         let twin = h.initialized("twin", 0.0);
         ok(twin.do_step(0.0, 1e-3));
@@ -303,17 +309,17 @@ pub fn check_reentrant_calls_refused(h: &Harness, provokes: &[Provoke]) {
         ok(i.do_step(0.0, 1e-3));
         h.host.take();
         let component = i.c as usize;
-        let results: Arc<Mutex<Vec<(Function, fmi2Status)>>> = Arc::default();
+        let results: Arc<Mutex<Vec<(A::Function, A::Status)>>> = Arc::default();
         let record = results.clone();
+        let all = h.x.functions();
         h.host.set_hook(Some(Box::new(move |_: &LogRecord| {
-            let c = component as fmi2Component;
+            let c = component as *mut std::os::raw::c_void;
             let mut out = record.lock().unwrap();
             if !out.is_empty() {
                 return;
             }
-            let mut functions: Vec<Function> =
-                Function::ALL.iter().copied().filter(|f| *f != Function::FreeInstance).collect();
-            functions.push(Function::FreeInstance);
+            let mut functions: Vec<A::Function> = all.iter().copied().filter(|f| *f != A::FREE_INSTANCE).collect();
+            functions.push(A::FREE_INSTANCE);
             for f in functions {
                 // SAFETY: the instance is live (a correct FMU refuses to free it here).
                 let status = unsafe { inner.call_well_formed(c, f) };
@@ -327,18 +333,13 @@ pub fn check_reentrant_calls_refused(h: &Harness, provokes: &[Provoke]) {
         assert!(!results.is_empty(), "{what}: the FMU did not log during the call, nothing was tried");
         assert!(i.state().is_some(), "{what}: the instance was freed from inside its own logger callback");
         for (f, status) in &results {
-            if *f != Function::FreeInstance {
-                assert_eq!(
-                    *status,
-                    fmi2Status::fmi2Error,
-                    "{what}: {} from inside the logger was not refused",
-                    f.name()
-                );
+            let name = A::name(*f);
+            if *f != A::FREE_INSTANCE {
+                assert_eq!(*status, A::ERROR, "{what}: {name} from inside the logger was not refused");
             }
             assert!(
-                log.iter().any(|r| r.is_error() && r.message.starts_with(f.name()) && r.message.contains("while")),
-                "{what}: no message for the refused {}: {log:?}",
-                f.name()
+                log.iter().any(|r| r.is_error() && r.message.starts_with(name) && r.message.contains("while")),
+                "{what}: no message for the refused {name}: {log:?}"
             );
         }
         assert_eq!((i.state(), i.bits()), expected, "{what}: the calls from inside the logger changed the instance");
@@ -353,9 +354,9 @@ pub fn check_reentrant_calls_refused(h: &Harness, provokes: &[Provoke]) {
 // Time
 
 /// Communication points a little behind the FMU's time (inside any round-off tolerance),
-/// with steps shorter than the lag: fmi2LastSuccessfulTime never decreases, and a normal
-/// step from there still works.
-pub fn check_time_never_goes_backward(h: &Harness) {
+/// with steps shorter than the lag: the instance's time never decreases, and a normal step
+/// from there still works.
+pub fn check_time_never_goes_backward<A: Api>(h: &Harness<A>) {
     let i = h.initialized("time", 0.0);
     let mut t = 0.0;
     for _ in 0..10 {
@@ -368,7 +369,7 @@ pub fn check_time_never_goes_backward(h: &Harness) {
         let lag = 5e-10 * last.abs().max(1.0);
         let status = i.do_step(last - lag, 0.4 * lag);
         let now = i.last_successful_time();
-        assert!(now >= last, "step {k}: fmi2LastSuccessfulTime went back from {last} to {now} ({status:?})");
+        assert!(now >= last, "step {k}: the time went back from {last} to {now} ({status:?})");
         last = now;
     }
     assert!(last >= start);

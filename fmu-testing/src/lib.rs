@@ -45,3 +45,29 @@ pub use standard::{standard_allows, standard_table};
 pub use fmu;
 
 pub use api::{Api, Exports, Exports3, StatusCode};
+
+/// Test functions that run checks through both standards' functions of an FMU crate:
+/// `both_standards!(plant_fmu => check_a, check_b)`, with `fn check_a<A: Api>(h:
+/// &Harness<A>)` in scope, defines the tests `fmi2::check_a` (through [`exports!`]) and
+/// `fmi3::check_a` (through [`exports3!`]), and so on.
+#[macro_export]
+macro_rules! both_standards {
+    ($fmu:ident => $($check:ident),* $(,)?) => {
+        mod fmi2 {
+            $(
+                #[test]
+                fn $check() {
+                    super::$check(&$crate::Harness::new($crate::exports!($fmu)))
+                }
+            )*
+        }
+        mod fmi3 {
+            $(
+                #[test]
+                fn $check() {
+                    super::$check(&$crate::Harness::new($crate::exports3!($fmu)))
+                }
+            )*
+        }
+    };
+}

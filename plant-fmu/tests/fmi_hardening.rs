@@ -3,20 +3,26 @@
 //! non-finite or out-of-range parameters, values and continuous states, an impossible
 //! integrator memory), tolerance and string arguments, calls from inside the logger
 //! callback, and communication points behind the FMU's time. Each case is refused with a
-//! message naming what is wrong, and the instance stays usable.
+//! message naming what is wrong, and the instance stays usable (FMI 2.0) or can be reset
+//! (FMI 3.0, where an error leaves Terminated): every check runs through both standards'
+//! functions.
 
-use fmu::ffi::fmi2Status;
 use fmu_testing::hostile::{self, assert_states_refused, edit_state, encoded, replace_all, serialized};
-use fmu_testing::{ok, Harness, Instance};
+use fmu_testing::{ok, Api, Harness, Instance};
 use plant_fmu::model::PlantParams;
 use plant_fmu::{vr, PneumaticActuator};
 
-fn harness() -> Harness {
-    Harness::new(fmu_testing::exports!(plant_fmu))
-}
+fmu_testing::both_standards!(plant_fmu =>
+    uncaptured_states_are_refused,
+    crafted_parameters_values_and_states_are_refused,
+    tolerance_with_tolerance_defined_is_checked,
+    non_utf8_instance_name_and_token_are_refused_accurately,
+    calls_from_inside_the_logger_are_refused,
+    time_never_goes_backward,
+);
 
 /// An instance 120 ms into a move toward +x (chamber 2 exhausted from t = 0).
-fn moving(h: &Harness) -> Instance<'_> {
+fn moving<A: Api>(h: &Harness<A>) -> Instance<'_, A> {
     let i = h.initialized("moving", 0.0);
     ok(i.set_boolean(vr("valve2.toExhaust"), true));
     for k in 0..120 {
@@ -26,16 +32,12 @@ fn moving(h: &Harness) -> Instance<'_> {
     i
 }
 
-#[test]
-fn state_machine_states_fmi2getfmustate_never_captures_are_refused() {
-    let h = harness();
-    hostile::check_uncaptured_states_refused::<PneumaticActuator>(&moving(&h));
+fn uncaptured_states_are_refused<A: Api>(h: &Harness<A>) {
+    hostile::check_uncaptured_states_refused::<PneumaticActuator, A>(&moving(h));
 }
 
-#[test]
-fn crafted_parameters_values_and_states_are_refused() {
-    let h = harness();
-    let i = moving(&h);
+fn crafted_parameters_values_and_states_are_refused<A: Api>(h: &Harness<A>) {
+    let i = moving(h);
     let bytes = serialized(&i);
     let t = i.last_successful_time();
     let x = i.real(vr("piston.x"));
@@ -70,28 +72,28 @@ fn crafted_parameters_values_and_states_are_refused() {
         ("piston x beyond the stroke", x_beyond_stroke, vec!["piston.x", "cylinder.L"]),
         (
             "output supply.p = NaN in the value store",
-            edit_state::<PneumaticActuator>(&h, &bytes, |s| s.values.set_real(vr("supply.p"), f64::NAN)),
+            edit_state::<PneumaticActuator, A>(h, &bytes, |s| s.values.set_real(vr("supply.p"), f64::NAN)),
             vec!["supply.p", "NaN"],
         ),
         (
             "output sensor.x = inf in the value store",
-            edit_state::<PneumaticActuator>(&h, &bytes, |s| s.values.set_real(vr("sensor.x"), f64::INFINITY)),
+            edit_state::<PneumaticActuator, A>(h, &bytes, |s| s.values.set_real(vr("sensor.x"), f64::INFINITY)),
             vec!["sensor.x"],
         ),
         (
             "input external.F = 1e30 in the value store",
-            edit_state::<PneumaticActuator>(&h, &bytes, |s| s.values.set_real(vr("external.F"), 1e30)),
+            edit_state::<PneumaticActuator, A>(h, &bytes, |s| s.values.set_real(vr("external.F"), 1e30)),
             vec!["external.F", "range"],
         ),
         (
             "parameter load.m = -1 in the value store",
-            edit_state::<PneumaticActuator>(&h, &bytes, |s| s.values.set_real(vr("load.m"), -1.0)),
+            edit_state::<PneumaticActuator, A>(h, &bytes, |s| s.values.set_real(vr("load.m"), -1.0)),
             vec!["load.m", "range"],
         ),
-        ("time = inf", edit_state::<PneumaticActuator>(&h, &bytes, |s| s.time = f64::INFINITY), vec!["time"]),
+        ("time = inf", edit_state::<PneumaticActuator, A>(h, &bytes, |s| s.time = f64::INFINITY), vec!["time"]),
         (
             "no model after initialization",
-            edit_state::<PneumaticActuator>(&h, &bytes, |s| s.model = None),
+            edit_state::<PneumaticActuator, A>(h, &bytes, |s| s.model = None),
             vec!["model"],
         ),
     ];
@@ -105,32 +107,24 @@ fn crafted_parameters_values_and_states_are_refused() {
     ok(i.free_fmu_state(&mut s));
 }
 
-#[test]
-fn tolerance_with_tolerance_defined_is_checked() {
-    hostile::check_tolerance_argument(&harness());
+fn tolerance_with_tolerance_defined_is_checked<A: Api>(h: &Harness<A>) {
+    hostile::check_tolerance_argument(h);
 }
 
-#[test]
-fn non_utf8_instance_name_and_guid_are_refused_accurately() {
-    hostile::check_non_utf8_strings(&harness());
+fn non_utf8_instance_name_and_token_are_refused_accurately<A: Api>(h: &Harness<A>) {
+    hostile::check_non_utf8_strings(h);
 }
 
-#[test]
-fn calls_from_inside_the_logger_are_refused() {
-    let h = harness();
-    let refused_set = |i: &Instance| {
-        assert_ne!(i.set_real(9999, 0.0), fmi2Status::fmi2OK);
+fn calls_from_inside_the_logger_are_refused<A: Api>(h: &Harness<A>) {
+    let refused_set = |i: &Instance<A>| {
+        assert_ne!(i.set_real(9999, 0.0), A::OK);
     };
-    let refused_step = |i: &Instance| {
-        assert_ne!(i.do_step(i.last_successful_time(), 1e9), fmi2Status::fmi2OK);
+    let refused_step = |i: &Instance<A>| {
+        assert_ne!(i.do_step(i.last_successful_time(), 1e9), A::OK);
     };
-    hostile::check_reentrant_calls_refused(
-        &h,
-        &[("a refused fmi2SetReal", &refused_set), ("a refused fmi2DoStep", &refused_step)],
-    );
+    hostile::check_reentrant_calls_refused(h, &[("a refused set", &refused_set), ("a refused doStep", &refused_step)]);
 }
 
-#[test]
-fn time_never_goes_backward() {
-    hostile::check_time_never_goes_backward(&harness());
+fn time_never_goes_backward<A: Api>(h: &Harness<A>) {
+    hostile::check_time_never_goes_backward(h);
 }

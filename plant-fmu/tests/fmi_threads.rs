@@ -1,13 +1,14 @@
 //! Eight PneumaticActuator instances stepped concurrently from eight threads give
 //! bitwise the results of running them one after another (no shared mutable state
-//! between instances, no thread-dependence in the layer or the model).
+//! between instances, no thread-dependence in the layer or the model), through either
+//! standard's functions.
 
 use fmu::model_description::Value;
-use fmu_testing::{assert_threads_match_sequential, Harness, Script};
+use fmu_testing::{assert_threads_match_sequential, Api, Harness, Script};
 
-#[test]
-fn eight_instances_on_eight_threads_match_sequential_runs() {
-    let h = Harness::new(fmu_testing::exports!(plant_fmu));
+fmu_testing::both_standards!(plant_fmu => eight_instances_on_eight_threads_match_sequential_runs);
+
+fn eight_instances_on_eight_threads_match_sequential_runs<A: Api>(h: &Harness<A>) {
     let (v1, v2, f, m) = (h.vr("valve1.toExhaust"), h.vr("valve2.toExhaust"), h.vr("external.F"), h.vr("load.m"));
     assert_threads_match_sequential(8, |i| {
         // each instance its own mass, switching pattern and load
