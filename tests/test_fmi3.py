@@ -228,3 +228,38 @@ def test_an_error_leaves_the_instance_terminated_and_reset_recovers_it(pairs):
         assert f.doStep(0.0, 1e-3)[3] == 1e-3  # lastSuccessfulTime
     finally:
         fmu.close()
+
+
+# --------------------------------------------------------------------------- OMSimulator
+def _omsimulator() -> Path | None:
+    for candidate in (os.environ.get("OMSIMULATOR"), Path.home() / ".cache" / "omsimulator" / "bin" / "OMSimulator"):
+        if candidate and Path(candidate).is_file():
+            return Path(candidate)
+    return None
+
+
+def test_omsimulator_command_line_runs_the_ssp(pairs, tmp_path):
+    """OpenModelica's SSP importer picks the system type from its own annotation; with it
+    the package loads and runs (OMSimulator's FMI 3.0 import does not read FMI 3.0's
+    InitialUnknown elements yet, so only the FMI 2.0 variant is run here)."""
+    oms = _omsimulator()
+    if oms is None:
+        pytest.skip("OMSimulator is not installed (the tools' README says how to build it)")
+    scn = scenarios.get("EXP12")
+    loop = prepare_closed_loop(scn, pairs[2]["plant"], pairs[2]["controller"])
+    path = ssp.build(loop, tmp_path / "PneumaticPositioning.ssp")
+    proc = subprocess.run([str(oms), "--stopTime=3", "--resultFile=result.csv", str(path)],
+                          capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0 and "error:" not in out and "warning:" not in out, out
+    rows = (tmp_path / "result.csv").read_text().splitlines()
+    names = rows[0].replace('"', "").split(",")
+    col = next(i for i, n in enumerate(names) if n.endswith("plant.piston.x"))
+    last = {}
+    for row in rows[1:]:  # rows at a communication point; the last one per time counts
+        cells = row.split(",")
+        last[round(float(cells[0]) * 1000)] = float(cells[col])
+    reference = ssp.simulate(path, "ecos")
+    x = np.array([last[k] for k in np.round(reference.t * 1000).astype(int)])
+    # the result file holds 12 significant digits
+    assert np.max(np.abs(x - reference.x)) < 1e-11
