@@ -32,10 +32,11 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from cosim import paths, scenarios, ssp
-from cosim.coupling import prepare_closed_loop
-from cosim.fmu_model import FmuInfo
-from cosim.master import run_closed_loop
+from pneumatic_fmu.core import paths, scenarios
+from pneumatic_fmu.core.coupling import prepare_closed_loop
+from pneumatic_fmu.core.fmu_model import FmuInfo
+from pneumatic_fmu.masters.registry import run_closed_loop
+from pneumatic_fmu.systems import ssp
 
 WHICH = ["plant", "controller"]
 BRAKE_CASES = ["EXP22", "EXP23", "EXP24"]
