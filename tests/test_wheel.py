@@ -93,16 +93,19 @@ def test_wheel_holds_both_fmus_for_every_platform(wheel):
         entry_points = whl.read(next(n for n in names if n.endswith("entry_points.txt"))).decode()
         fmus = {}
         for model in ("PneumaticActuator", "DualModeController"):
-            with whl.open(f"pneumatic_fmu/fmus/{model}.fmu") as f, zipfile.ZipFile(f) as fmu:
-                fmus[model] = set(fmu.namelist())
+            for folder in ("", "fmi3/"):  # the FMI 2.0 and the FMI 3.0 pair
+                with whl.open(f"pneumatic_fmu/fmus/{folder}{model}.fmu") as f, zipfile.ZipFile(f) as fmu:
+                    fmus[folder + model] = set(fmu.namelist())
     assert "Tag: py3-none-any" in tag
     assert "pneumatic-fmu = pneumatic_fmu.cli:main" in entry_points
     for alias in ("run", "tune", "sweep"):
         assert f"pneumatic-{alias} = pneumatic_fmu.cli:{alias}" in entry_points
     for model, files in fmus.items():
+        # each standard's names of the platforms
+        linux, windows = ("x86_64-linux", "x86_64-windows") if model.startswith("fmi3/") else ("linux64", "win64")
         assert "modelDescription.xml" in files, model
-        assert any(n.startswith("binaries/linux64/") and n.endswith(".so") for n in files), model
-        assert any(n.startswith("binaries/win64/") and n.endswith(".dll") for n in files), model
+        assert any(n.startswith(f"binaries/{linux}/") and n.endswith(".so") for n in files), model
+        assert any(n.startswith(f"binaries/{windows}/") and n.endswith(".dll") for n in files), model
     scenarios = {p.relative_to(REPO).as_posix() for p in (REPO / "scenarios").rglob("*.toml")}
     assert {f"pneumatic_fmu/{s}" for s in scenarios} <= names
     assert "pneumatic_fmu/masters/runner.py" in names and "pneumatic_fmu/tuning/tune.py" in names

@@ -37,7 +37,7 @@ pub use checks::{assert_threads_match_sequential, check_buffer_refusals, check_f
 pub use dependencies::{check_declared_dependencies, Observed};
 pub use harness::{ok, Harness, Instance};
 pub use host::{install_panic_recorder, panic_count, panics_since, Host, LogRecord};
-pub use quiet::QuietInstance;
+pub use quiet::{QuietInstance, QuietInstance3};
 pub use script::{assert_same_trace, Script, Trace};
 pub use standard::{standard_allows, standard_table};
 

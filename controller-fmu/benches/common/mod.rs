@@ -4,6 +4,7 @@
 
 use controller_fmu::vr;
 use fmu::ffi::*;
+use fmu::fmi3::ffi::*;
 
 /// Value references of the variables the bench and tests drive.
 pub const MEASURED: [u32; 4] = [vr("piston.x"), vr("piston.v"), vr("chamber1.p"), vr("chamber2.p")];
@@ -78,6 +79,57 @@ impl FmiController {
         unsafe {
             let s = controller_fmu::fmi2GetBoolean(self.c, VALVES.as_ptr(), 2, out.as_mut_ptr());
             debug_assert_eq!(s, fmi2Status::fmi2OK);
+        }
+        [out[0] != 0, out[1] != 0]
+    }
+}
+
+/// [`FmiController`] through FMI 3.0's functions (`fmi3SetFloat64`, `fmi3DoStep`,
+/// `fmi3GetBoolean`) of the same library.
+pub struct FmiController3 {
+    pub c: fmi3Instance,
+    _instance: fmu_testing::QuietInstance3,
+}
+
+impl FmiController3 {
+    /// As [`FmiController::with_scheme`].
+    pub fn with_scheme(scheme: Option<i32>) -> FmiController3 {
+        let values: Vec<_> =
+            scheme.map(|s| (vr("scheme"), fmu::model_description::Value::Integer(s))).into_iter().collect();
+        let instance =
+            fmu_testing::QuietInstance3::new(fmu_testing::exports3!(controller_fmu), "controller", &values);
+        FmiController3 { c: instance.c, _instance: instance }
+    }
+
+    /// Set the four measured inputs and do one step of `H` from k H.
+    #[inline]
+    pub fn step(&mut self, k: usize, inputs: &[f64; 4]) {
+        let (mut event, mut terminate, mut early, mut reached) = (fmi3False, fmi3False, fmi3False, 0.0);
+        // SAFETY: a live instance; four value references, four values; live out-pointers.
+        unsafe {
+            let s = controller_fmu::fmi3SetFloat64(self.c, MEASURED.as_ptr(), 4, inputs.as_ptr(), 4);
+            debug_assert_eq!(s, fmi3Status::fmi3OK);
+            let s = controller_fmu::fmi3DoStep(
+                self.c,
+                k as f64 * H,
+                H,
+                fmi3True,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut reached,
+            );
+            assert_eq!(s, fmi3Status::fmi3OK);
+        }
+    }
+
+    #[inline]
+    pub fn valves(&self) -> [bool; 2] {
+        let mut out = [0; 2];
+        // SAFETY: a live instance; two value references, two output slots.
+        unsafe {
+            let s = controller_fmu::fmi3GetBoolean(self.c, VALVES.as_ptr(), 2, out.as_mut_ptr(), 2);
+            debug_assert_eq!(s, fmi3Status::fmi3OK);
         }
         [out[0] != 0, out[1] != 0]
     }

@@ -4,8 +4,9 @@
 #![allow(dead_code)]
 
 use fmu::ffi::*;
+use fmu::fmi3::ffi::*;
 use fmu::model_description::Value;
-use fmu_testing::QuietInstance;
+use fmu_testing::{QuietInstance, QuietInstance3};
 use plant_fmu::vr;
 
 /// Communication step of every replay, s.
@@ -127,6 +128,60 @@ impl FmiPlant {
         // SAFETY: a live instance; one value reference, one output slot.
         unsafe {
             plant_fmu::fmi2GetReal(self.c, &PISTON_X, 1, &mut x);
+        }
+        x
+    }
+}
+
+/// [`FmiPlant`] through FMI 3.0's functions (`fmi3SetBoolean`, `fmi3DoStep`,
+/// `fmi3GetFloat64`) of the same library: what the FMI 3.0 FMU costs an importer per step.
+pub struct FmiPlant3 {
+    pub c: fmi3Instance,
+    pub t: f64,
+    _instance: QuietInstance3,
+}
+
+impl FmiPlant3 {
+    /// Instantiate with the default parameters, initialise at t = 0.
+    pub fn new() -> FmiPlant3 {
+        let instance = QuietInstance3::new(fmu_testing::exports3!(plant_fmu), "plant", &[]);
+        FmiPlant3 { c: instance.c, t: 0.0, _instance: instance }
+    }
+
+    /// Set both valve inputs and do one communication step of `H`.
+    #[inline]
+    pub fn step(&mut self, k: usize, cmd: [bool; 2]) {
+        let vrs = [VALVE1_TO_EXHAUST, VALVE2_TO_EXHAUST];
+        let vals = [cmd[0] as fmi3Boolean, cmd[1] as fmi3Boolean];
+        let t = k as f64 * H;
+        let (mut event, mut terminate, mut early, mut reached) = (fmi3False, fmi3False, fmi3False, 0.0);
+        // SAFETY: a live instance; two value references, two values; live out-pointers.
+        unsafe {
+            let s = plant_fmu::fmi3SetBoolean(self.c, vrs.as_ptr(), 2, vals.as_ptr(), 2);
+            debug_assert_eq!(s, fmi3Status::fmi3OK);
+            let s = plant_fmu::fmi3DoStep(self.c, t, H, fmi3True, &mut event, &mut terminate, &mut early, &mut reached);
+            assert_eq!(s, fmi3Status::fmi3OK, "fmi3DoStep at t = {t}");
+        }
+        self.t = t + H;
+    }
+
+    /// The four sensor signals.
+    #[inline]
+    pub fn sensors(&self) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        // SAFETY: a live instance; four value references, four output slots.
+        unsafe {
+            let s = plant_fmu::fmi3GetFloat64(self.c, SENSORS.as_ptr(), 4, out.as_mut_ptr(), 4);
+            debug_assert_eq!(s, fmi3Status::fmi3OK);
+        }
+        out
+    }
+
+    pub fn x(&self) -> f64 {
+        let mut x = 0.0;
+        // SAFETY: a live instance; one value reference, one output slot.
+        unsafe {
+            plant_fmu::fmi3GetFloat64(self.c, &PISTON_X, 1, &mut x, 1);
         }
         x
     }
