@@ -2,6 +2,7 @@
 //! documentation page written from the same table, and `.fmu` packaging.
 
 pub mod declare;
+pub mod field;
 pub mod html;
 pub mod naming;
 pub mod package;
@@ -14,7 +15,7 @@ pub mod version;
 pub mod xml;
 pub mod xml3;
 
-pub use declare::{FieldType, Spec, ValueSink, ValueSource, ValueVec, VariableGroup};
+pub use field::{FieldType, Spec, ValueSink, ValueSource, ValueVec, VariableGroup};
 pub use publisher::PROJECT;
 pub use range::{Bound, ParamError, Range};
 pub use units::Quantity;

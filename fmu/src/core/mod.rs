@@ -412,26 +412,18 @@ impl<M: FmuModel, S: Standard> Instance<M, S> {
         }
     }
 
+    /// Inlined into every get and set (a lookup per value reference); the refusal is
+    /// formatted out of line.
+    #[inline(always)]
     fn variable(&self, vr: u32, expected: ValueType) -> Result<&'static Variable, Failure> {
         let description: &'static Description = self.description;
-        let variable = match description.info.variables.get(vr as usize) {
-            Some(variable) => variable,
-            None if S::independent_value_reference(description) == Some(vr) => &description.time,
-            None => {
-                let last = S::independent_value_reference(description)
-                    .unwrap_or(description.info.variables.len().saturating_sub(1) as u32);
-                return refused(format!("unknown value reference {vr} (this FMU has 0..{last})"));
+        match description.info.variables.get(vr as usize) {
+            Some(variable) if variable.value_type == expected => Ok(variable),
+            None if S::independent_value_reference(description) == Some(vr) && description.time.value_type == expected => {
+                Ok(&description.time)
             }
-        };
-        if variable.value_type != expected {
-            return refused(format!(
-                "value reference {vr} is {} of type {}, not {}",
-                variable.name,
-                S::type_name(variable.value_type),
-                S::type_name(expected)
-            ));
+            found => Err(variable_refusal::<S>(description, vr, found, expected)),
         }
-        Ok(variable)
     }
 
     fn check_settable(&self, variable: &Variable) -> Result<(), Failure> {
@@ -454,29 +446,19 @@ impl<M: FmuModel, S: Standard> Instance<M, S> {
 
     /// Refuses what the XML excludes: non-finite Reals and numbers outside `[min, max]`.
     /// An open end of a parameter's range is refused by the model at initialisation.
+    /// Inlined (a check per value set); the refusal is formatted out of line.
+    #[inline(always)]
     fn check_value(&self, variable: &Variable, value: &Value) -> Result<(), Failure> {
-        let number = match value {
-            Value::Real(x) => {
-                if !x.is_finite() {
-                    return refused(format!(
-                        "{} = {x} is not a finite number; allowed range {}",
-                        variable.name,
-                        variable.range_text()
-                    ));
-                }
-                *x
-            }
-            Value::Integer(i) => *i as f64,
+        let (number, finite) = match value {
+            Value::Real(x) => (*x, x.is_finite()),
+            Value::Integer(i) => (*i as f64, true),
             _ => return Ok(()),
         };
-        if !variable.range.within_declared(number) {
-            return refused(format!(
-                "{} = {number} is outside the allowed range {}",
-                variable.name,
-                variable.range_text()
-            ));
+        if finite && variable.range.within_declared(number) {
+            Ok(())
+        } else {
+            Err(value_refusal(variable, number, finite))
         }
-        Ok(())
     }
 
     /// Checks the whole batch first so a refused call changes nothing.
@@ -716,4 +698,41 @@ pub unsafe fn state_of<M: FmuModel, S: Standard>(component: *mut c_void) -> Opti
     }
     // SAFETY: no call is running, so nothing else references the instance; it is only read.
     Some(unsafe { (*component.instance.get()).state })
+}
+
+/// Why `vr` is refused for a get or set of type `expected`: unknown, or of another type
+/// (`found`, or the independent variable's).
+#[cold]
+#[inline(never)]
+fn variable_refusal<S: Standard>(
+    description: &'static Description,
+    vr: u32,
+    found: Option<&'static Variable>,
+    expected: ValueType,
+) -> Failure {
+    let found = found.or((S::independent_value_reference(description) == Some(vr)).then_some(&description.time));
+    Failure::Refused(match found {
+        None => {
+            let last = S::independent_value_reference(description)
+                .unwrap_or(description.info.variables.len().saturating_sub(1) as u32);
+            format!("unknown value reference {vr} (this FMU has 0..{last})")
+        }
+        Some(variable) => format!(
+            "value reference {vr} is {} of type {}, not {}",
+            variable.name,
+            S::type_name(variable.value_type),
+            S::type_name(expected)
+        ),
+    })
+}
+
+/// Why `number` is refused for `variable`: not finite, or outside its declared range.
+#[cold]
+#[inline(never)]
+fn value_refusal(variable: &Variable, number: f64, finite: bool) -> Failure {
+    Failure::Refused(if finite {
+        format!("{} = {number} is outside the allowed range {}", variable.name, variable.range_text())
+    } else {
+        format!("{} = {number} is not a finite number; allowed range {}", variable.name, variable.range_text())
+    })
 }

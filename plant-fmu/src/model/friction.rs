@@ -1,6 +1,7 @@
 //! Friction of actuator and load, and of the optional brake where it acts as rigid Coulomb
 //! friction (its own model, with stiction growth, Stribeck curve and compliance, is
-//! `brake.rs`).
+//! `brake.rs`). The sliding force and the break-away force without the brake and the
+//! acceleration term are [`pneumatics::friction`]'s.
 //!
 //! While sliding in direction s = sign(v) (eq 12, 13 and 16 of sections 3.3.3 and
 //! 3.6.1, plus the brake of section 5.7):
@@ -35,6 +36,7 @@
 //! at v = 0 can never exceed the break-away force (which would chatter), and the
 //! pressure-dependent seal friction applies at rest as in motion.
 
+use pneumatics::friction;
 use serde::{Deserialize, Serialize};
 
 /// Friction coefficients, copied from the plant parameters.
@@ -78,14 +80,14 @@ impl FrictionState {
 impl FrictionCoefficients {
     /// Break-away force magnitude at rest, N.
     pub fn breakaway(&self, dp: f64) -> f64 {
-        self.breakaway_with(self.brake_static.max(self.brake_coulomb), dp)
+        self.breakaway_with(friction::static_part(self.brake_static, self.brake_coulomb), dp)
     }
 
     /// As [`FrictionCoefficients::breakaway`] with the brake's share given (N): its static
     /// force after the time at rest, or 0 for blocks that hold the rod by their deflection.
     #[inline]
     pub fn breakaway_with(&self, brake: f64, dp: f64) -> f64 {
-        self.static_friction.max(self.coulomb) + brake + self.pressure * dp.abs()
+        friction::breakaway(friction::static_part(self.static_friction, self.coulomb) + brake, self.pressure, dp)
     }
 }
 
@@ -149,7 +151,7 @@ impl SlidingFriction {
     #[inline(always)]
     pub fn sliding_with_viscous(&self, viscous: f64, drive: f64, dir: i8, v: f64, dp: f64) -> (f64, f64) {
         let s = f64::from(dir);
-        let f0 = s * (self.base + self.pressure * dp.abs()) + viscous * v;
+        let f0 = friction::sliding(s, self.base, self.pressure, viscous, v, dp);
         let g = drive - f0;
         // m + s C_FA sign(g): the + case when s and g have the same sign.
         let a = if g == 0.0 { 0.0 } else { g * self.inv_mass[((s > 0.0) != (g > 0.0)) as usize] };
