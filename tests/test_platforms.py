@@ -2,7 +2,11 @@
 and win64 in each .fmu.
 
 - both .so files need no glibc symbol version above 2.17 (``objdump -T``);
-- both DLLs export exactly the FMI 2.0 Co-Simulation functions (``objdump -p``);
+- the FMI 3.0 pair (the same libraries in binaries/x86_64-linux and x86_64-windows) run by
+  an FMI 3.0 C importer (tests/platform/fmi3_cs_harness.c) under Wine and natively gives
+  bitwise the FMI 2.0 importer's trajectories;
+- both DLLs export exactly the FMI 2.0 Co-Simulation functions and every FMI 3.0 function
+  (``objdump -p``: one library serves both standards);
 - a C importer (tests/platform/fmi2_cs_harness.c) built with MinGW runs each DLL under
   Wine and built with gcc runs the .so, and the printed trajectories are bitwise the same;
   the release .so also gives bitwise the trajectory of today's native build;
@@ -33,6 +37,7 @@ from pneumatic_fmu.platforms.harness import (
 
 REPO = paths.REPO
 HARNESS_SOURCE = PLATFORM_DIR / "fmi2_cs_harness.c"
+HARNESS3_SOURCE = PLATFORM_DIR / "fmi3_cs_harness.c"
 STANDIN_SOURCE = PLATFORM_DIR / "bcryptprimitives_standin.c"
 PROBE_SOURCE = PLATFORM_DIR / "unwind_probe_main.c"
 MINGW_OBJDUMP = "x86_64-w64-mingw32-objdump"
@@ -49,6 +54,32 @@ FMI2_CS_FUNCTIONS = {
     "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2DoStep",
     "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
     "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+}
+# FMI 3.0 section 2.3 (fmi3FunctionTypes.h): every function is exported, including those of
+# Model Exchange, Scheduled Execution and clocks, which the FMU refuses when called.
+_FMI3_TYPES = ["Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
+               "Int64", "UInt64", "Boolean", "String", "Binary", "Clock"]
+FMI3_FUNCTIONS = {
+    "fmi3GetVersion", "fmi3SetDebugLogging", "fmi3InstantiateModelExchange",
+    "fmi3InstantiateCoSimulation", "fmi3InstantiateScheduledExecution", "fmi3FreeInstance",
+    "fmi3EnterInitializationMode", "fmi3ExitInitializationMode", "fmi3EnterEventMode",
+    "fmi3Terminate", "fmi3Reset",
+    *(f"fmi3{access}{t}" for access in ("Get", "Set") for t in _FMI3_TYPES),
+    "fmi3GetNumberOfVariableDependencies", "fmi3GetVariableDependencies",
+    "fmi3GetFMUState", "fmi3SetFMUState", "fmi3FreeFMUState", "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState", "fmi3DeserializeFMUState",
+    "fmi3GetDirectionalDerivative", "fmi3GetAdjointDerivative",
+    "fmi3EnterConfigurationMode", "fmi3ExitConfigurationMode",
+    "fmi3GetIntervalDecimal", "fmi3GetIntervalFraction", "fmi3GetShiftDecimal",
+    "fmi3GetShiftFraction", "fmi3SetIntervalDecimal", "fmi3SetIntervalFraction",
+    "fmi3SetShiftDecimal", "fmi3SetShiftFraction",
+    "fmi3EvaluateDiscreteStates", "fmi3UpdateDiscreteStates",
+    "fmi3EnterContinuousTimeMode", "fmi3CompletedIntegratorStep", "fmi3SetTime",
+    "fmi3SetContinuousStates", "fmi3GetContinuousStateDerivatives", "fmi3GetEventIndicators",
+    "fmi3GetContinuousStates", "fmi3GetNominalsOfContinuousStates",
+    "fmi3GetNumberOfEventIndicators", "fmi3GetNumberOfContinuousStates",
+    "fmi3EnterStepMode", "fmi3GetOutputDerivatives", "fmi3DoStep",
+    "fmi3ActivateModelPartition",
 }
 FMI2_ERROR = 3
 STEPS = 1000
@@ -75,11 +106,11 @@ def release_pair() -> dict[str, Path]:
 
 @pytest.fixture(scope="module")
 def harnesses() -> dict[str, dict[str, Path]]:
-    """The importer and the unwind probe's loader, each built for Linux (gcc, dlopen) and
+    """The importers (FMI 2.0 and 3.0) and the unwind probe's loader, each built for Linux (gcc, dlopen) and
     Windows (MinGW, LoadLibrary), and the test-only bcryptprimitives.dll stand-in next to
     the Windows programs (Wine 8 has none)."""
     programs = {source.stem: {"linux": build(source, windows=False), "windows": build(source, windows=True)}
-                for source in (HARNESS_SOURCE, PROBE_SOURCE)}
+                for source in (HARNESS_SOURCE, HARNESS3_SOURCE, PROBE_SOURCE)}
     run([MINGW_GCC, "-O2", "-Wall", "-Werror", "-shared", "-o", str(WORK / "win" / "bcryptprimitives.dll"),
          str(STANDIN_SOURCE), "-lbcrypt"])
     return programs
@@ -136,13 +167,15 @@ def test_so_needs_no_glibc_symbol_above_2_17(release_pair):
         assert highest <= (2, 17), f"{fmu.name} needs GLIBC_{'.'.join(map(str, highest))}"
 
 
-def test_dlls_export_exactly_the_fmi2_cs_functions(release_pair):
+def test_dlls_export_exactly_the_fmi2_cs_and_fmi3_functions(release_pair):
     for fmu in release_pair.values():
         table = run([MINGW_OBJDUMP, "-p", str(extract_binary(fmu, "win64"))]).stdout
         exports = table[table.index("[Ordinal/Name Pointer] Table"):].split("\n\n")[0]
         names = set(re.findall(r"^\s*\[\s*\d+\]\s+(\w+)$", exports, flags=re.M))
         print(f"{fmu.name}: win64 exports {len(names)} functions")
-        assert names == FMI2_CS_FUNCTIONS, names ^ FMI2_CS_FUNCTIONS
+        assert len(FMI3_FUNCTIONS) == 75
+        expected = FMI2_CS_FUNCTIONS | FMI3_FUNCTIONS
+        assert names == expected, names ^ expected
         # panic=unwind: the DLL carries the unwinder that catch_unwind relies on.
         assert "_Unwind_RaiseException" in run([MINGW_OBJDUMP, "-t", str(extract_binary(fmu, "win64"))]).stdout
 
@@ -153,7 +186,11 @@ def test_documentation_names_each_platform_and_its_needs(release_pair):
         section = page[page.index("<h2>Platforms</h2>"):]
         section = section[:section.index("</table>")]
         assert re.search(r"<td>linux64</td>.*glibc 2\.17 or later", section)
-        assert re.search(r"<td>win64</td>.*Windows 10 or later.*bcryptprimitives\.dll", section)
+        assert re.search(r"<td>win64</td>.*Windows 10 or later", section)
+        # every DLL the binary imports is named
+        win64 = re.search(r"<td>win64</td>.*", section).group(0)
+        imports = re.findall(r"DLL Name: (\S+)", run([MINGW_OBJDUMP, "-p", str(extract_binary(fmu, "win64"))]).stdout)
+        assert imports and all(dll in win64 for dll in imports), (imports, win64)
 
 
 def test_plant_under_wine_is_bitwise_the_linux_library(plant_runs):
@@ -201,6 +238,48 @@ def test_controller_under_wine_is_bitwise_the_linux_library(release_pair, plant_
     assert len(rows) == STEPS and len(valve_states) > 1, "the controller never switched"
     assert linux.splitlines()[-2:] == [f"nan-input {FMI2_ERROR}", "free ok"]
     assert windows == linux, _first_difference(linux, windows)
+
+
+def _fmi3_twin(fmu: Path) -> Path:
+    """The FMI 3.0 FMU packed beside ``fmu`` (scripts/build-fmus.sh writes DIR/fmi3/)."""
+    twin = fmu.parent / "fmi3" / fmu.name
+    assert twin.is_file(), f"{twin} is missing: scripts/build-fmus.sh packs the FMI 3.0 pair beside the FMI 2.0 one"
+    return twin
+
+
+@pytest.mark.parametrize("which", ["plant", "controller"])
+def test_fmi3_pair_under_wine_and_natively_is_bitwise_the_fmi2_run(which, release_pair, plant_runs, harnesses,
+                                                                   wine_env):
+    """The FMI 3.0 FMU's two binaries driven through fmi3InstantiateCoSimulation,
+    fmi3SetFloat64/fmi3SetBoolean, fmi3DoStep and fmi3GetFloat64/Int32/Boolean give,
+    line for line, the FMI 2.0 importer's output on the FMI 2.0 FMU (same value
+    references), the NaN probe's fmi3Error included."""
+    fmu2 = release_pair[which]
+    fmu3 = _fmi3_twin(fmu2)
+    md2, md3 = read_model_description(str(fmu2)), read_model_description(str(fmu3))
+    assert md3.fmiVersion == "3.0" and md3.guid != md2.guid
+    assert {v.name: v.valueReference for v in md3.modelVariables if v.causality != "independent"} == \
+        {v.name: v.valueReference for v in md2.modelVariables}
+    if which == "plant":
+        args2, stdin, expected = plant_runs["args"], plant_runs["stdin"], plant_runs["linux"]
+        lists = plant_runs["lists"]
+    else:
+        lists = controller_lists(fmu2)
+        stdin = controller_stdin(release_pair["plant"], plant_runs["linux"], lambda k: 0.01 if k < 500 else 0.20)
+        args2 = arguments(fmu2, STEP_SIZE, lists)
+        expected = simulate(harnesses["fmi2_cs_harness"]["linux"], extract_binary(fmu2, "linux64"), args2, stdin)
+    args3 = arguments(fmu3, STEP_SIZE, lists)
+    assert args3[0] == md3.guid and args3[2:] == args2[2:]
+    linux = simulate(harnesses["fmi3_cs_harness"]["linux"], extract_binary(fmu3, "linux64"), args3, stdin)
+    windows = simulate(harnesses["fmi3_cs_harness"]["windows"], extract_binary(fmu3, "win64"), args3, stdin,
+                       env=wine_env)
+    assert len(linux.splitlines()) == STEPS + 2 and linux.splitlines()[-2:] == [f"nan-input {FMI2_ERROR}", "free ok"]
+    assert linux == expected, _first_difference(expected, linux, ("FMI 2.0", "FMI 3.0"))
+    assert windows == linux, _first_difference(linux, windows)
+    # the FMI 2.0 importer refuses the FMI 3.0 token and the FMI 3.0 importer the FMI 2.0 GUID
+    wrong = subprocess.run([str(harnesses["fmi3_cs_harness"]["linux"]), str(extract_binary(fmu3, "linux64")),
+                            md2.guid, *args3[1:]], input=stdin, capture_output=True, text=True)
+    assert wrong.returncode == 2 and "returned NULL" in wrong.stderr, wrong.stderr[-500:]
 
 
 def test_release_linux64_is_bitwise_the_native_build(plant_runs, harnesses):

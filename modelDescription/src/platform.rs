@@ -97,11 +97,13 @@ impl LibraryInfo {
                 format!("Linux on x86-64 with {glibc}; it loads {loads}.")
             }
             Platform::Win64 => {
+                // Rust's std supports Windows 10 and later for x86_64-pc-windows-gnu (since
+                // Rust 1.78), whatever the imports say; ProcessPrng is one visible sign.
                 let windows = if self.imports("bcryptprimitives.dll") {
-                    "Windows 10 or later on x86-64 (Rust's standard library imports ProcessPrng from \
-                     bcryptprimitives.dll, which Windows has from version 10 on)"
+                    "Windows 10 or later on x86-64 (the minimum of Rust's standard library, which imports \
+                     ProcessPrng from bcryptprimitives.dll, a DLL Windows has from version 10 on)"
                 } else {
-                    "Windows on x86-64"
+                    "Windows 10 or later on x86-64 (the minimum of Rust's standard library)"
                 };
                 format!("{windows}; it imports only DLLs of Windows itself ({loads}), no compiler runtime.")
             }
@@ -335,7 +337,10 @@ mod tests {
         assert_eq!(info.loads, ["KERNEL32.dll", "bcryptprimitives.dll"]);
         assert!(info.requirement().starts_with("Windows 10 or later"), "{}", info.requirement());
         let older = LibraryInfo::read(&pe_dll(&["KERNEL32.dll"])).unwrap();
-        assert!(older.requirement().starts_with("Windows on x86-64"), "{}", older.requirement());
+        assert!(info.requirement().contains("ProcessPrng"), "{}", info.requirement());
+        let without = LibraryInfo::read(&pe_dll(&["KERNEL32.dll"])).unwrap();
+        assert!(without.requirement().starts_with("Windows 10 or later"), "{}", without.requirement());
+        assert!(!without.requirement().contains("bcryptprimitives"), "{}", without.requirement());
     }
 
     #[test]

@@ -55,14 +55,21 @@ def build(source: Path, windows: bool, sanitized: bool = False) -> Path:
     return exe
 
 
+# FMI 3.0's names of the two platforms' binaries folders (FMI 3.0 section 2.5.1.1).
+FMI3_FOLDERS = {"linux64": "x86_64-linux", "win64": "x86_64-windows"}
+
+
 def extract_binary(fmu: Path, platform: str, folder: str | None = None) -> Path:
-    """binaries/<platform>/<modelIdentifier>.<ext> of an .fmu, written to
-    target/platform-tests/<folder or fmu stem-platform>/."""
-    identifier = read_model_description(str(fmu)).coSimulation.modelIdentifier
-    name = f"{identifier}.{EXTENSIONS[platform]}"
-    target = WORK / (folder or f"{fmu.stem}-{platform}") / name
+    """The ``platform`` binary (linux64 or win64) of an .fmu of either standard
+    (binaries/linux64/ or, in FMI 3.0, binaries/x86_64-linux/ ...), written to
+    target/platform-tests/<folder or fmu stem-platform[-fmi3]>/."""
+    md = read_model_description(str(fmu))
+    fmi3 = md.fmiVersion.startswith("3")
+    name = f"{md.coSimulation.modelIdentifier}.{EXTENSIONS[platform]}"
+    default_folder = f"{fmu.stem}-{platform}" + ("-fmi3" if fmi3 else "")
+    target = WORK / (folder or default_folder) / name
     target.parent.mkdir(parents=True, exist_ok=True)
-    target.write_bytes(zipfile.ZipFile(fmu).read(f"binaries/{platform}/{name}"))
+    target.write_bytes(zipfile.ZipFile(fmu).read(f"binaries/{FMI3_FOLDERS[platform] if fmi3 else platform}/{name}"))
     return target
 
 
@@ -117,9 +124,11 @@ def controller_stdin(plant_fmu: Path, plant_output: str, target) -> str:
 
 
 def arguments(fmu: Path, step_size: float, lists: dict[str, list[int]]) -> list[str]:
-    """GUID, resource URI, step size and the value reference lists (real-in=..., ...)."""
+    """GUID (FMI 3.0: instantiationToken, which fmpy reads as ``guid``), resource URI (FMI
+    3.0: resource path), step size and the value reference lists (real-in=..., ...)."""
     md = read_model_description(str(fmu))
-    return [md.guid, "file:///", repr(step_size)] + [
+    resources = "/" if md.fmiVersion.startswith("3") else "file:///"
+    return [md.guid, resources, repr(step_size)] + [
         f"{key}={','.join(map(str, vrs))}" for key, vrs in lists.items() if vrs
     ]
 
