@@ -213,6 +213,10 @@ class NativeMaster(FmpyMaster):
     def init(self, loop: ClosedLoop, record: np.ndarray | None = None) -> None:
         """The fmpy master's init (its instances reset natively); with ``record``, row 0 of
         that column-major array."""
+        for info in (loop.plant, loop.controller):
+            if not info.fmi_version.startswith("2."):
+                raise ValueError(f"the native master steps FMI 2.0 FMUs (their fmi2* functions); {info.path} is "
+                                 f"FMI {info.fmi_version}: run it with the fmpy master")
         try:
             reused = self._instances(loop)
         except FMICallException as e:
