@@ -11,6 +11,7 @@ use fmu_testing::{check_buffer_refusals, check_fmu_state, Api, Harness, Instance
 fmu_testing::both_standards!(plant_fmu =>
     state_with_a_valve_change_pending,
     state_while_stuck_after_moving_and_before_the_first_reversal,
+    state_with_a_late_change_to_supply_pending,
 );
 
 const STEPS: usize = 700;
@@ -91,6 +92,30 @@ fn state_while_stuck_after_moving_and_before_the_first_reversal<A: Api>(h: &Harn
     // and mid-stroke while sliding, before the reversal
     let sliding = (40..200).find(|&k| !p[k].2 && p[k].1 > 0.05).expect("sliding toward +x");
     check_fmu_state(h, &script, sliding, &perturb, 80, &|_| {});
+}
+
+/// Regression (found by the state_plant fuzz target's generator, issue 29): with
+/// valve.supplyDelayOffset = 0.1 s a change back to supply is scheduled switchDelay + 0.1 s
+/// after its command, longer than valve.firstDelay; the restore check allowed pending
+/// changes only max(firstDelay, switchDelay) ahead and so refused the FMU's own state
+/// ("a pending change at t = 0.16 s is not ... at most 0.03 s after the time 0.051 s").
+fn state_with_a_late_change_to_supply_pending<A: Api>(h: &Harness<A>) {
+    let v2 = h.vr("valve2.toExhaust");
+    let inputs = move |k: usize| match k {
+        0 => vec![(v2, Value::Boolean(true))],
+        50 => vec![(v2, Value::Boolean(false))],
+        _ => vec![],
+    };
+    let parameters = vec![(h.vr("valve.supplyDelayOffset"), Value::Real(0.1))];
+    let script = Script { start: 0.0, step: 1e-3, steps: 300, parameters, inputs: &inputs };
+    let m2 = h.vr("chamber2.mdot");
+    let p = profile(h, &script);
+    // commanded to supply at 50 ms, applied 110 ms later: chamber 2 exhausts until then
+    assert!(p[150].3 < 0.0 && p[170].3 > 0.0, "chamber 2 refills at 160 ms: {:?} {:?}", p[150], p[170]);
+    let perturb = perturbation(h);
+    check_fmu_state(h, &script, 52, &perturb, 60, &|i: &Instance<A>| {
+        assert!(i.real(m2) < 0.0, "the change to supply must still be pending");
+    });
 }
 
 /// The seed corpus of the `state_plant` fuzz target holds states this FMU accepts (else the

@@ -625,7 +625,9 @@ impl Plant {
         // The external force came from the external.F input: its declared range.
         let force = PlantInputs { external_force: core.external_force, ..PlantInputs::default() };
         force.check_ranges().map_err(|e| format!("its external force {e}"))?;
-        core.valves.check_restored(self.time, p.valve.first_delay.max(p.valve.switch_delay))?;
+        // A pending change lies at most the longest dead time ahead of its command (a change to
+        // supply takes valve.switchDelay + valve.supplyDelayOffset).
+        core.valves.check_restored(self.time, p.valve.delays().longest())?;
         let step = self.solver.step;
         if !(step > 0.0 && step <= p.max_step.max(integrator::INITIAL_STEP)) {
             return Err(format!(

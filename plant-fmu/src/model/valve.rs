@@ -79,6 +79,15 @@ pub struct Delays {
     pub supply_offset: f64,
 }
 
+impl Delays {
+    /// The longest dead time a command can get, so the furthest a pending change can lie
+    /// ahead of the command that scheduled it: a later change to supply takes
+    /// `switching + supply_offset`, which exceeds both others when the offset is large.
+    pub fn longest(&self) -> f64 {
+        self.first.max(self.switching).max(self.switching + self.supply_offset)
+    }
+}
+
 /// See [`ValvePair::mark`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ValveMark {
@@ -177,6 +186,20 @@ mod tests {
     use super::*;
 
     const D: Delays = Delays { first: 0.030, switching: 0.010, supply_offset: 0.0 };
+
+    #[test]
+    fn longest_delay_covers_every_direction() {
+        assert_eq!(D.longest(), 0.030);
+        let late_supply = Delays { supply_offset: 0.1, ..D };
+        assert_eq!(late_supply.longest(), 0.010 + 0.1);
+        // a change to supply commanded after a reversal is scheduled that far ahead
+        let mut v = ValvePair::new();
+        v.command(0.0, [false, true], &late_supply);
+        v.apply_due(0.05);
+        v.command(0.05, [false, false], &late_supply);
+        let pending = v.line(1).next_time().expect("a change pending");
+        assert!(pending - 0.05 <= late_supply.longest() + 1e-12 && pending - 0.05 > late_supply.first, "{pending}");
+    }
 
     #[test]
     fn valve_rewind_undoes_apply_due() {
