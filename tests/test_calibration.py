@@ -91,8 +91,13 @@ def test_documented_conflicts_hold_in_the_records(recorded):
         ia, ib = ids.index(a), ids.index(b)
         assert (int(na), int(nb)) == (met[:, ia].sum(), met[:, ib].sum())
         assert int(both.strip("*")) == (met[:, ia] & met[:, ib]).sum()
+    # today's defaults miss exactly what docs/reproduction.md lists as not met (EXP24's
+    # statements of section 5.7 and SIM18 since the brake study; SIM18 alone before it)
     fails = [f"{c['case']} {c['name']}" for c in ver["default"]["checks"] if not c["ok"]]
-    assert fails == ["SIM18 classification"]
+    reproduction = (DOC.parent / "reproduction.md").read_text()
+    not_met = reproduction[reproduction.index("## Expectations not met"):reproduction.index("<details>")]
+    assert fails == [f"{case} {name}" for case, name in re.findall(r"^\* (\S+) `([^`]+)`:", not_met, re.M)]
+    assert "SIM18 classification" in fails
 
 
 def test_stroke_bound_holds_for_every_set(recorded):
