@@ -80,13 +80,13 @@ struct CoSimulation {
 }
 
 #[derive(Serialize)]
-struct UnitDefinitions {
+pub(crate) struct UnitDefinitions {
     #[serde(rename = "Unit")]
     units: Vec<UnitXml>,
 }
 
 #[derive(Serialize)]
-struct UnitXml {
+pub(crate) struct UnitXml {
     #[serde(rename = "@name")]
     name: &'static str,
     #[serde(rename = "BaseUnit")]
@@ -96,7 +96,7 @@ struct UnitXml {
 }
 
 #[derive(Serialize)]
-struct BaseUnitXml {
+pub(crate) struct BaseUnitXml {
     #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
     kg: i32,
     #[serde(rename = "@m", skip_serializing_if = "is_zero")]
@@ -112,7 +112,7 @@ fn is_zero(x: &i32) -> bool {
 }
 
 #[derive(Serialize)]
-struct DisplayUnitXml {
+pub(crate) struct DisplayUnitXml {
     #[serde(rename = "@name")]
     name: &'static str,
     #[serde(rename = "@factor")]
@@ -144,21 +144,21 @@ struct SimpleReal {
 }
 
 #[derive(Serialize)]
-struct LogCategories {
+pub(crate) struct LogCategories {
     #[serde(rename = "Category")]
     categories: Vec<Category>,
 }
 
 #[derive(Serialize)]
-struct Category {
+pub(crate) struct Category {
     #[serde(rename = "@name")]
     name: &'static str,
     #[serde(rename = "@description")]
-    description: &'static str,
+    description: String,
 }
 
 #[derive(Serialize)]
-struct DefaultExperimentXml {
+pub(crate) struct DefaultExperimentXml {
     #[serde(rename = "@startTime")]
     start_time: String,
     #[serde(rename = "@stopTime")]
@@ -317,10 +317,9 @@ pub(crate) fn units(quantities: &[Quantity]) -> Vec<&'static crate::units::Unit>
     UNITS.iter().filter(|u| unit_names.contains(&u.name)).collect()
 }
 
-/// The units and simple types of the quantities the variables use.
-fn units_and_types(info: &ModelInfo) -> (UnitDefinitions, TypeDefinitions) {
-    let quantities = quantities(info);
-    let units = units(&quantities)
+/// UnitDefinitions of those quantities' units: the same element in FMI 2.0 and 3.0.
+pub(crate) fn unit_definitions(quantities: &[Quantity]) -> UnitDefinitions {
+    let units = units(quantities)
         .into_iter()
         .map(|u| UnitXml {
             name: u.name,
@@ -328,6 +327,32 @@ fn units_and_types(info: &ModelInfo) -> (UnitDefinitions, TypeDefinitions) {
             display_unit: u.display.map(|(name, factor)| DisplayUnitXml { name, factor: format_real(factor) }),
         })
         .collect();
+    UnitDefinitions { units }
+}
+
+/// LogCategories, their descriptions naming the statuses of the standard `prefix` is the
+/// function prefix of (`fmi2`, `fmi3`; the categories' texts are written with `fmi2`).
+pub(crate) fn log_categories(prefix: &str) -> LogCategories {
+    LogCategories {
+        categories: LOG_CATEGORIES
+            .iter()
+            .map(|(name, description)| Category { name, description: description.replace("fmi2", prefix) })
+            .collect(),
+    }
+}
+
+/// DefaultExperiment: the same element in FMI 2.0 and 3.0.
+pub(crate) fn default_experiment(info: &ModelInfo) -> DefaultExperimentXml {
+    DefaultExperimentXml {
+        start_time: format_real(info.default_experiment.start_time),
+        stop_time: format_real(info.default_experiment.stop_time),
+        step_size: format_real(info.default_experiment.step_size),
+    }
+}
+
+/// The units and simple types of the quantities the variables use.
+fn units_and_types(info: &ModelInfo) -> (UnitDefinitions, TypeDefinitions) {
+    let quantities = quantities(info);
     let types = quantities
         .iter()
         .map(|q| {
@@ -335,7 +360,7 @@ fn units_and_types(info: &ModelInfo) -> (UnitDefinitions, TypeDefinitions) {
             SimpleType { name, real: SimpleReal { quantity, unit, display_unit: q.display_unit() } }
         })
         .collect();
-    (UnitDefinitions { units }, TypeDefinitions { types })
+    (unit_definitions(&quantities), TypeDefinitions { types })
 }
 
 fn scalar_variable(v: &Variable) -> ScalarVariable {
@@ -477,14 +502,8 @@ fn build(info: &ModelInfo, guid: String) -> FmiModelDescription {
         },
         unit_definitions,
         type_definitions,
-        log_categories: LogCategories {
-            categories: LOG_CATEGORIES.iter().map(|(name, description)| Category { name, description }).collect(),
-        },
-        default_experiment: DefaultExperimentXml {
-            start_time: format_real(info.default_experiment.start_time),
-            stop_time: format_real(info.default_experiment.stop_time),
-            step_size: format_real(info.default_experiment.step_size),
-        },
+        log_categories: log_categories("fmi2"),
+        default_experiment: default_experiment(info),
         model_variables: ModelVariables { variables: info.variables.iter().map(scalar_variable).collect() },
         model_structure: model_structure(info),
     }

@@ -10,10 +10,11 @@
 use serde::Serialize;
 
 use crate::units::Quantity;
-use crate::variable::{Causality, ModelInfo, Value, ValueType, Variable, LOG_CATEGORIES};
+use crate::variable::{Causality, ModelInfo, Value, ValueType, Variable};
 use crate::xml::{
-    causality_text, digest_token, format_real, initial_text, quantities, render, start_text, structure, units,
-    variability_text, GENERATION_TOOL,
+    causality_text, default_experiment, digest_token, format_real, initial_text, log_categories, quantities, render,
+    start_text, structure, unit_definitions, variability_text, DefaultExperimentXml, LogCategories, UnitDefinitions,
+    GENERATION_TOOL,
 };
 
 /// The name and description of the independent variable of the FMI 3.0 description; its
@@ -55,7 +56,7 @@ struct FmiModelDescription {
     #[serde(rename = "LogCategories")]
     log_categories: LogCategories,
     #[serde(rename = "DefaultExperiment")]
-    default_experiment: DefaultExperiment,
+    default_experiment: DefaultExperimentXml,
     #[serde(rename = "ModelVariables")]
     model_variables: ModelVariables,
     #[serde(rename = "ModelStructure")]
@@ -93,46 +94,6 @@ struct CoSimulation {
 }
 
 #[derive(Serialize)]
-struct UnitDefinitions {
-    #[serde(rename = "Unit")]
-    units: Vec<UnitXml>,
-}
-
-#[derive(Serialize)]
-struct UnitXml {
-    #[serde(rename = "@name")]
-    name: &'static str,
-    #[serde(rename = "BaseUnit")]
-    base_unit: BaseUnitXml,
-    #[serde(rename = "DisplayUnit", skip_serializing_if = "Option::is_none")]
-    display_unit: Option<DisplayUnitXml>,
-}
-
-#[derive(Serialize)]
-struct BaseUnitXml {
-    #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
-    kg: i32,
-    #[serde(rename = "@m", skip_serializing_if = "is_zero")]
-    m: i32,
-    #[serde(rename = "@s", skip_serializing_if = "is_zero")]
-    s: i32,
-    #[serde(rename = "@K", skip_serializing_if = "is_zero")]
-    k: i32,
-}
-
-fn is_zero(x: &i32) -> bool {
-    *x == 0
-}
-
-#[derive(Serialize)]
-struct DisplayUnitXml {
-    #[serde(rename = "@name")]
-    name: &'static str,
-    #[serde(rename = "@factor")]
-    factor: String,
-}
-
-#[derive(Serialize)]
 struct TypeDefinitions {
     #[serde(rename = "Float64Type")]
     types: Vec<Float64Type>,
@@ -148,30 +109,6 @@ struct Float64Type {
     unit: &'static str,
     #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none")]
     display_unit: Option<&'static str>,
-}
-
-#[derive(Serialize)]
-struct LogCategories {
-    #[serde(rename = "Category")]
-    categories: Vec<Category>,
-}
-
-#[derive(Serialize)]
-struct Category {
-    #[serde(rename = "@name")]
-    name: &'static str,
-    #[serde(rename = "@description")]
-    description: String,
-}
-
-#[derive(Serialize)]
-struct DefaultExperiment {
-    #[serde(rename = "@startTime")]
-    start_time: String,
-    #[serde(rename = "@stopTime")]
-    stop_time: String,
-    #[serde(rename = "@stepSize")]
-    step_size: String,
 }
 
 #[derive(Serialize)]
@@ -343,16 +280,7 @@ fn build(info: &ModelInfo, instantiation_token: String) -> FmiModelDescription {
         quantities.push(Quantity::Time);
         quantities.sort();
     }
-    let unit_definitions = UnitDefinitions {
-        units: units(&quantities)
-            .into_iter()
-            .map(|u| UnitXml {
-                name: u.name,
-                base_unit: BaseUnitXml { kg: u.base.kg, m: u.base.m, s: u.base.s, k: u.base.k },
-                display_unit: u.display.map(|(name, factor)| DisplayUnitXml { name, factor: format_real(factor) }),
-            })
-            .collect(),
-    };
+    let unit_definitions = unit_definitions(&quantities);
     let type_definitions = TypeDefinitions {
         types: quantities
             .iter()
@@ -402,18 +330,8 @@ fn build(info: &ModelInfo, instantiation_token: String) -> FmiModelDescription {
         },
         unit_definitions,
         type_definitions,
-        // The categories of FMI 2.0 with the statuses of FMI 3.0 in their descriptions.
-        log_categories: LogCategories {
-            categories: LOG_CATEGORIES
-                .iter()
-                .map(|(name, description)| Category { name, description: description.replace("fmi2", "fmi3") })
-                .collect(),
-        },
-        default_experiment: DefaultExperiment {
-            start_time: format_real(info.default_experiment.start_time),
-            stop_time: format_real(info.default_experiment.stop_time),
-            step_size: format_real(info.default_experiment.step_size),
-        },
+        log_categories: log_categories("fmi3"),
+        default_experiment: default_experiment(info),
         model_variables: ModelVariables { variables },
         model_structure: ModelStructure {
             outputs: structure.outputs.into_iter().map(unknown).collect(),

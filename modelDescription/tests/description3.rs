@@ -86,7 +86,10 @@ fn variables_by_type_with_the_independent_time() {
     assert_eq!(attr(valve, "initial"), None, "inputs carry no initial attribute");
     assert_eq!(named(&els, "mode").0, "Int32");
     let x = named(&els, "piston.x");
-    assert_eq!((x.0.as_str(), attr(x, "declaredType"), attr(x, "displayUnit")), ("Float64", Some("Position"), Some("mm")));
+    assert_eq!(
+        (x.0.as_str(), attr(x, "declaredType"), attr(x, "displayUnit")),
+        ("Float64", Some("Position"), Some("mm"))
+    );
     // value references are the table's, and time comes after them
     let vrs: Vec<(&str, u32)> = els
         .iter()
@@ -109,7 +112,10 @@ fn units_and_float64_types() {
     assert_eq!(units, ["m", "Pa", "s", "kg"], "the model's units and the unit of time");
     let pa = els.iter().position(|e| e.0 == "Unit" && attr(e, "name") == Some("Pa")).unwrap();
     assert_eq!(els[pa + 1].0, "BaseUnit");
-    assert_eq!((attr(&els[pa + 1], "kg"), attr(&els[pa + 1], "m"), attr(&els[pa + 1], "s")), (Some("1"), Some("-1"), Some("-2")));
+    assert_eq!(
+        (attr(&els[pa + 1], "kg"), attr(&els[pa + 1], "m"), attr(&els[pa + 1], "s")),
+        (Some("1"), Some("-1"), Some("-2"))
+    );
     assert_eq!(els[pa + 2].0, "DisplayUnit");
     assert_eq!(attr(&els[pa + 2], "factor").unwrap().parse::<f64>().unwrap(), 1e-5);
     let types: Vec<&str> = els.iter().filter(|e| e.0 == "Float64Type").map(|e| attr(e, "name").unwrap()).collect();
@@ -159,7 +165,14 @@ fn model_structure_by_value_reference_with_dependencies() {
     let elements: Vec<(&str, u32)> = rows.iter().map(|r| (r.0.as_str(), r.1)).collect();
     assert_eq!(
         elements,
-        [("Output", 2), ("Output", 3), ("Output", 4), ("InitialUnknown", 2), ("InitialUnknown", 3), ("InitialUnknown", 4)],
+        [
+            ("Output", 2),
+            ("Output", 3),
+            ("Output", 4),
+            ("InitialUnknown", 2),
+            ("InitialUnknown", 3),
+            ("InitialUnknown", 4)
+        ],
         "Outputs before InitialUnknowns, by value reference, not FMI 2.0's 1-based index"
     );
     assert_eq!(row("Output", 2), ("", ""));
