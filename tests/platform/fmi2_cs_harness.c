@@ -41,6 +41,8 @@
 #endif
 
 #include "load_library.h"
+#define IMPORTER_NAME "fmi2_cs_harness"
+#include "importer_io.h"
 
 typedef void *fmi2Component;
 typedef void *fmi2ComponentEnvironment;
@@ -87,17 +89,6 @@ typedef fmi2Status (*fmi2SerializedFMUstateSizeTYPE)(fmi2Component, fmi2FMUstate
 typedef fmi2Status (*fmi2SerializeFMUstateTYPE)(fmi2Component, fmi2FMUstate, fmi2Byte[], size_t);
 typedef fmi2Status (*fmi2DeSerializeFMUstateTYPE)(fmi2Component, const fmi2Byte[], size_t, fmi2FMUstate *);
 
-enum { MAX_VR = 64 };
-typedef struct {
-    fmi2ValueReference vr[MAX_VR];
-    size_t n;
-} VrList;
-
-static void die(const char *what) {
-    fprintf(stderr, "fmi2_cs_harness: %s\n", what);
-    exit(2);
-}
-
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
                    fmi2String message, ...) {
     va_list args;
@@ -109,30 +100,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     fputc('\n', stderr);
 }
 
-
-static void parse_list(const char *text, VrList *list) {
-    char *end;
-    list->n = 0;
-    while (*text) {
-        unsigned long vr = strtoul(text, &end, 10);
-        if (end == text || list->n == MAX_VR) die("bad value reference list");
-        list->vr[list->n++] = (fmi2ValueReference)vr;
-        text = *end == ',' ? end + 1 : end;
-        if (*end && *end != ',') die("bad value reference list");
-    }
-}
-
-static double from_bits(uint64_t b) {
-    double x;
-    memcpy(&x, &b, sizeof x);
-    return x;
-}
-
-static uint64_t bits(double x) {
-    uint64_t b;
-    memcpy(&b, &x, sizeof b);
-    return b;
-}
 
 static double seconds(void) {
 #ifdef _WIN32
@@ -331,18 +298,20 @@ static void misuse(const char *guid, const char *resources, const fmi2CallbackFu
 }
 
 int main(int argc, char **argv) {
-    VrList real_in = {{0}, 0}, bool_in = {{0}, 0}, real_out = {{0}, 0}, int_out = {{0}, 0}, bool_out = {{0}, 0};
+    Lists lists = {{{0}, 0}, {{0}, 0}, {{0}, 0}, {{0}, 0}, {{0}, 0}};
+    const VrList *const real_in = &lists.real_in, *const bool_in = &lists.bool_in, *const real_out = &lists.real_out,
+                        *const int_out = &lists.int_out, *const bool_out = &lists.bool_out;
     fmi2Real reals[MAX_VR];
     fmi2Integer ints[MAX_VR];
     fmi2Boolean bools[MAX_VR];
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     double h;
-    char line[4096];
     int all_ok = 1;
-    long steps = 0, capacity = 1024, repeats = 0, k, r;
+    long steps, repeats = 0, k, r;
     int with_misuse = 0;
-    fmi2Real *step_reals;
-    fmi2Boolean *step_bools;
+    Inputs inputs;
+    const fmi2Real *step_reals;
+    const fmi2Boolean *step_bools;
     int i;
 
 #ifdef _WIN32
@@ -352,7 +321,6 @@ int main(int argc, char **argv) {
     h = strtod(argv[4], NULL);
     for (i = 5; i < argc; i++) {
         const char *eq = strchr(argv[i], '=');
-        VrList *list = NULL;
         if (!eq) die("a list must look like real-in=0,1");
         if (!strncmp(argv[i], "repeat=", 7)) {
             repeats = strtol(eq + 1, NULL, 10);
@@ -363,37 +331,14 @@ int main(int argc, char **argv) {
             with_misuse = strtol(eq + 1, NULL, 10) != 0;
             continue;
         }
-        if (!strncmp(argv[i], "real-in=", 8)) list = &real_in;
-        if (!strncmp(argv[i], "bool-in=", 8)) list = &bool_in;
-        if (!strncmp(argv[i], "real-out=", 9)) list = &real_out;
-        if (!strncmp(argv[i], "int-out=", 8)) list = &int_out;
-        if (!strncmp(argv[i], "bool-out=", 9)) list = &bool_out;
-        if (!list) die("unknown list (real-in, bool-in, real-out, int-out, bool-out)");
-        parse_list(eq + 1, list);
+        if (!parse_list_argument(argv[i], &lists)) die("unknown list (real-in, bool-in, real-out, int-out, bool-out)");
     }
 
-    /* All inputs first, so that timed replays read no file. */
-    step_reals = malloc(sizeof(fmi2Real) * (real_in.n + 1) * (size_t)capacity);
-    step_bools = malloc(sizeof(fmi2Boolean) * (bool_in.n + 1) * (size_t)capacity);
-    while (fgets(line, sizeof line, stdin)) {
-        char *p = line, *end;
-        size_t j;
-        if (steps == capacity) {
-            capacity *= 2;
-            step_reals = realloc(step_reals, sizeof(fmi2Real) * (real_in.n + 1) * (size_t)capacity);
-            step_bools = realloc(step_bools, sizeof(fmi2Boolean) * (bool_in.n + 1) * (size_t)capacity);
-        }
-        if (!step_reals || !step_bools) die("out of memory");
-        for (j = 0; j < real_in.n; j++, p = end) {
-            step_reals[(size_t)steps * real_in.n + j] = from_bits((uint64_t)strtoull(p, &end, 16));
-            if (end == p) die("too few real inputs on a line");
-        }
-        for (j = 0; j < bool_in.n; j++, p = end) {
-            step_bools[(size_t)steps * bool_in.n + j] = (fmi2Boolean)strtol(p, &end, 10) != 0;
-            if (end == p) die("too few boolean inputs on a line");
-        }
-        steps++;
-    }
+    /* All inputs first, so that timed replays read no file (fmi2Real is double, fmi2Boolean int). */
+    inputs = read_inputs(&lists);
+    step_reals = inputs.reals;
+    step_bools = inputs.bools;
+    steps = inputs.steps;
 
     load_fmi2(argv[1]);
 
@@ -405,8 +350,8 @@ int main(int argc, char **argv) {
             fmi2Status status = fmi2OK;
             double start = seconds();
             for (k = 0; k < steps; k++) {
-                if (real_in.n) status |= set_real(c, real_in.vr, real_in.n, step_reals + (size_t)k * real_in.n);
-                if (bool_in.n) status |= set_boolean(c, bool_in.vr, bool_in.n, step_bools + (size_t)k * bool_in.n);
+                if (real_in->n) status |= set_real(c, real_in->vr, real_in->n, step_reals + (size_t)k * real_in->n);
+                if (bool_in->n) status |= set_boolean(c, bool_in->vr, bool_in->n, step_bools + (size_t)k * bool_in->n);
                 status |= do_step(c, (double)k * h, h, 1);
             }
             ns_per_step[r] = 1e9 * (seconds() - start) / (double)steps;
@@ -425,38 +370,37 @@ int main(int argc, char **argv) {
     for (k = 0; k < steps && all_ok; k++) {
         size_t j;
         fmi2Status step;
-        if (real_in.n) all_ok &= ok(set_real(c, real_in.vr, real_in.n, step_reals + (size_t)k * real_in.n), "fmi2SetReal");
-        if (bool_in.n)
-            all_ok &= ok(set_boolean(c, bool_in.vr, bool_in.n, step_bools + (size_t)k * bool_in.n), "fmi2SetBoolean");
+        if (real_in->n) all_ok &= ok(set_real(c, real_in->vr, real_in->n, step_reals + (size_t)k * real_in->n), "fmi2SetReal");
+        if (bool_in->n)
+            all_ok &= ok(set_boolean(c, bool_in->vr, bool_in->n, step_bools + (size_t)k * bool_in->n), "fmi2SetBoolean");
         /* t = k h exactly as a master computing each communication point from its index */
         step = do_step(c, (double)k * h, h, 1);
         all_ok &= ok(step, "fmi2DoStep");
         printf("%ld %d", k + 1, (int)step);
-        if (real_out.n) {
-            all_ok &= ok(get_real(c, real_out.vr, real_out.n, reals), "fmi2GetReal");
-            for (j = 0; j < real_out.n; j++) printf(" %016" PRIx64, bits(reals[j]));
+        if (real_out->n) {
+            all_ok &= ok(get_real(c, real_out->vr, real_out->n, reals), "fmi2GetReal");
+            for (j = 0; j < real_out->n; j++) printf(" %016" PRIx64, bits(reals[j]));
         }
-        if (int_out.n) {
-            all_ok &= ok(get_integer(c, int_out.vr, int_out.n, ints), "fmi2GetInteger");
-            for (j = 0; j < int_out.n; j++) printf(" %d", (int)ints[j]);
+        if (int_out->n) {
+            all_ok &= ok(get_integer(c, int_out->vr, int_out->n, ints), "fmi2GetInteger");
+            for (j = 0; j < int_out->n; j++) printf(" %d", (int)ints[j]);
         }
-        if (bool_out.n) {
-            all_ok &= ok(get_boolean(c, bool_out.vr, bool_out.n, bools), "fmi2GetBoolean");
-            for (j = 0; j < bool_out.n; j++) printf(" %d", (int)bools[j]);
+        if (bool_out->n) {
+            all_ok &= ok(get_boolean(c, bool_out->vr, bool_out->n, bools), "fmi2GetBoolean");
+            for (j = 0; j < bool_out->n; j++) printf(" %d", (int)bools[j]);
         }
         printf("\n");
     }
 
-    if (real_in.n) {
+    if (real_in->n) {
         fmi2Real nan_input = NAN;
-        printf("nan-input %d\n", (int)set_real(c, real_in.vr, 1, &nan_input));
+        printf("nan-input %d\n", (int)set_real(c, real_in->vr, 1, &nan_input));
     }
     all_ok &= ok(terminate(c), "fmi2Terminate");
     free_instance(c);
     printf("free ok\n");
-    if (with_misuse) misuse(argv[2], argv[3], &callbacks, &real_in, &real_out, &all_ok);
-    free(step_reals);
-    free(step_bools);
+    if (with_misuse) misuse(argv[2], argv[3], &callbacks, real_in, real_out, &all_ok);
+    free_inputs(&inputs);
     fflush(stdout);
     return all_ok ? 0 : 1;
 }

@@ -35,6 +35,8 @@
 #endif
 
 #include "load_library.h"
+#define IMPORTER_NAME "fmi3_cs_harness"
+#include "importer_io.h"
 
 typedef void *fmi3Instance;
 typedef void *fmi3InstanceEnvironment;
@@ -68,44 +70,9 @@ typedef fmi3Status (*fmi3GetBooleanTYPE)(fmi3Instance, const fmi3ValueReference[
 typedef fmi3Status (*fmi3DoStepTYPE)(fmi3Instance, fmi3Float64, fmi3Float64, fmi3Boolean, fmi3Boolean *,
                                      fmi3Boolean *, fmi3Boolean *, fmi3Float64 *);
 
-enum { MAX_VR = 64 };
-typedef struct {
-    fmi3ValueReference vr[MAX_VR];
-    size_t n;
-} VrList;
-
-static void die(const char *what) {
-    fprintf(stderr, "fmi3_cs_harness: %s\n", what);
-    exit(2);
-}
-
 static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message) {
     (void)env;
     fprintf(stderr, "[harness] %d %s: %s\n", (int)status, category ? category : "", message ? message : "");
-}
-
-static void parse_list(const char *text, VrList *list) {
-    char *end;
-    list->n = 0;
-    while (*text) {
-        unsigned long vr = strtoul(text, &end, 10);
-        if (end == text || list->n == MAX_VR) die("bad value reference list");
-        list->vr[list->n++] = (fmi3ValueReference)vr;
-        text = *end == ',' ? end + 1 : end;
-        if (*end && *end != ',') die("bad value reference list");
-    }
-}
-
-static double from_bits(uint64_t b) {
-    double x;
-    memcpy(&x, &b, sizeof x);
-    return x;
-}
-
-static uint64_t bits(double x) {
-    uint64_t b;
-    memcpy(&b, &x, sizeof b);
-    return b;
 }
 
 static int ok(fmi3Status status, const char *call) {
@@ -117,14 +84,14 @@ static int ok(fmi3Status status, const char *call) {
 }
 
 int main(int argc, char **argv) {
-    VrList real_in = {{0}, 0}, bool_in = {{0}, 0}, real_out = {{0}, 0}, int_out = {{0}, 0}, bool_out = {{0}, 0};
+    Lists lists = {{{0}, 0}, {{0}, 0}, {{0}, 0}, {{0}, 0}, {{0}, 0}};
+    const VrList *const real_in = &lists.real_in, *const bool_in = &lists.bool_in, *const real_out = &lists.real_out,
+                        *const int_out = &lists.int_out, *const bool_out = &lists.bool_out;
     fmi3Float64 reals[MAX_VR];
     fmi3Int32 ints[MAX_VR];
-    fmi3Boolean bools[MAX_VR];
-    fmi3Float64 *step_reals;
-    fmi3Boolean *step_bools;
-    char line[4096];
-    long k, steps = 0, capacity = 1024;
+    fmi3Boolean bools[MAX_VR], step_bools[MAX_VR];
+    Inputs inputs;
+    long k;
     double h;
     int a, all_ok = 1;
 
@@ -134,41 +101,9 @@ int main(int argc, char **argv) {
 #endif
     if (argc < 5) die("usage: fmi3_cs_harness LIBRARY INSTANTIATION_TOKEN RESOURCE_PATH STEP_SIZE [LIST]...");
     h = strtod(argv[4], NULL);
-    for (a = 5; a < argc; a++) {
-        const char *eq = strchr(argv[a], '=');
-        VrList *list = NULL;
-        if (!eq) die("a LIST argument is NAME=VR,VR,...");
-        if (!strncmp(argv[a], "real-in=", 8)) list = &real_in;
-        else if (!strncmp(argv[a], "bool-in=", 8)) list = &bool_in;
-        else if (!strncmp(argv[a], "real-out=", 9)) list = &real_out;
-        else if (!strncmp(argv[a], "int-out=", 8)) list = &int_out;
-        else if (!strncmp(argv[a], "bool-out=", 9)) list = &bool_out;
-        else die("unknown LIST name");
-        parse_list(eq + 1, list);
-    }
-
-    step_reals = malloc(sizeof(fmi3Float64) * (real_in.n + 1) * (size_t)capacity);
-    step_bools = malloc(sizeof(fmi3Boolean) * (bool_in.n + 1) * (size_t)capacity);
-    if (!step_reals || !step_bools) die("out of memory");
-    while (fgets(line, sizeof line, stdin)) {
-        char *p = line, *end;
-        size_t j;
-        if (steps == capacity) {
-            capacity *= 2;
-            step_reals = realloc(step_reals, sizeof(fmi3Float64) * (real_in.n + 1) * (size_t)capacity);
-            step_bools = realloc(step_bools, sizeof(fmi3Boolean) * (bool_in.n + 1) * (size_t)capacity);
-        }
-        if (!step_reals || !step_bools) die("out of memory");
-        for (j = 0; j < real_in.n; j++, p = end) {
-            step_reals[(size_t)steps * real_in.n + j] = from_bits((uint64_t)strtoull(p, &end, 16));
-            if (end == p) die("too few real inputs on a line");
-        }
-        for (j = 0; j < bool_in.n; j++, p = end) {
-            step_bools[(size_t)steps * bool_in.n + j] = strtol(p, &end, 10) != 0;
-            if (end == p) die("too few boolean inputs on a line");
-        }
-        steps++;
-    }
+    for (a = 5; a < argc; a++)
+        if (!parse_list_argument(argv[a], &lists)) die("unknown list (real-in, bool-in, real-out, int-out, bool-out)");
+    inputs = read_inputs(&lists);
 
     open_library(argv[1]);
     fmi3InstantiateCoSimulationTYPE instantiate =
@@ -190,17 +125,18 @@ int main(int argc, char **argv) {
     all_ok &= ok(enter_init(c, false, 0.0, 0.0, false, 0.0), "fmi3EnterInitializationMode");
     all_ok &= ok(exit_init(c), "fmi3ExitInitializationMode");
 
-    for (k = 0; k < steps && all_ok; k++) {
+    for (k = 0; k < inputs.steps && all_ok; k++) {
         size_t j;
         fmi3Status step;
         fmi3Boolean event = false, stop = false, early = false;
         fmi3Float64 reached = NAN;
-        if (real_in.n)
-            all_ok &= ok(set_float64(c, real_in.vr, real_in.n, step_reals + (size_t)k * real_in.n, real_in.n),
+        if (real_in->n)
+            all_ok &= ok(set_float64(c, real_in->vr, real_in->n, inputs.reals + (size_t)k * real_in->n, real_in->n),
                          "fmi3SetFloat64");
-        if (bool_in.n)
-            all_ok &= ok(set_boolean(c, bool_in.vr, bool_in.n, step_bools + (size_t)k * bool_in.n, bool_in.n),
-                         "fmi3SetBoolean");
+        if (bool_in->n) {
+            for (j = 0; j < bool_in->n; j++) step_bools[j] = inputs.bools[(size_t)k * bool_in->n + j] != 0;
+            all_ok &= ok(set_boolean(c, bool_in->vr, bool_in->n, step_bools, bool_in->n), "fmi3SetBoolean");
+        }
         /* t = k h exactly as a master computing each communication point from its index */
         step = do_step(c, (double)k * h, h, true, &event, &stop, &early, &reached);
         all_ok &= ok(step, "fmi3DoStep");
@@ -210,32 +146,31 @@ int main(int argc, char **argv) {
             all_ok = 0;
         }
         printf("%ld %d", k + 1, (int)step);
-        if (real_out.n) {
-            all_ok &= ok(get_float64(c, real_out.vr, real_out.n, reals, real_out.n), "fmi3GetFloat64");
-            for (j = 0; j < real_out.n; j++) printf(" %016" PRIx64, bits(reals[j]));
+        if (real_out->n) {
+            all_ok &= ok(get_float64(c, real_out->vr, real_out->n, reals, real_out->n), "fmi3GetFloat64");
+            for (j = 0; j < real_out->n; j++) printf(" %016" PRIx64, bits(reals[j]));
         }
-        if (int_out.n) {
-            all_ok &= ok(get_int32(c, int_out.vr, int_out.n, ints, int_out.n), "fmi3GetInt32");
-            for (j = 0; j < int_out.n; j++) printf(" %d", (int)ints[j]);
+        if (int_out->n) {
+            all_ok &= ok(get_int32(c, int_out->vr, int_out->n, ints, int_out->n), "fmi3GetInt32");
+            for (j = 0; j < int_out->n; j++) printf(" %d", (int)ints[j]);
         }
-        if (bool_out.n) {
-            all_ok &= ok(get_boolean(c, bool_out.vr, bool_out.n, bools, bool_out.n), "fmi3GetBoolean");
-            for (j = 0; j < bool_out.n; j++) printf(" %d", (int)bools[j]);
+        if (bool_out->n) {
+            all_ok &= ok(get_boolean(c, bool_out->vr, bool_out->n, bools, bool_out->n), "fmi3GetBoolean");
+            for (j = 0; j < bool_out->n; j++) printf(" %d", (int)bools[j]);
         }
         printf("\n");
     }
 
-    if (real_in.n) {
+    if (real_in->n) {
         fmi3Float64 nan_input = NAN;
-        printf("nan-input %d\n", (int)set_float64(c, real_in.vr, 1, &nan_input, 1));
+        printf("nan-input %d\n", (int)set_float64(c, real_in->vr, 1, &nan_input, 1));
     }
     /* after fmi3Error the instance is Terminated (FMI 3.0's state machine); fmi3Terminate is
      * then not allowed, so it is called only where the probe did not run */
-    if (!real_in.n) all_ok &= ok(terminate(c), "fmi3Terminate");
+    if (!real_in->n) all_ok &= ok(terminate(c), "fmi3Terminate");
     free_instance(c);
     printf("free ok\n");
-    free(step_reals);
-    free(step_bools);
+    free_inputs(&inputs);
     fflush(stdout);
     return all_ok ? 0 : 1;
 }
