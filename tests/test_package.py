@@ -75,6 +75,32 @@ def test_module_imports(name):
     importlib.import_module(name)
 
 
+def _unresolved(name: str, path: Path) -> list[str]:
+    """The package modules ``name`` imports anywhere in its file (in functions too, which
+    importing it does not run) that do not exist: a relative import left behind when a
+    module moves fails only when that function runs."""
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    missing = []
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            modules = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                modules = [f"{base}.{node.module}" if node.module else base]
+            else:
+                modules = [node.module]
+        else:
+            continue
+        missing += [m for m in modules if m.split(".")[0] == "pneumatic_fmu" and m not in MODULES]
+    return missing
+
+
+def test_every_import_of_the_package_names_one_of_its_modules():
+    missing = {name: m for name, path in MODULES.items() if (m := _unresolved(name, path))}
+    assert missing == {}
+
+
 def test_no_import_cycle():
     state: dict[str, str] = {}  # "open" while on the path being explored, then "done"
     path: list[str] = []

@@ -58,7 +58,7 @@ def _cell(c: tune4.Check) -> str:
 
 def arrival(plant: Path, params: dict[str, Any], start: float, target: float) -> float:
     """Open-loop full thrust from rest at ``start`` (closed mode) to ``target``, s."""
-    from .experiments import Stroke
+    from pneumatic_fmu.tuning.experiments import Stroke
 
     d = 1 if target >= start else -1
     with PlantModel(plant, params, STEP) as model, model.run() as run:
@@ -185,7 +185,7 @@ def iso_tables(plant: Path, air: bool = False) -> IsoTables:
             rows.append(f"| {coupling} | {label} | " + " | ".join(cells) + " |")
     out = IsoTables(dict(r.fit.values), list(r.fit.warnings), limits, rows, met, total)
     if air:
-        from .tune import tune
+        from pneumatic_fmu.tuning.tune import tune
 
         s3 = dict(tune(plant, ctrl, Options(params=dict(ISO_PLANT), area=ISO_AREA)).gains)
         s4 = {**tune4.STEP_CONTROLLER, **r.fit.values}
