@@ -22,14 +22,17 @@
 //! Every entry runs inside `catch_unwind`, so no panic ever crosses into C.
 
 pub(crate) mod access;
+mod arguments;
 pub(crate) mod fmu_state;
 pub(crate) mod lifecycle;
 pub(crate) mod stepping;
 
+pub(crate) use arguments::{c_str, c_str_argument, slice, slice_mut, BadString};
+
 use std::cell::{Cell, UnsafeCell};
-use std::ffi::{CStr, CString};
+use std::ffi::CString;
 use std::marker::PhantomData;
-use std::os::raw::{c_char, c_void};
+use std::os::raw::c_void;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use model_description::{Causality, ModelInfo, Value, ValueType, Variable, VariableGroup};
@@ -320,66 +323,6 @@ fn run<M: FmuModel, S: Standard>(
     }
 }
 
-/// Why a C string argument is unusable.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum BadString {
-    Null,
-    NotUtf8,
-}
-
-/// # Safety
-/// `s` must be NULL or a NUL-terminated string that stays valid for `'a`.
-pub(crate) unsafe fn c_str<'a>(s: *const c_char) -> Result<&'a str, BadString> {
-    if s.is_null() {
-        Err(BadString::Null)
-    } else {
-        // SAFETY: the caller's contract.
-        unsafe { CStr::from_ptr(s) }.to_str().map_err(|_| BadString::NotUtf8)
-    }
-}
-
-/// The C string argument `what` (for example `value[2]`), or a refusal that says whether
-/// it is NULL or not UTF-8.
-///
-/// # Safety
-/// As [`c_str`].
-pub(crate) unsafe fn c_str_argument<'a>(s: *const c_char, what: &str) -> Result<&'a str, Failure> {
-    // SAFETY: the caller's contract.
-    match unsafe { c_str(s) } {
-        Ok(text) => Ok(text),
-        Err(BadString::Null) => refused(format!("{what} is NULL")),
-        Err(BadString::NotUtf8) => refused(format!("{what} is not valid UTF-8")),
-    }
-}
-
-/// A C array argument: null is only acceptable when it is empty.
-///
-/// # Safety
-/// `p` must be NULL or point to `n` initialised elements valid for `'a`.
-pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Failure> {
-    if n == 0 {
-        Ok(&[])
-    } else if p.is_null() {
-        refused(format!("{what} is NULL but {n} elements were announced"))
-    } else {
-        // SAFETY: the caller's contract; NULL was refused above.
-        Ok(unsafe { std::slice::from_raw_parts(p, n) })
-    }
-}
-
-/// # Safety
-/// `p` must be NULL or point to `n` writable elements valid for `'a`.
-pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], Failure> {
-    if n == 0 {
-        Ok(&mut [])
-    } else if p.is_null() {
-        refused(format!("{what} is NULL but {n} elements were announced"))
-    } else {
-        // SAFETY: the caller's contract; NULL was refused above.
-        Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-    }
-}
-
 /// The first value reference of the model's outputs (the inputs start at 0).
 pub(crate) const fn first_output<M: FmuModel>() -> u32 {
     M::Inputs::SPECS.len() as u32
@@ -419,7 +362,9 @@ impl<M: FmuModel, S: Standard> Instance<M, S> {
         let description: &'static Description = self.description;
         match description.info.variables.get(vr as usize) {
             Some(variable) if variable.value_type == expected => Ok(variable),
-            None if S::independent_value_reference(description) == Some(vr) && description.time.value_type == expected => {
+            None if S::independent_value_reference(description) == Some(vr)
+                && description.time.value_type == expected =>
+            {
                 Ok(&description.time)
             }
             found => Err(variable_refusal::<S>(description, vr, found, expected)),
