@@ -336,7 +336,6 @@ mod tests {
         assert_eq!(info.platform, Platform::Win64);
         assert_eq!(info.loads, ["KERNEL32.dll", "bcryptprimitives.dll"]);
         assert!(info.requirement().starts_with("Windows 10 or later"), "{}", info.requirement());
-        let older = LibraryInfo::read(&pe_dll(&["KERNEL32.dll"])).unwrap();
         assert!(info.requirement().contains("ProcessPrng"), "{}", info.requirement());
         let without = LibraryInfo::read(&pe_dll(&["KERNEL32.dll"])).unwrap();
         assert!(without.requirement().starts_with("Windows 10 or later"), "{}", without.requirement());
